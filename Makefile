@@ -1,0 +1,50 @@
+# D-LGP reactive TAMP stack. `make run` does the main job, `make test` the tests; both set up first.
+SHELL := /bin/bash
+VENV := .venv
+PY := $(VENV)/bin/python
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.setup-stamp
+PACKAGES := $(wildcard ros2_ws/src/*/setup.py)
+# No DDS traffic may leave the loopback interface; MuJoCo renders headless.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
+export MUJOCO_GL := egl
+export PYOPENGL_PLATFORM := egl
+
+.PHONY: setup test lint typecheck run bench clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt $(PACKAGES)
+	@command -v python3 >/dev/null || { echo "python3 (>= 3.11) is required"; exit 1; }
+	@test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r requirements.txt
+	$(PY) -m pip install -q --no-deps --no-build-isolation --config-settings editable_mode=lenient $(foreach p,$(PACKAGES),-e $(dir $(p)))
+	@touch $(STAMP)
+	@echo "set up: $(VENV) (activate with: source $(VENV)/bin/activate)"
+
+lint: setup
+	$(BIN)/ruff check ros2_ws/src tests
+	$(BIN)/ruff format --check ros2_ws/src tests
+
+typecheck: setup
+	$(BIN)/mypy
+
+test: lint typecheck
+	$(BIN)/pytest
+
+run: setup
+	@mkdir -p out
+	$(BIN)/dlgp-gen tower_tool 4 --seed 0 -o out/tower_tool-4-s0.json
+	$(BIN)/dlgp-plan out/tower_tool-4-s0.json -o out/tower_tool-4-s0.plan.json --full-opt --plot out/tower_tool-4-s0.png
+	$(BIN)/dlgp-validate out/tower_tool-4-s0.json out/tower_tool-4-s0.plan.json
+	@echo "problem: out/tower_tool-4-s0.json"
+	@echo "plan:    out/tower_tool-4-s0.plan.json"
+	@echo "picture: out/tower_tool-4-s0.png"
+
+bench: setup
+	$(BIN)/dlgp-bench --seeds 15 --out docs/benchmarks.md
+
+clean:
+	rm -rf out build install log .pytest_cache .mypy_cache .ruff_cache

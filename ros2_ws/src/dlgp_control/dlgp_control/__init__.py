@@ -1,0 +1,1 @@
+"""Operational-space control of the Panda on Pinocchio, tracking object-centric targets."""

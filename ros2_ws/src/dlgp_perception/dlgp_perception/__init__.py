@@ -1,0 +1,1 @@
+"""ArUco block pose estimation from the camera."""

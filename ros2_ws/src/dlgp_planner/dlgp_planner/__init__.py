@@ -1,0 +1,1 @@
+"""D-LGP planner: target-centric logic-geometric programming for tabletop rearrangement."""

@@ -1,0 +1,29 @@
+"""ament_python package of the D-LGP planner (installable with pip or colcon)."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = "dlgp_planner"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={PACKAGE: ["schemas/*.json", "problems/*.json"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="D-LGP stack developers",
+    maintainer_email="dlgp@example.org",
+    description="Target-centric LGP planner (D-LGP) and the benchmark problems",
+    license="MIT",
+    entry_points={
+        "console_scripts": [
+            "dlgp-gen = dlgp_planner.cli.gen:main",
+            "dlgp-plan = dlgp_planner.cli.plan:main",
+            "dlgp-validate = dlgp_planner.cli.validate:main",
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""MuJoCo simulation of the tabletop: Franka Panda, ArUco blocks, hook, camera, disturbances."""
