@@ -65,7 +65,9 @@ def read_json(path: str | os.PathLike[str]) -> Any:
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
-        raise DocumentError("", f"malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}", source) from exc
+        raise DocumentError(
+            "", f"malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}", source
+        ) from exc
 
 
 def write_json_atomic(path: str | os.PathLike[str], document: Any) -> None:

@@ -168,7 +168,9 @@ def parse_problem(doc: Any, source: str | None = None) -> Problem:
         lo, hi = ws[axis]
         _finite([lo, hi], f"workspace.{axis}", source)
         if not lo < hi:
-            raise DocumentError(f"workspace.{axis}", f"lower bound {lo} must be below upper bound {hi}", source)
+            raise DocumentError(
+                f"workspace.{axis}", f"lower bound {lo} must be below upper bound {hi}", source
+            )
     r_min, r_max = doc["reach"]["r_min"], doc["reach"]["r_max"]
     if not r_min < r_max:
         raise DocumentError("reach", f"r_min {r_min} must be below r_max {r_max}", source)

@@ -1,0 +1,160 @@
+"""Exact solver of the planar placement MIQP by boundary enumeration and constraint generation.
+
+The objective sum_k w_k |u - a_k|^2 equals W |u - u0|^2 + const, so the problem is "the point of the
+closed feasible set F = P minus the open forbidden polygons that is nearest to u0". If u0 is in F it is
+the answer. Otherwise the nearest point lies on the boundary of F, which is made of pieces of polygon
+edges; on each piece the nearest point is either the orthogonal projection of u0 onto the edge or an
+end of the piece, i.e. a crossing of two edges or a polygon vertex. Enumerating these finitely many
+candidates and keeping the feasible one nearest to u0 is therefore the global optimum, and if no
+candidate is feasible, F is empty: a proof of infeasibility. The same argument on a segment (pulls)
+reduces to intervals.
+
+Constraint generation keeps the candidate set small: solve with the forbidden regions found violated so
+far, add those the solution violates, repeat. A relaxation's optimum that satisfies every constraint is
+optimal for the full problem; an infeasible relaxation proves the full problem infeasible.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from dlgp_planner import polygons as pg
+from dlgp_planner.placement import ForbiddenRegion, PlacementProblem, PlacementResult
+
+_EPS = 1e-12
+
+
+def _edges(polys: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    starts = [p for p in polys]
+    ends = [np.roll(p, -1, axis=0) for p in polys]
+    return np.concatenate(starts), np.concatenate(ends)
+
+
+def _feasible_mask(
+    pts: np.ndarray, A: np.ndarray, b: np.ndarray, active: list[ForbiddenRegion], tol: float
+) -> np.ndarray:
+    ok = np.all(pts @ A.T <= b + tol, axis=1)
+    for region in active:
+        if not ok.any():
+            break
+        ok &= region.depth(pts) >= -tol
+    return ok
+
+
+def _candidates(u0: np.ndarray, region: np.ndarray, active: list[ForbiddenRegion]) -> np.ndarray:
+    a, b = _edges([region] + [r.polygon for r in active])
+    e = b - a
+    # projections of u0 onto every edge segment
+    denom = np.maximum(np.einsum("ij,ij->i", e, e), _EPS)
+    t = np.clip(np.einsum("ij,ij->i", u0 - a, e) / denom, 0.0, 1.0)
+    proj = a + t[:, None] * e
+    # crossings of every pair of edge segments (vertices are crossings of consecutive edges)
+    cross = e[:, None, 0] * e[None, :, 1] - e[:, None, 1] * e[None, :, 0]
+    da = a[None, :, :] - a[:, None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ti = (da[..., 0] * e[None, :, 1] - da[..., 1] * e[None, :, 0]) / cross
+        tj = (da[..., 0] * e[:, None, 1] - da[..., 1] * e[:, None, 0]) / cross
+    valid = (np.abs(cross) > _EPS) & (ti >= -1e-9) & (ti <= 1 + 1e-9) & (tj >= -1e-9) & (tj <= 1 + 1e-9)
+    ii, _ = np.nonzero(np.triu(valid, 1))
+    jj = np.nonzero(np.triu(valid, 1))[1]
+    inter = a[ii] + ti[ii, jj][:, None] * e[ii]
+    return np.concatenate([u0[None, :], proj, a, inter])
+
+
+def _nearest_in_plane(
+    u0: np.ndarray, region: np.ndarray, active: list[ForbiddenRegion], tol: float
+) -> np.ndarray | None:
+    A, b = pg.outward_halfplanes(region)
+    cand = _candidates(u0, region, active)
+    ok = _feasible_mask(cand, A, b, active, tol)
+    if not ok.any():
+        return None
+    feas = cand[ok]
+    d = np.einsum("ij,ij->i", feas - u0, feas - u0)
+    return np.asarray(feas[int(np.argmin(d))])
+
+
+def _nearest_on_line(prob: PlacementProblem, u0: np.ndarray, tol: float) -> np.ndarray | None:
+    assert prob.line is not None
+    p, d, s_lo, s_hi = prob.line
+    # clip the segment to P
+    A, b = prob.region_halfplanes()
+    lo, hi = s_lo, s_hi
+    for n, o in zip(A, b, strict=True):
+        nd, npv = float(n @ d), float(n @ p)
+        if abs(nd) < _EPS:
+            if npv > o + tol:
+                return None
+            continue
+        bound = (o - npv) / nd
+        if nd > 0:
+            hi = min(hi, bound)
+        else:
+            lo = max(lo, bound)
+    if lo > hi + tol:
+        return None
+    # forbidden open intervals of s
+    intervals: list[tuple[float, float]] = []
+    for region in prob.forbidden:
+        a_in, a_out = -np.inf, np.inf
+        empty = False
+        for n, o in zip(region.normals, region.offsets, strict=True):
+            nd, npv = float(n @ d), float(n @ p)
+            if abs(nd) < _EPS:
+                if npv >= o:
+                    empty = True
+                    break
+                continue
+            bound = (o - npv) / nd
+            if nd > 0:
+                a_out = min(a_out, bound)
+            else:
+                a_in = max(a_in, bound)
+        if not empty and a_in < a_out:
+            intervals.append((a_in, a_out))
+    dd = float(d @ d)
+    s0 = float((u0 - p) @ d / dd)
+    cands = [lo, hi, min(max(s0, lo), hi)]
+    for a_in, a_out in intervals:
+        cands += [a_in, a_out]
+    best: float | None = None
+    for s in cands:
+        if not (lo - tol <= s <= hi + tol) or not np.isfinite(s):
+            continue
+        if any(a_in + tol < s < a_out - tol for a_in, a_out in intervals):
+            continue
+        if best is None or abs(s - s0) < abs(best - s0):
+            best = s
+    if best is None:
+        return None
+    return np.asarray(p + min(max(best, lo), hi) * d)
+
+
+def solve_planar(prob: PlacementProblem, tol: float = 1e-10) -> PlacementResult:
+    """Globally optimal placement (or proved infeasibility) by enumeration with constraint generation."""
+    start = time.perf_counter()
+    u0 = prob.center
+    if len(prob.region) < 3:
+        return PlacementResult("infeasible", None, float("inf"), "planar", time.perf_counter() - start, 0, 0)
+    if prob.line is not None:
+        u = _nearest_on_line(prob, u0, tol)
+        n_act = len(prob.forbidden)
+    else:
+        active: list[ForbiddenRegion] = []
+        remaining = list(prob.forbidden)
+        while True:
+            u = _nearest_in_plane(u0, prob.region, active, tol)
+            if u is None:
+                break
+            violated = [r for r in remaining if r.depth(u[None, :])[0] < -tol]
+            if not violated:
+                break
+            active += violated
+            remaining = [r for r in remaining if r.depth(u[None, :])[0] >= -tol]
+        n_act = len(active)
+    elapsed = time.perf_counter() - start
+    if u is None:
+        return PlacementResult("infeasible", None, float("inf"), "planar", elapsed, n_act, 0)
+    return PlacementResult("optimal", u, prob.objective(u), "planar", elapsed, n_act, 0)

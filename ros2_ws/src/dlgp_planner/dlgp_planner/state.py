@@ -1,0 +1,194 @@
+"""World state: the symbolic state s_k (what supports what, what the hand holds) and the geometric
+state x(kT) (planar poses of the table-level blocks), as the planner and the validator see it.
+
+A stacked block sits centred on its support, so its (x, y) is its column's; its own yaw is kept (the
+gripper grasps top-down and keeps yaw). Heights are along z from the table surface (z = 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dlgp_planner.actions import Action, BlockTarget, HolderTarget, TableTarget, Target
+from dlgp_planner.problem import Problem
+
+TABLE = "table"
+HAND = "hand"
+
+
+@dataclass
+class WorldState:
+    """Symbolic and geometric state of the tabletop.
+
+    ``support[b]`` is ``"table"``, the name of the block b sits on, or ``"hand"``; ``pose[b]`` is
+    (x, y, yaw) of b's centre (for a stacked block, its column's x, y). ``held`` is the name of the
+    block or tool in the hand, ``tool_in_holder`` whether the tool rests in its holder.
+    """
+
+    problem: Problem
+    support: dict[str, str]
+    pose: dict[str, tuple[float, float, float]]
+    held: str | None = None
+    tool_in_holder: bool = True
+    above: dict[str, str] = field(default_factory=dict)
+
+    @classmethod
+    def initial(cls, problem: Problem) -> WorldState:
+        """The state that the problem file describes."""
+        support: dict[str, str] = {}
+        pose: dict[str, tuple[float, float, float]] = {}
+        for spec in problem.blocks:
+            support[spec.name] = TABLE if spec.on is None else spec.on
+        by_name = {spec.name: spec for spec in problem.blocks}
+        for spec in problem.blocks:
+            base = spec
+            while base.on is not None:
+                base = by_name[base.on]
+            assert base.pose is not None
+            yaw = spec.pose[2] if spec.pose is not None else _stacked_yaw(spec.name, by_name)
+            pose[spec.name] = (base.pose[0], base.pose[1], yaw)
+        state = cls(problem=problem, support=support, pose=pose, tool_in_holder=problem.tool is not None)
+        state._rebuild_above()
+        return state
+
+    def _rebuild_above(self) -> None:
+        self.above = {s: b for b, s in self.support.items() if s not in (TABLE, HAND)}
+
+    def copy(self) -> WorldState:
+        return WorldState(
+            problem=self.problem,
+            support=dict(self.support),
+            pose=dict(self.pose),
+            held=self.held,
+            tool_in_holder=self.tool_in_holder,
+            above=dict(self.above),
+        )
+
+    # --- queries -------------------------------------------------------------------------------
+    @property
+    def tool_name(self) -> str | None:
+        return self.problem.tool.name if self.problem.tool is not None else None
+
+    def is_tool(self, name: str) -> bool:
+        return self.problem.tool is not None and name == self.problem.tool.name
+
+    def is_block(self, name: str) -> bool:
+        return name in self.support
+
+    def columns(self) -> list[str]:
+        """Names of the table-level blocks, each the base of a column."""
+        return [b for b, s in self.support.items() if s == TABLE]
+
+    def column_base(self, block: str) -> str:
+        """The table-level block under ``block`` (``block`` itself if it is on the table)."""
+        b = block
+        while self.support[b] not in (TABLE, HAND):
+            b = self.support[b]
+        return b
+
+    def column(self, base: str) -> list[str]:
+        """The blocks of the column on ``base``, bottom to top."""
+        out = [base]
+        while out[-1] in self.above:
+            out.append(self.above[out[-1]])
+        return out
+
+    def top_of(self, block: str) -> str:
+        """The top block of the column that contains ``block``."""
+        b = block
+        while b in self.above:
+            b = self.above[b]
+        return b
+
+    def is_clear(self, block: str) -> bool:
+        """Nothing is stacked on ``block``."""
+        return block not in self.above
+
+    def top_height(self, block: str) -> float:
+        """Height (m) of the top surface of ``block`` above the table."""
+        z = 0.0
+        b: str | None = block
+        while b is not None and b not in (TABLE, HAND):
+            z += self.problem.block(b).height
+            nxt = self.support[b]
+            b = None if nxt in (TABLE, HAND) else nxt
+        return z
+
+    def column_height(self, base: str) -> float:
+        """top(C): sum of the heights (m) of the column on ``base``."""
+        return sum(self.problem.block(b).height for b in self.column(base))
+
+    def xy(self, name: str) -> np.ndarray:
+        """Planar position (m) of a block's centre, or of the tool's holder when the tool rests there."""
+        if self.is_tool(name):
+            assert self.problem.tool is not None
+            return np.array(self.problem.tool.holder[:2], dtype=float)
+        p = self.pose[name]
+        return np.array([p[0], p[1]], dtype=float)
+
+    def yaw(self, name: str) -> float:
+        return self.pose[name][2]
+
+    def target_xy(self, target: Target) -> np.ndarray:
+        """Planar position (m) of a target."""
+        if isinstance(target, TableTarget):
+            return np.array(target.pose[:2], dtype=float)
+        if isinstance(target, BlockTarget):
+            return self.xy(target.block)
+        assert self.problem.tool is not None
+        return np.array(self.problem.tool.holder[:2], dtype=float)
+
+    # --- transitions ---------------------------------------------------------------------------
+    def apply(self, action: Action) -> WorldState:
+        """succ(s, a): the state after ``action`` (which the caller has checked to be feasible)."""
+        nxt = self.copy()
+        obj = action.object
+        if action.kind in ("move", "pick"):
+            nxt._take(obj)
+        if action.kind in ("move", "place"):
+            assert action.to is not None
+            nxt._put(obj, action.to)
+        if action.kind == "pull":
+            assert isinstance(action.to, TableTarget)
+            x, y, _ = action.to.pose
+            nxt.pose[obj] = (x, y, self.pose[obj][2])
+        return nxt
+
+    def _take(self, obj: str) -> None:
+        self.held = obj
+        if self.is_tool(obj):
+            self.tool_in_holder = False
+            return
+        below = self.support[obj]
+        if below not in (TABLE, HAND):
+            del self.above[below]
+        self.support[obj] = HAND
+
+    def _put(self, obj: str, target: Target) -> None:
+        self.held = None
+        if isinstance(target, HolderTarget):
+            self.tool_in_holder = True
+            return
+        if isinstance(target, TableTarget):
+            self.support[obj] = TABLE
+            self.pose[obj] = (target.pose[0], target.pose[1], self.pose[obj][2])
+        else:
+            s = target.block
+            self.support[obj] = s
+            self.above[s] = obj
+            sx, sy, _ = self.pose[s]
+            self.pose[obj] = (sx, sy, self.pose[obj][2])
+
+    def moved_block_yaw(self, obj: str) -> float:
+        """Yaw (rad) that a table target of ``obj`` must keep."""
+        return self.pose[obj][2]
+
+
+def _stacked_yaw(name: str, by_name: dict) -> float:  # type: ignore[type-arg]
+    """A block declared ``on`` S has S's yaw (problem-file rule), recursively down to the table."""
+    spec = by_name[name]
+    while spec.pose is None:
+        spec = by_name[spec.on]
+    return float(spec.pose[2])
