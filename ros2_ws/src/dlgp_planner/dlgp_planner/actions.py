@@ -111,4 +111,4 @@ def action_from_dict(doc: Any, where: str = "action") -> Action:
         if "to" not in doc:
             raise DocumentError(f"{where}.to", f"a {kind} needs a target")
         to = target_from_dict(doc["to"], f"{where}.to")
-    return Action(kind, obj, to)  # type: ignore[arg-type]
+    return Action(kind, obj, to)

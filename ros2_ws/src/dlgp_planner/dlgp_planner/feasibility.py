@@ -7,6 +7,7 @@ there is one implementation of the rules.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -217,14 +218,13 @@ def goal_conflicts(state: WorldState) -> list[Conflict]:
             out.append(Conflict("goal_base_not_on_table", b0))
         elif float(np.linalg.norm(state.xy(b0) - np.asarray(p.goal.base))) > geo.BASE_TOL + geo.CHECK_TOL:
             out.append(Conflict("goal_base_misplaced", b0))
-        for lower, upper in zip(order, order[1:], strict=False):
+        for lower, upper in itertools.pairwise(order):
             if state.support[upper] != lower:
                 out.append(Conflict("goal_not_stacked", upper, lower))
         if state.held is not None:
             out.append(Conflict("goal_hand_not_empty", state.held))
-    elif isinstance(p.goal, HoldingGoal):
-        if state.held != p.goal.block:
-            out.append(Conflict("goal_not_holding", p.goal.block, state.held))
+    elif isinstance(p.goal, HoldingGoal) and state.held != p.goal.block:
+        out.append(Conflict("goal_not_holding", p.goal.block, state.held))
     if p.tool is not None and not state.tool_in_holder:
         out.append(Conflict("goal_tool_not_in_holder", p.tool.name))
     return out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
@@ -37,7 +38,7 @@ def keyframes(initial: WorldState, actions: Sequence[Action]) -> list[np.ndarray
 
 def path_length(frames: Sequence[np.ndarray]) -> float:
     """sum of |k_{i+1} - k_i| (m)."""
-    return float(sum(np.linalg.norm(b - a) for a, b in zip(frames, frames[1:], strict=False)))
+    return float(sum(np.linalg.norm(b - a) for a, b in itertools.pairwise(frames)))
 
 
 def ee_displacement(initial: WorldState, actions: Sequence[Action]) -> float:

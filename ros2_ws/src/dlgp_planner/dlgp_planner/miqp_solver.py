@@ -33,7 +33,7 @@ from dlgp_planner.placement import ForbiddenRegion, PlacementProblem, PlacementR
 SOLVERS = {"scip": "SCIP", "gurobi": "GUROBI"}
 
 
-class SolverUnavailable(RuntimeError):
+class SolverUnavailableError(RuntimeError):
     """The requested MIQP solver is not installed or not licensed for this model."""
 
 
@@ -133,7 +133,7 @@ def solve_miqp(
     if solver not in SOLVERS:
         raise ValueError(f"unknown MIQP solver {solver!r} (choose from {sorted(SOLVERS)})")
     if SOLVERS[solver] not in cp.installed_solvers():
-        raise SolverUnavailable(f"{solver} is not installed for cvxpy")
+        raise SolverUnavailableError(f"{solver} is not installed for cvxpy")
     start = time.perf_counter()
     name = f"miqp-{solver}"
     if len(prob.region) < 3:
@@ -167,13 +167,13 @@ def solve_miqp(
     try:
         model.problem.solve(solver=SOLVERS[solver], **opts)
     except cp.error.SolverError as exc:
-        raise SolverUnavailable(f"{solver} failed on this model: {exc}") from exc
+        raise SolverUnavailableError(f"{solver} failed on this model: {exc}") from exc
     elapsed = time.perf_counter() - start
     n_bin = sum(sizes)
     status = model.problem.status
     if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
         return PlacementResult("infeasible", None, float("inf"), name, elapsed, len(kept), n_bin)
     if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or model.u.value is None:
-        raise SolverUnavailable(f"{solver} returned status {status}")
+        raise SolverUnavailableError(f"{solver} returned status {status}")
     u = np.asarray(model.u.value, dtype=float)
     return PlacementResult("optimal", u, prob.objective(u), name, elapsed, len(kept), n_bin)

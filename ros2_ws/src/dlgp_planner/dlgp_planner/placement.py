@@ -184,7 +184,7 @@ def pull_corridor(state: WorldState, block: str, margin: float = geo.PLANNER_MAR
 def table_placement_problem(
     state: WorldState,
     obj: str,
-    anchors: Sequence[Sequence[float]],
+    anchors: Sequence[Sequence[float] | np.ndarray],
     weights: Sequence[float] | None = None,
     reserved: Sequence[ForbiddenRegion] = (),
 ) -> PlacementProblem:
@@ -203,7 +203,7 @@ def table_placement_problem(
 def pull_placement_problem(
     state: WorldState,
     obj: str,
-    anchors: Sequence[Sequence[float]],
+    anchors: Sequence[Sequence[float] | np.ndarray],
     weights: Sequence[float] | None = None,
     reserved: Sequence[ForbiddenRegion] = (),
 ) -> PlacementProblem:

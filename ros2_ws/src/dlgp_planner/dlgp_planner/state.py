@@ -8,6 +8,7 @@ gripper grasps top-down and keeps yaw). Heights are along z from the table surfa
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -186,7 +187,7 @@ class WorldState:
         return self.pose[obj][2]
 
 
-def _stacked_yaw(name: str, by_name: dict) -> float:  # type: ignore[type-arg]
+def _stacked_yaw(name: str, by_name: dict[str, Any]) -> float:
     """A block declared ``on`` S has S's yaw (problem-file rule), recursively down to the table."""
     spec = by_name[name]
     while spec.pose is None:

@@ -201,14 +201,13 @@ class TaskGraph:
             "target_unreachable" in by_kind
             or "target_outside_workspace" in by_kind
             or "target_near_holder" in by_kind
-        ):
-            if step.fixed_by_goal:
-                c = (
-                    by_kind.get("target_unreachable")
-                    or by_kind.get("target_outside_workspace")
-                    or by_kind["target_near_holder"]
-                )[0]
-                return f"proof: the tower base is not a valid target ({c.kind} {c.detail})"
+        ) and step.fixed_by_goal:
+            c = (
+                by_kind.get("target_unreachable")
+                or by_kind.get("target_outside_workspace")
+                or by_kind["target_near_holder"]
+            )[0]
+            return f"proof: the tower base is not a valid target ({c.kind} {c.detail})"
         if "not_clear" in by_kind:
             c = by_kind["not_clear"][0]
             assert c.blocker is not None
