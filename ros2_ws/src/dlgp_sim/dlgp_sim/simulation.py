@@ -1,0 +1,254 @@
+"""The simulated tabletop without ROS: physics, commands, disturbances, camera and ground truth.
+
+Times are sim time in s, lengths in m, angles in rad, torques in N·m, forces in N, all in the world
+frame. Each :meth:`Simulation.step` is one physics step (``mj_step1``, controls from the current
+state, ``mj_step2``). The arm follows the last effort command while it is fresh (stamped no more
+than ``effort_timeout`` ago); otherwise it holds still where it was when the commands stopped
+(gravity and Coriolis compensation plus a joint PD), and resumes when fresh commands arrive.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from dlgp_planner.messages import TOOL_ID, BlockPose
+from dlgp_planner.problem import Problem
+from numpy.typing import NDArray
+
+from dlgp_sim.camera import CameraConfig, camera_from_problem
+from dlgp_sim.gripper import MAX_OPENING
+from dlgp_sim.hook import tool_scale
+from dlgp_sim.kinematics import solve_top_down_ik, tcp_pose
+from dlgp_sim.panda_model import ARM_EFFORT_LIMITS, ARM_JOINTS, HOME_Q, JOINT_NAMES
+from dlgp_sim.scene_builder import SceneConfig, build_scene
+from dlgp_sim.scene_index import SceneIndex, free_pose, set_free_pose
+
+
+class SimInputError(ValueError):
+    """A command or disturbance that the simulation rejects; the message says why."""
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Behaviour of the simulation around the physics (SI units, sim time)."""
+
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    effort_timeout: float = 0.05
+    """An effort command older than this (s) is stale: the arm holds still."""
+    future_tolerance: float = 0.002
+    """Commands stamped later than now + this (s) are rejected (wrong clock)."""
+    wrench_duration: float = 0.2
+    """How long (s) a wrench disturbance pushes its body."""
+    hold_kp: tuple[float, ...] = (400.0, 400.0, 400.0, 400.0, 100.0, 100.0, 40.0)
+    """Stiffness (N·m/rad) holding the arm still when commands are stale."""
+    hold_kd: tuple[float, ...] = (40.0, 40.0, 40.0, 40.0, 10.0, 10.0, 4.0)
+    """Damping (N·m·s/rad) of the hold."""
+    home_height: float = 0.30
+    """Initial TCP height (m) above ``ee_home``, pointing down; the arm starts there at rest."""
+    initial_opening: float = MAX_OPENING
+
+
+def _finite(values: Sequence[float], what: str) -> NDArray[np.float64]:
+    array = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise SimInputError(f"{what} is not finite: {array.tolist()}")
+    return array
+
+
+class Simulation:
+    """The scene of a problem, stepped by hand; see the module docstring for the control rules."""
+
+    def __init__(
+        self, problem: Problem, camera: CameraConfig | None = None, config: SimConfig = SimConfig()
+    ) -> None:
+        self.problem = problem
+        self.config = config
+        self.camera = camera if camera is not None else camera_from_problem(problem)
+        self.model: mujoco.MjModel = build_scene(problem, self.camera, config.scene)
+        self.data = mujoco.MjData(self.model)
+        self.index = SceneIndex.of(self.model, problem)
+        self._free = self.index.free_bodies()
+        self._limits = np.array(ARM_EFFORT_LIMITS)
+        self._hold_kp = np.array(config.hold_kp)
+        self._hold_kd = np.array(config.hold_kd)
+        self._effort = np.zeros(len(ARM_JOINTS))
+        self._effort_stamp = -math.inf
+        self._gripper = float(np.clip(config.initial_opening, 0.0, MAX_OPENING))
+        self._wrench_until: dict[int, float] = {}
+        self._renderer: mujoco.Renderer | None = None
+        home = (problem.ee_home[0], problem.ee_home[1], config.home_height)
+        q0 = solve_top_down_ik(self.model, self.index, home, 0.0, HOME_Q)
+        self.data.qpos[self.index.arm_qpos] = q0
+        self.data.qpos[self.index.finger_qpos] = self._gripper / 2.0
+        self._hold_q = q0.copy()
+        self._holding = True
+        mujoco.mj_forward(self.model, self.data)
+
+    # -- time and state ---------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Sim time (s)."""
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    @property
+    def holding(self) -> bool:
+        """True while the arm holds still because no fresh effort command is in force."""
+        return self._holding
+
+    def joint_state(
+        self,
+    ) -> tuple[tuple[str, ...], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Names (arm joints, then fingers), positions (rad, m), velocities and applied efforts (N·m, N)."""
+        ix = self.index
+        qpos = np.concatenate([self.data.qpos[ix.arm_qpos], self.data.qpos[ix.finger_qpos]])
+        dofs = np.concatenate([ix.arm_dof, ix.finger_dof])
+        return JOINT_NAMES, qpos, self.data.qvel[dofs].copy(), self.data.qfrc_actuator[dofs].copy()
+
+    def tcp_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """TCP world position (3,) and rotation matrix (3x3) now."""
+        return tcp_pose(self.model, self.data, self.index)
+
+    def gripper_opening(self) -> float:
+        """Current opening between the pads (m): the sum of the finger joints."""
+        return float(np.sum(self.data.qpos[self.index.finger_qpos]))
+
+    def body_pose(self, name: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """World position and quaternion (w, x, y, z) of a block or the tool (KeyError if unknown)."""
+        return free_pose(self.data, self._free[name])
+
+    def ground_truth(self) -> list[BlockPose]:
+        """True poses of every block and of the tool, stamped now (records of ``dlgp_planner.messages``)."""
+        poses = []
+        for spec in self.problem.blocks:
+            pos, q = free_pose(self.data, self._free[spec.name])
+            poses.append(
+                BlockPose(
+                    name=spec.name,
+                    marker_id=spec.marker_id,
+                    position=(float(pos[0]), float(pos[1]), float(pos[2])),
+                    orientation=(float(q[1]), float(q[2]), float(q[3]), float(q[0])),
+                    scale=(spec.size, spec.size, spec.height),
+                    stamp=self.time,
+                )
+            )
+        tool = self.problem.tool
+        if tool is not None:
+            pos, q = free_pose(self.data, self._free[tool.name])
+            poses.append(
+                BlockPose(
+                    name=tool.name,
+                    marker_id=TOOL_ID,
+                    position=(float(pos[0]), float(pos[1]), float(pos[2])),
+                    orientation=(float(q[1]), float(q[2]), float(q[3]), float(q[0])),
+                    scale=tool_scale(tool, self.config.scene.hook),
+                    stamp=self.time,
+                    kind="tool",
+                )
+            )
+        return poses
+
+    # -- inputs -----------------------------------------------------------------------------------
+    def set_effort(self, effort: Sequence[float], stamp: float) -> None:
+        """Arm torques (7, N·m, clipped to the motor limits) commanded at sim time ``stamp`` (s)."""
+        tau = _finite(effort, "effort")
+        if tau.shape != (len(ARM_JOINTS),):
+            raise SimInputError(f"effort needs {len(ARM_JOINTS)} values, got {tau.size}")
+        if not math.isfinite(stamp):
+            raise SimInputError(f"effort stamp {stamp} is not finite")
+        if stamp > self.time + self.config.future_tolerance:
+            raise SimInputError(f"effort stamped {stamp:.4f} s, in the future of sim time {self.time:.4f} s")
+        self._effort = np.clip(tau, -self._limits, self._limits)
+        self._effort_stamp = stamp
+
+    def set_gripper(self, opening: float) -> None:
+        """Commanded opening between the pads (m), clipped to 0 .. 0.08; closing is force-limited."""
+        value = float(_finite([opening], "gripper opening")[0])
+        self._gripper = min(max(value, 0.0), MAX_OPENING)
+
+    def teleport(self, name: str, position: Sequence[float], quat_wxyz: Sequence[float]) -> None:
+        """Put block or tool ``name`` at a world pose, at rest."""
+        if name not in self._free:
+            raise SimInputError(
+                f"cannot teleport {name!r}: not a block or the tool (known: {sorted(self._free)})"
+            )
+        pos = _finite(position, "teleport position")
+        quat = _finite(quat_wxyz, "teleport orientation")
+        norm = float(np.linalg.norm(quat))
+        if norm < 1e-6:
+            raise SimInputError("teleport orientation is a zero quaternion")
+        set_free_pose(self.data, self._free[name], pos, quat / norm)
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def apply_wrench(
+        self, body: str, force: Sequence[float], torque: Sequence[float], duration: float | None = None
+    ) -> None:
+        """Push ``body`` at its centre of mass with a world-axes force (N) and torque (N·m) for a while."""
+        body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body)
+        if body_id < 0:
+            raise SimInputError(f"cannot push {body!r}: no such body")
+        if self.model.body_weldid[body_id] == 0:
+            raise SimInputError(f"cannot push {body!r}: it is fixed to the world")
+        f = _finite(force, "wrench force")
+        t = _finite(torque, "wrench torque")
+        if f.shape != (3,) or t.shape != (3,):
+            raise SimInputError("wrench force and torque need 3 values each")
+        span = self.config.wrench_duration if duration is None else duration
+        if not math.isfinite(span) or span <= 0.0:
+            raise SimInputError(f"wrench duration {span} must be positive")
+        self.data.xfrc_applied[body_id, :3] = f
+        self.data.xfrc_applied[body_id, 3:] = t
+        self._wrench_until[body_id] = self.time + span
+
+    # -- stepping ---------------------------------------------------------------------------------
+    def effort_fresh(self) -> bool:
+        """True if the last effort command is recent enough to be obeyed."""
+        return self.time - self._effort_stamp <= self.config.effort_timeout
+
+    def _control(self) -> None:
+        ix = self.index
+        if self.effort_fresh():
+            self._holding = False
+            tau = self._effort
+        else:
+            if not self._holding:
+                self._hold_q = self.data.qpos[ix.arm_qpos].copy()
+                self._holding = True
+            q = self.data.qpos[ix.arm_qpos]
+            qd = self.data.qvel[ix.arm_dof]
+            tau = self.data.qfrc_bias[ix.arm_dof] + self._hold_kp * (self._hold_q - q) - self._hold_kd * qd
+        self.data.ctrl[ix.arm_actuators] = np.clip(tau, -self._limits, self._limits)
+        self.data.ctrl[ix.gripper_actuator] = self._gripper
+        for body_id, until in list(self._wrench_until.items()):
+            if self.time >= until:
+                self.data.xfrc_applied[body_id] = 0.0
+                del self._wrench_until[body_id]
+
+    def step(self, steps: int = 1) -> None:
+        """Advance the physics by ``steps`` time steps."""
+        for _ in range(steps):
+            mujoco.mj_step1(self.model, self.data)
+            self._control()
+            mujoco.mj_step2(self.model, self.data)
+
+    # -- camera -----------------------------------------------------------------------------------
+    def render(self) -> NDArray[np.uint8]:
+        """The camera image now, ``height x width x 3`` RGB (needs an OpenGL context: MUJOCO_GL=egl)."""
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, self.camera.height, self.camera.width)
+        self._renderer.update_scene(self.data, camera=self.index.camera)
+        image: NDArray[np.uint8] = self._renderer.render()
+        return image
+
+    def close(self) -> None:
+        """Release the renderer's OpenGL context."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
