@@ -43,6 +43,8 @@ N_RMAX = 64
 N_RMIN = 32
 #: Edges of the polygon circumscribed about the holder's 0.10 m disk (0.10 * (1/cos(pi/16) - 1) = 2.0 mm).
 N_HOLDER = 16
+#: A reserved pull corridor reaches this far (m) inside the nearest valid pull end (r_max - 0.02).
+PULL_CORRIDOR_EXTRA = 0.05
 
 
 @dataclass(frozen=True)
@@ -135,6 +137,25 @@ def keepout_square(center: Sequence[float], yaw: float, half_side: float) -> np.
     return geo.square_corners(center, yaw, 2.0 * half_side)
 
 
+def static_regions(
+    state: WorldState, obj: str, margin: float = geo.PLANNER_MARGIN, to_base: bool = False
+) -> list[ForbiddenRegion]:
+    """Forbidden regions that do not depend on where the columns are: r_min, holder, tower base."""
+    p = state.problem
+    out = []
+    if isinstance(p.goal, TowerGoal) and not to_base:
+        a = geo.keepout_half_side(p.size, p.clearance) + margin
+        out.append(ForbiddenRegion.from_polygon("K(base)", keepout_square(p.goal.base, 0.0, a)))
+    if p.r_min > 0.0:
+        disk = pg.circumscribed_polygon(np.zeros(2), p.r_min + margin, N_RMIN)
+        out.append(ForbiddenRegion.from_polygon("r_min", disk))
+    if p.tool is not None:
+        holder = np.asarray(p.tool.holder[:2], dtype=float)
+        disk = pg.circumscribed_polygon(holder, geo.HOLDER_CLEARANCE + margin, N_HOLDER)
+        out.append(ForbiddenRegion.from_polygon("holder", disk))
+    return out
+
+
 def forbidden_regions(
     state: WorldState,
     obj: str,
@@ -146,29 +167,11 @@ def forbidden_regions(
     p = state.problem
     a = geo.keepout_half_side(p.size, p.clearance) + margin
     out = [
-        ForbiddenRegion.from_polygon(
-            f"K({base})", keepout_square(state.pose[base][:2], state.pose[base][2], a)
-        )
-        for base in state.columns()
-        if base != obj
+        ForbiddenRegion.from_polygon(f"K({c})", keepout_square(state.pose[c][:2], state.pose[c][2], a))
+        for c in state.columns()
+        if c != obj
     ]
-    if isinstance(p.goal, TowerGoal) and not to_base:
-        out.append(ForbiddenRegion.from_polygon("K(base)", keepout_square(p.goal.base, 0.0, a)))
-    if p.r_min > 0.0:
-        out.append(
-            ForbiddenRegion.from_polygon(
-                "r_min", pg.circumscribed_polygon(np.zeros(2), p.r_min + margin, N_RMIN)
-            )
-        )
-    if p.tool is not None:
-        holder = np.asarray(p.tool.holder[:2], dtype=float)
-        out.append(
-            ForbiddenRegion.from_polygon(
-                "holder", pg.circumscribed_polygon(holder, geo.HOLDER_CLEARANCE + margin, N_HOLDER)
-            )
-        )
-    out.extend(reserved)
-    return out
+    return out + static_regions(state, obj, margin, to_base) + list(reserved)
 
 
 def pull_corridor(state: WorldState, block: str, margin: float = geo.PLANNER_MARGIN) -> ForbiddenRegion:
@@ -176,7 +179,7 @@ def pull_corridor(state: WorldState, block: str, margin: float = geo.PLANNER_MAR
     p = state.problem
     start = state.xy(block)
     r = geo.radius(start)
-    end = start * max(0.0, (p.r_max - geo.PULL_MARGIN - 0.05) / r) if r > 0 else start
+    end = start * max(0.0, (p.r_max - geo.PULL_MARGIN - PULL_CORRIDOR_EXTRA) / r) if r > 0 else start
     d = geo.pull_sweep_clearance(p.size, p.clearance) + margin
     return ForbiddenRegion.from_polygon(f"pull({block})", pg.rectangle_around_segment(start, end, d))
 

@@ -1,0 +1,371 @@
+"""Full optimisation (the paper's Algorithm 2, level 2): given the skeleton a_1..a_K, one
+mixed-integer program over all keyframes that minimises the total end-effector displacement.
+
+Variables: the centre u_i (m, world frame) of every table placement that the goal does not fix, and the
+stop s_j (m along the ray toward the origin) of every pull. Keyframes are affine in them (a stacked
+block sits at its column's position, a held object is where the hand is), and the objective is the
+exact metric of the spec, sum_t |k_{t+1} - k_t|, through second-order cones t >= |k_{t+1} - k_t|.
+
+Constraints, at the time of each action (the skeleton fixes which columns stand where):
+- every placement / pull end lies in P and outside r_min, the holder disk and the base keep-out;
+- it lies outside K(c, b) for every column c standing then; when c's position is itself a variable,
+  the keep-out is the disjunction over the four half-planes of R(yaw_c)^T (u - u_c) (big-M from the
+  variables' domains);
+- at each pull, the columns standing then keep their centres pull_sweep_clearance away from the swept
+  segment: fixed columns bound s, variable ones stay outside the rectangle around the longest allowed
+  sweep (conservative).
+Since K-clearance guarantees gap >= clearance, no placement can create an obstruction, so every pick of
+the skeleton stays feasible.
+
+Exact domain reduction: the DTS plan is a feasible point of this program, so the optimum is at most its
+displacement f_DTS. By the triangle inequality each variable keyframe u then lies in the ellipse
+|u - F_prev| + |u - F_next| <= f_DTS - (L_fixed - |F_prev - F_next|), with F_prev, F_next the nearest
+fixed keyframes around it and L_fixed the length of the path through the fixed keyframes alone. The
+ellipse's bounding box becomes the variable's bounds, disjunctions that cannot be violated inside the
+boxes are left out, and big-Ms are computed from the boxes. The DTS plan is the start solution. The
+result is replayed by the validator; if it were invalid or not better, the DTS plan is kept.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from dlgp_planner import geometry as geo
+from dlgp_planner.actions import Action, BlockTarget, TableTarget
+from dlgp_planner.metrics import ee_displacement
+from dlgp_planner.mip_model import MipModel, MipSolverError
+from dlgp_planner.placement import (
+    PULL_CORRIDOR_EXTRA,
+    ForbiddenRegion,
+    feasible_region,
+    pull_placement_problem,
+    static_regions,
+)
+from dlgp_planner import polygons as pg
+from dlgp_planner.problem import Problem, TowerGoal
+from dlgp_planner.state import WorldState
+from dlgp_planner.validate import validate_plan
+
+Box = tuple[np.ndarray, np.ndarray]  # (lower corner, upper corner)
+
+
+@dataclass
+class FullOptResult:
+    """Outcome of the full optimisation; ``actions`` is the improved plan (or the DTS plan if kept)."""
+
+    actions: list[Action]
+    ee_displacement: float
+    dts_ee_displacement: float
+    status: str
+    gap: float
+    time_s: float
+    solver: str
+    n_binaries: int = 0
+    n_variables: int = 0
+    notes: list[str] = field(default_factory=list)
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "status": self.status,
+            "solver": self.solver,
+            "time_s": round(self.time_s, 6),
+            "gap": None if not math.isfinite(self.gap) else round(self.gap, 6),
+            "ee_displacement": round(self.ee_displacement, 6),
+            "dts_ee_displacement": round(self.dts_ee_displacement, 6),
+            "binaries": self.n_binaries,
+            "placement_variables": self.n_variables,
+        }
+
+
+@dataclass
+class _Slot:
+    """A variable keyframe: a table placement (2 free coordinates) or a pull stop (1 along a ray)."""
+
+    index: int
+    action: int
+    dts: np.ndarray
+    line: tuple[np.ndarray, np.ndarray, float, float] | None = None
+    box: Box = field(default_factory=lambda: (np.zeros(2), np.zeros(2)))
+    x: Any = None
+    y: Any = None
+    s: Any = None
+
+
+_Pos = np.ndarray | _Slot
+
+
+def _is_goal_fixed(problem: Problem, action: Action) -> bool:
+    if not isinstance(action.to, TableTarget) or action.kind == "pull":
+        return False
+    goal = problem.goal
+    return (
+        isinstance(goal, TowerGoal)
+        and action.object == goal.order[0]
+        and float(np.linalg.norm(np.asarray(action.to.pose[:2]) - np.asarray(goal.base))) <= geo.BASE_TOL
+    )
+
+
+def _ellipse_box(f1: np.ndarray, f2: np.ndarray | None, budget: float) -> Box:
+    if f2 is None:
+        r = max(budget, 0.0)
+        return f1 - r, f1 + r
+    a = max(budget, float(np.linalg.norm(f2 - f1))) / 2.0
+    c = float(np.linalg.norm(f2 - f1)) / 2.0
+    b = math.sqrt(max(a * a - c * c, 0.0))
+    theta = math.atan2(float(f2[1] - f1[1]), float(f2[0] - f1[0]))
+    hx = math.sqrt((a * math.cos(theta)) ** 2 + (b * math.sin(theta)) ** 2)
+    hy = math.sqrt((a * math.sin(theta)) ** 2 + (b * math.cos(theta)) ** 2)
+    centre = (f1 + f2) / 2.0
+    return centre - np.array([hx, hy]), centre + np.array([hx, hy])
+
+
+def _box_of(pos: _Pos) -> Box:
+    if isinstance(pos, _Slot):
+        return pos.box
+    return pos, pos
+
+
+def _expr(pos: _Pos) -> tuple[Any, Any]:
+    if isinstance(pos, _Slot):
+        return pos.x, pos.y
+    return float(pos[0]), float(pos[1])
+
+
+def _min_dot(n: np.ndarray, box: Box) -> float:
+    lo, hi = box
+    return float(sum(min(n[k] * lo[k], n[k] * hi[k]) for k in range(2)))
+
+
+class _Builder:
+    def __init__(self, problem: Problem, actions: list[Action], solver: str) -> None:
+        self.problem = problem
+        self.actions = actions
+        self.m = MipModel(solver)
+        self.n_bin = 0
+
+    def outside(self, u: _Slot, normals: np.ndarray, offsets: np.ndarray, centre: _Pos | None) -> None:
+        """u outside the polygon {n_k . (u - centre) < o_k for all k} (centre None: absolute)."""
+        cbox = _box_of(centre) if centre is not None else (np.zeros(2), np.zeros(2))
+        holds, rows = [], []
+        for n, o in zip(normals, offsets, strict=True):
+            lo = _min_dot(n, u.box) - (-_min_dot(-n, cbox))  # min of n.u - max of n.c
+            hi = -_min_dot(-n, u.box) - _min_dot(n, cbox)  # max of n.u - min of n.c
+            if lo >= o:
+                return  # this half-plane holds everywhere on the domains: the disjunction is satisfied
+            if hi >= o:
+                holds.append((n, o, o - lo))
+            rows.append(hi)
+        if not holds:
+            raise MipSolverError("a disjunction cannot be satisfied on the reduced domains")
+        ux, uy = _expr(u)
+        cx, cy = _expr(centre) if centre is not None else (0.0, 0.0)
+        zs = []
+        for n, o, big_m in holds:
+            z = self.m.binary()
+            self.n_bin += 1
+            self.m.add(n[0] * (ux - cx) + n[1] * (uy - cy) >= o - big_m * (1 - z))
+            zs.append(z)
+        self.m.add(sum(zs) >= 1)
+
+
+def full_optimization(
+    problem: Problem,
+    actions: list[Action],
+    solver: str = "scip",
+    time_limit: float = 30.0,
+    facets: int = 32,
+) -> FullOptResult:
+    """Improve the placements of a feasible skeleton ``actions`` (from DTS) globally."""
+    start = time.perf_counter()
+    init = WorldState.initial(problem)
+    dts_disp = ee_displacement(init, actions)
+    states = [init]
+    for a in actions:
+        states.append(states[-1].apply(a))
+
+    def kept(status: str, note: str, gap: float = math.inf, n_bin: int = 0, n_var: int = 0) -> FullOptResult:
+        return FullOptResult(
+            list(actions), dts_disp, dts_disp, status, gap, time.perf_counter() - start, solver, n_bin, n_var, [note]
+        )
+
+    # --- pass 1: slots, keyframe sequence (fixed points or slots) ------------------------------
+    slots: list[_Slot] = []
+    slot_of_action: dict[int, _Slot] = {}
+    pos: dict[str, _Pos] = {b: init.xy(b) for b in init.support}
+    frames: list[_Pos] = [np.asarray(problem.ee_home, dtype=float)]
+    for i, a in enumerate(actions):
+        s = states[i]
+        obj_pos: _Pos = frames[-1] if s.held == a.object else (pos[a.object] if s.is_block(a.object) else s.xy(a.object))
+        frames.append(obj_pos)
+        if a.to is None:
+            continue
+        target: _Pos
+        if isinstance(a.to, TableTarget) and not _is_goal_fixed(problem, a):
+            line = None
+            if a.kind == "pull":
+                if isinstance(pos[a.object], _Slot):
+                    target = np.asarray(a.to.pose[:2], dtype=float)
+                    pos[a.object] = target
+                    frames.append(target)
+                    continue
+                prob = pull_placement_problem(s, a.object, [s.xy(a.object)])
+                assert prob.line is not None
+                p0, d, s_lo, s_hi = prob.line
+                r0 = geo.radius(p0)
+                corridor = r0 - (problem.r_max - geo.PULL_MARGIN - PULL_CORRIDOR_EXTRA)
+                s_dts = float((np.asarray(a.to.pose[:2]) - p0) @ d)
+                line = (p0, d, min(s_lo, s_dts), max(min(s_hi, corridor), s_dts))
+            slot = _Slot(len(slots), i, np.asarray(a.to.pose[:2], dtype=float), line)
+            slots.append(slot)
+            slot_of_action[i] = slot
+            target = slot
+        elif isinstance(a.to, BlockTarget):
+            target = pos[a.to.block]
+        else:
+            target = s.target_xy(a.to)
+        frames.append(target)
+        if s.is_block(a.object):
+            pos[a.object] = target
+    if not slots:
+        return kept("kept_dts", "no free placement in the skeleton", 0.0)
+
+    # --- domains from the DTS bound ------------------------------------------------------------
+    fixed = [(k, f) for k, f in enumerate(frames) if not isinstance(f, _Slot)]
+    l_fixed = sum(float(np.linalg.norm(b[1] - a[1])) for a, b in zip(fixed, fixed[1:], strict=False))
+    budget_total = dts_disp + 1e-6
+    first_seen: dict[int, int] = {}
+    for k, f in enumerate(frames):
+        if isinstance(f, _Slot) and f.index not in first_seen:
+            first_seen[f.index] = k
+    for slot in slots:
+        k = first_seen[slot.index]
+        prev = next(f for j, f in reversed(fixed) if j < k)
+        nxt = next((f for j, f in fixed if j > k), None)
+        gap_fixed = float(np.linalg.norm(nxt - prev)) if nxt is not None else 0.0
+        lo, hi = _ellipse_box(prev, nxt, budget_total - (l_fixed - gap_fixed))
+        region = feasible_region(states[slot.action])
+        lo = np.maximum(lo, region.min(axis=0))
+        hi = np.minimum(hi, region.max(axis=0))
+        if slot.line is not None:
+            p0, d, s_lo, s_hi = slot.line
+            ends = np.stack([p0 + s_lo * d, p0 + s_hi * d])
+            lo = np.maximum(lo, ends.min(axis=0) - 1e-9)
+            hi = np.minimum(hi, ends.max(axis=0) + 1e-9)
+        lo = np.minimum(lo, slot.dts - 1e-7)
+        hi = np.maximum(hi, slot.dts + 1e-7)
+        slot.box = (lo, hi)
+
+    try:
+        b = _Builder(problem, actions, solver)
+    except MipSolverError as exc:
+        raise MipSolverError(str(exc)) from exc
+    m = b.m
+    for slot in slots:
+        lo, hi = slot.box
+        if slot.line is None:
+            slot.x = m.continuous(float(lo[0]), float(hi[0]))
+            slot.y = m.continuous(float(lo[1]), float(hi[1]))
+            m.hint(slot.x, float(slot.dts[0]))
+            m.hint(slot.y, float(slot.dts[1]))
+        else:
+            p0, d, s_lo, s_hi = slot.line
+            slot.s = m.continuous(s_lo, s_hi)
+            slot.x = m.continuous(float(lo[0]), float(hi[0]))
+            slot.y = m.continuous(float(lo[1]), float(hi[1]))
+            m.add(slot.x == float(p0[0]) + float(d[0]) * slot.s)
+            m.add(slot.y == float(p0[1]) + float(d[1]) * slot.s)
+            s_dts = float((slot.dts - p0) @ d)
+            m.hint(slot.s, s_dts)
+            m.hint(slot.x, float(slot.dts[0]))
+            m.hint(slot.y, float(slot.dts[1]))
+
+    # --- pass 2: constraints at the time of each action ----------------------------------------
+    a_keep = geo.keepout_half_side(problem.size, problem.clearance) + geo.PLANNER_MARGIN
+    square = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    d_pull = geo.pull_sweep_clearance(problem.size, problem.clearance) + geo.PLANNER_MARGIN
+    pos = {bk: init.xy(bk) for bk in init.support}
+    for i, a in enumerate(actions):
+        s = states[i]
+        slot = slot_of_action.get(i)
+        if slot is not None:
+            A, bb = pg.outward_halfplanes(feasible_region(s))
+            for n, o in zip(A, bb, strict=True):
+                m.add(float(n[0]) * slot.x + float(n[1]) * slot.y <= float(o))
+            for region in static_regions(s, a.object):
+                b.outside(slot, region.normals, region.offsets, None)
+            for c in s.columns():
+                if c == a.object:
+                    continue
+                yaw = s.yaw(c)
+                normals = square @ geo.rotation(yaw).T
+                b.outside(slot, normals, np.full(4, a_keep), pos[c])
+            if a.kind == "pull" and slot.line is not None:
+                p0, d, s_lo, s_hi = slot.line
+                rect = ForbiddenRegion.from_polygon("sweep", pg.rectangle_around_segment(p0, p0 + s_hi * d, d_pull))
+                for c in s.columns():
+                    if c != a.object and isinstance(pos[c], _Slot):
+                        b.outside(pos[c], rect.normals, rect.offsets, None)
+        if slot is None and isinstance(a.to, TableTarget):
+            # a fixed table target (the tower base) must lie outside K(c) of variable columns, in c's frame
+            target = np.asarray(a.to.pose[:2], dtype=float)
+            for c in s.columns():
+                if c != a.object and isinstance(pos[c], _Slot):
+                    normals = square @ geo.rotation(s.yaw(c)).T
+                    b.outside(pos[c], -normals, np.full(4, a_keep), target)
+        if a.to is None:
+            continue
+        if s.is_block(a.object):
+            if slot is not None:
+                pos[a.object] = slot
+            elif isinstance(a.to, BlockTarget):
+                pos[a.object] = pos[a.to.block]
+            else:
+                pos[a.object] = s.target_xy(a.to)
+
+    # --- objective: exact EE displacement --------------------------------------------------------
+    terms: list[Any] = []
+    const = 0.0
+    upper = 2.0 * (problem.workspace_x[1] - problem.workspace_x[0] + problem.workspace_y[1] - problem.workspace_y[0])
+    for f0, f1 in zip(frames, frames[1:], strict=False):
+        if not isinstance(f0, _Slot) and not isinstance(f1, _Slot):
+            const += float(np.linalg.norm(f1 - f0))
+            continue
+        x0, y0 = _expr(f0)
+        x1, y1 = _expr(f1)
+        if isinstance(f0, _Slot) and isinstance(f1, _Slot) and f0 is f1:
+            continue
+        terms.append(m.norm_bound(x1 - x0, y1 - y0, upper, facets))
+    m.minimize(sum(terms) + const)
+    outcome = m.solve(time_limit)
+    n_var = len(slots)
+    if outcome.status in ("infeasible", "no_solution"):
+        return kept("kept_dts", f"solver returned {outcome.status}", n_bin=b.n_bin, n_var=n_var)
+
+    new_actions = list(actions)
+    for slot in slots:
+        a = actions[slot.action]
+        assert isinstance(a.to, TableTarget)
+        u = (m.value(slot.x), m.value(slot.y))
+        new_actions[slot.action] = Action(a.kind, a.object, TableTarget((u[0], u[1], a.to.pose[2])))
+    report = validate_plan(problem, new_actions)
+    if not report.ok:
+        return kept("kept_dts", "optimised plan failed validation: " + report.errors[0], outcome.gap, b.n_bin, n_var)
+    assert report.ee_displacement is not None
+    if report.ee_displacement > dts_disp:
+        return kept("kept_dts", "optimised plan not better than DTS", outcome.gap, b.n_bin, n_var)
+    return FullOptResult(
+        new_actions,
+        report.ee_displacement,
+        dts_disp,
+        outcome.status,
+        outcome.gap,
+        time.perf_counter() - start,
+        solver,
+        b.n_bin,
+        n_var,
+    )
