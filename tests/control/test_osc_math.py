@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from dlgp_control.frames import Pose
 from dlgp_control.limits import TorqueLimiter
-from dlgp_control.osc import OperationalSpaceController, OscGains, Target, orientation_error, robust_inverse
+from dlgp_control.osc import OperationalSpaceController, OscGains, orientation_error, robust_inverse
 from dlgp_control.panda import Q_HOME, TAU_MAX, PandaModel
 
 
@@ -63,7 +64,7 @@ def test_task_inertia_and_dynamically_consistent_null_space(panda: PandaModel) -
     for q in random_configurations(panda, 10, seed=4):
         kin = panda.compute(q, np.zeros(7))
         p, R = panda.tcp_pose(q)
-        terms = osc.terms(kin, q, np.zeros(7), Target(p, R))
+        terms = osc.terms(kin, q, np.zeros(7), Pose(p, R))
         J, M = kin.J, kin.M
         Minv = np.linalg.inv(M)
         N = terms.NT.T
@@ -85,7 +86,7 @@ def test_closed_loop_task_acceleration_is_the_commanded_one(panda: PandaModel) -
         v = 0.3 * rng.normal(size=7)
         kin = panda.compute(q, v)
         p, R = panda.tcp_pose(q)
-        target = Target(p + np.array([0.01, -0.02, 0.005]), pin.exp3(np.array([0.02, 0.0, -0.03])) @ R)
+        target = Pose(p + np.array([0.01, -0.02, 0.005]), pin.exp3(np.array([0.02, 0.0, -0.03])) @ R)
         terms = osc.terms(kin, q, v, target)
         ddq = pin.aba(panda.model, panda.data, q, v, terms.tau)
         task_accel = kin.J @ ddq + kin.bias
@@ -100,7 +101,7 @@ def test_gravity_compensation_holds_still_in_forward_dynamics(panda: PandaModel)
     dt = 1e-3
     for _ in range(500):
         kin = panda.compute(q, v)
-        tau = osc.torques(kin, q, v, Target(p0, R0))
+        tau = osc.torques(kin, q, v, Pose(p0, R0))
         ddq = pin.aba(panda.model, panda.data, q, v, tau)
         v = v + dt * ddq
         q = q + dt * v
@@ -155,7 +156,7 @@ def test_velocity_saturation_bounds_the_attractor_speed(panda: PandaModel) -> No
     q, v = Q_HOME.copy(), np.zeros(7)
     kin = panda.compute(q, v)
     p, R = panda.tcp_pose(q)
-    terms = osc.terms(kin, q, v, Target(p + np.array([0.0, 0.5, 0.0]), R))
+    terms = osc.terms(kin, q, v, Pose(p + np.array([0.0, 0.5, 0.0]), R))
     ddq = pin.aba(panda.model, panda.data, q, v, terms.tau)
     accel = kin.J[:3] @ ddq + kin.bias[:3]
     np.testing.assert_allclose(accel, [0.0, gains.kd[0] * gains.max_linear_speed, 0.0], atol=1e-6)

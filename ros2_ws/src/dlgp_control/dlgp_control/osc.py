@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from dlgp_control.frames import Pose
 from dlgp_control.panda import Q_HOME, Kinematics, Mat, Vec
 
 
@@ -67,14 +68,6 @@ class OscGains:
         dp = 2.0 * self.position_damping * self.position_frequency
         dr = 2.0 * self.orientation_damping * self.orientation_frequency
         return np.array([dp] * 3 + [dr] * 3)
-
-
-@dataclass(frozen=True)
-class Target:
-    """A TCP target in the world frame: ``position`` (m) and ``rotation`` (3x3 rotation matrix)."""
-
-    position: Vec
-    rotation: Mat
 
 
 def orientation_error(rotation_desired: Mat, rotation: Mat) -> Vec:
@@ -118,9 +111,13 @@ class OperationalSpaceController:
         """Forget the accumulated position error (after a jump of the target)."""
         self._integral = np.zeros(3)
 
-    def terms(self, kin: Kinematics, q: Vec, v: Vec, target: Target, dt: float = 0.0) -> OscTerms:
-        """One OSC step at joint state ``q`` (rad), ``v`` (rad/s); ``dt`` (s) advances the integral."""
+    def terms(
+        self, kin: Kinematics, q: Vec, v: Vec, target: Pose, dt: float = 0.0, max_speed: float | None = None
+    ) -> OscTerms:
+        """One OSC step at joint state ``q`` (rad), ``v`` (rad/s); ``dt`` (s) advances the integral;
+        ``max_speed`` (m/s) lowers the linear speed cap for this step."""
         gains = self.gains
+        linear_cap = gains.max_linear_speed if max_speed is None else min(max_speed, gains.max_linear_speed)
         M, J = kin.M, kin.J
         Minv = np.linalg.inv(M)
         Lambda = robust_inverse(J @ Minv @ J.T, gains.singular_threshold)
@@ -136,7 +133,7 @@ class OperationalSpaceController:
             self._integral = np.clip(self._integral + error[:3] * dt, -limit, limit)
         # Khatib's velocity saturation: the attractor velocity (kp/kd) e, capped per part.
         velocity_goal = kp / kd * error
-        for part, vmax in ((slice(0, 3), gains.max_linear_speed), (slice(3, 6), gains.max_angular_speed)):
+        for part, vmax in ((slice(0, 3), linear_cap), (slice(3, 6), gains.max_angular_speed)):
             speed = float(np.linalg.norm(velocity_goal[part]))
             if speed > vmax:
                 velocity_goal[part] *= vmax / speed
@@ -149,6 +146,8 @@ class OperationalSpaceController:
         tau = J.T @ force + kin.h + NT @ (M @ posture_accel)
         return OscTerms(Lambda=Lambda, Jbar=Jbar, NT=NT, error=error, tau=tau)
 
-    def torques(self, kin: Kinematics, q: Vec, v: Vec, target: Target, dt: float = 0.0) -> Vec:
+    def torques(
+        self, kin: Kinematics, q: Vec, v: Vec, target: Pose, dt: float = 0.0, max_speed: float | None = None
+    ) -> Vec:
         """Joint torques (N·m) before the robot's limits, see :class:`dlgp_control.limits.TorqueLimiter`."""
-        return self.terms(kin, q, v, target, dt).tau
+        return self.terms(kin, q, v, target, dt, max_speed).tau

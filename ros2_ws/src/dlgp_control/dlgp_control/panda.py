@@ -1,8 +1,9 @@
 """The Franka Panda as the controller sees it: a Pinocchio model of the example-robot-data URDF.
 
 Only the seven arm joints are free; the two finger joints are locked at a nominal opening (their 2 x 15 g
-barely matter). The task frame is the URDF's ``panda_hand_tcp`` (between the finger pads, 0.1034 m
-beyond the flange, z along the approach direction). World frame = robot base frame (x forward, y left,
+barely matter). The URDF and the rotor inertias (armature) are those of :mod:`dlgp_sim.panda_model`, the
+one source of truth that the simulator builds its MuJoCo model from. The task frame is the URDF's
+``panda_hand_tcp`` (between the finger pads, 0.1034 m beyond the flange, z along the approach direction). World frame = robot base frame (x forward, y left,
 z up). Everything is computed from the measured joint state alone (no simulator quantity), so the same
 model serves the real robot.
 """
@@ -14,38 +15,19 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from dlgp_sim.panda_model import ARM_JOINTS, ARMATURE, FINGER_JOINTS, HOME_Q, TCP_BODY, panda_urdf_path
 from numpy.typing import NDArray
 
 Vec = NDArray[np.float64]
 Mat = NDArray[np.float64]
 
-ARM_JOINTS: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
-FINGER_JOINTS: tuple[str, ...] = ("panda_finger_joint1", "panda_finger_joint2")
-TCP_FRAME = "panda_hand_tcp"
+TCP_FRAME = TCP_BODY
 #: Joint torque limits of the real Franka (N·m), joints 1..7.
 TAU_MAX: Vec = np.array([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
 #: Torque-rate limit of the real Franka (N·m/s), every joint.
 TAU_RATE_MAX = 1000.0
-#: The SRDF's ``default`` posture (rad): TCP at (0.307, 0, 0.487) m pointing down, hand yaw 0.
-Q_HOME: Vec = np.array([0.0, -0.785398, 0.0, -2.35619, 0.0, 1.5707, 0.785398])
-
-
-def panda_urdf_path() -> Path:
-    """The example-robot-data Panda URDF (the simulator builds its MuJoCo model from the same file)."""
-    try:
-        from dlgp_sim.panda_model import panda_urdf_path as sim_urdf_path
-    except ImportError:  # TEMPORARY until dlgp_sim.panda_model lands
-        import sys
-
-        for entry in sys.path:
-            if len(Path(entry).parents) < 3:
-                continue
-            share = Path(entry).parents[2] / "share/example-robot-data/robots"
-            candidate = share / "panda_description/urdf/panda.urdf"
-            if candidate.exists():
-                return candidate
-        raise
-    return Path(sim_urdf_path())
+#: The 'ready' posture (rad): TCP at (0.307, 0, 0.487) m pointing down, hand yaw 0, fingers along y.
+Q_HOME: Vec = np.array(HOME_Q)
 
 
 @dataclass(frozen=True)
@@ -77,6 +59,7 @@ class PandaModel:
     ) -> None:
         path = Path(urdf) if urdf is not None else panda_urdf_path()
         full = pin.buildModelFromUrdf(str(path))
+        full.armature[:] = np.array(ARMATURE)
         q_ref = pin.neutral(full)
         locked = []
         for name in FINGER_JOINTS:

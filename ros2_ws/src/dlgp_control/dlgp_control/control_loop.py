@@ -1,0 +1,106 @@
+"""One control cycle without ROS: measured joint state and block poses in, torques and gripper out.
+
+The loop body of the control node and of the MuJoCo tests and bench: the :class:`ActionExecutor`
+turns the current action into a TCP setpoint, the OSC on the Pinocchio model turns that into joint
+torques, and the :class:`TorqueLimiter` keeps them within what the real Franka accepts. Nothing here
+reads the simulator: the inputs are what ``/joint_states`` and ``/dlgp/block_poses`` carry.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from dlgp_planner.messages import BlockPose
+from dlgp_planner.problem import Problem
+
+from dlgp_control.action_executor import ActionExecutor, ExecutorConfig
+from dlgp_control.action_format import ActionCommand
+from dlgp_control.frames import Pose
+from dlgp_control.limits import TorqueLimiter
+from dlgp_control.osc import OperationalSpaceController, OscGains
+from dlgp_control.panda import PandaModel, Vec
+from dlgp_control.phases import Observation, Setpoint
+
+
+def pose_of(record: BlockPose) -> Pose:
+    """World pose of a block or tool record of ``dlgp_planner.messages``."""
+    return Pose.from_quaternion(np.array(record.position), np.array(record.orientation))
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """``tau`` (7, N·m) joint torques to send, ``opening`` (m) gripper command, ``tcp`` measured TCP pose,
+    ``setpoint`` the TCP target of this cycle, ``error`` (m) distance from TCP to target."""
+
+    tau: Vec
+    opening: float
+    tcp: Pose
+    setpoint: Setpoint
+    error: float
+
+
+class ArmController:
+    """The controller of the whole arm: executor + OSC + limits, stepped once per joint-state sample."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        gains: OscGains | None = None,
+        config: ExecutorConfig | None = None,
+        model: PandaModel | None = None,
+    ) -> None:
+        self.model = model or PandaModel()
+        self.osc = OperationalSpaceController(gains)
+        self.limiter = TorqueLimiter()
+        self.executor = ActionExecutor(problem, config)
+        self.poses: dict[str, Pose] = {}
+        self.poses_time: float | None = None
+        """Sim time (s) at which block poses last arrived."""
+        self._last_t: float | None = None
+        self._held: str | None = None
+        self.last_observation: Observation | None = None
+
+    # -- inputs --------------------------------------------------------------------------------------
+    def update_poses(self, records: Iterable[BlockPose], now: float) -> None:
+        """Block and tool poses arrived at sim time ``now`` (s); unknown names are ignored."""
+        for record in records:
+            if record.name in self.executor.dims:
+                self.poses[record.name] = pose_of(record)
+        self.poses_time = now
+
+    def submit(self, command: ActionCommand) -> None:
+        self.executor.submit(command)
+
+    def reject(self, reason: str) -> None:
+        self.executor.reject(reason)
+
+    # -- the cycle -----------------------------------------------------------------------------------
+    def step(self, t: float, q: Vec, v: Vec, finger_width: float) -> ControlOutput:
+        """One cycle at sim time ``t`` (s): joint positions ``q`` (rad), velocities ``v`` (rad/s), the
+        measured opening between the pads (m)."""
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        dt = 0.0 if self._last_t is None else min(max(t - self._last_t, 0.0), 0.01)
+        self._last_t = t
+        kin = self.model.compute(q, v)
+        tcp = Pose(kin.position, kin.rotation)
+        obs = Observation(t, tcp, float(np.linalg.norm(kin.twist[:3])), float(finger_width), dict(self.poses))
+        self.last_observation = obs
+        age = None if self.poses_time is None else t - self.poses_time
+        setpoint = self.executor.step(obs, age)
+        if self.executor.held != self._held:  # the payload changed: forget the integral's estimate
+            self._held = self.executor.held
+            self.osc.reset_integral()
+        tau = self.osc.torques(kin, q, v, setpoint.tcp, dt, setpoint.max_speed)
+        tau = self.limiter(tau, dt)
+        error = float(np.linalg.norm(setpoint.tcp.position - tcp.position))
+        return ControlOutput(tau, setpoint.opening, tcp, setpoint, error)
+
+    def status(self) -> dict[str, Any] | None:
+        """The ``dlgp-action-status/1`` document of the last cycle (None before the first)."""
+        if self.last_observation is None:
+            return None
+        return self.executor.status(self.last_observation)

@@ -1,0 +1,198 @@
+"""Phases of an action: each one a TCP setpoint (re-resolved every cycle) and a finishing condition.
+
+A phase's target is a function of the latest :class:`Observation` (TCP pose, finger width, block poses),
+so targets given in the frame of a block follow that block when it moves. Phases are small and
+generic; :mod:`dlgp_control.action_executor` strings them together into move / pick / place / pull.
+Lengths in m, angles in rad, times in s (sim time), poses in the world frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from dlgp_control.frames import Pose
+from dlgp_control.osc import orientation_error
+
+PhaseName = str
+"""One of approach, descend, grasp, lift, transit, place, release, retreat, hook, drag, hold."""
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the executor knows at one control cycle.
+
+    ``t`` sim time (s); ``tcp`` TCP pose (world); ``tcp_speed`` its linear speed (m/s);
+    ``finger_width`` opening between the pads (m); ``poses`` latest world pose of every block and of the
+    tool (centre of a block; the tool frame of :mod:`dlgp_sim.hook`), as last seen.
+    """
+
+    t: float
+    tcp: Pose
+    tcp_speed: float
+    finger_width: float
+    poses: Mapping[str, Pose]
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """What the arm and the gripper are asked to do now.
+
+    ``tcp`` target TCP pose (world); ``opening`` commanded gripper opening (m, 0 = grasp);
+    ``max_speed`` cap on the TCP's approach speed (m/s), None for the controller's default.
+    """
+
+    tcp: Pose
+    opening: float
+    max_speed: float | None = None
+
+
+TargetFn = Callable[[Observation], Pose]
+CheckFn = Callable[[Observation], str | None]
+"""Returns a failure reason (the action fails at once) or None."""
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """A reach is finished when the TCP is within ``position`` (m) and ``angle`` (rad) of its target and
+    slower than ``speed`` (m/s); or, with ``blocked`` set, when it has been slower than ``speed`` for
+    ``blocked`` s within ``blocked_distance`` (m): a contact stops it short (placing on a block)."""
+
+    position: float
+    angle: float
+    speed: float
+    blocked: float | None = None
+    blocked_distance: float = 0.015
+
+
+class Phase:
+    """Base phase: a named setpoint generator with a finishing condition and a time limit."""
+
+    def __init__(self, name: PhaseName, timeout: float) -> None:
+        self.name = name
+        self.timeout = timeout
+        self.started: float | None = None
+        self.on_start: Callable[[Observation], None] | None = None
+        """Called once when the phase begins (e.g. to anchor a target at the TCP's pose then)."""
+        self.on_done: CheckFn | None = None
+        """Called when the phase finishes; a returned reason fails the action."""
+
+    def start(self, obs: Observation) -> None:
+        self.started = obs.t
+        if self.on_start is not None:
+            self.on_start(obs)
+
+    def elapsed(self, t: float) -> float:
+        return 0.0 if self.started is None else t - self.started
+
+    def setpoint(self, obs: Observation) -> Setpoint:
+        raise NotImplementedError
+
+    def finished(self, obs: Observation, setpoint: Setpoint) -> bool:
+        raise NotImplementedError
+
+    def failure(self, obs: Observation) -> str | None:
+        """A reason to abandon the action now, or None."""
+        return None
+
+    def shift(self, dt: float) -> None:
+        """Delay the phase's clock by ``dt`` s (time spent paused does not count)."""
+        if self.started is not None:
+            self.started += dt
+
+
+class Reach(Phase):
+    """Move the TCP to ``target`` (re-resolved every cycle) with the gripper at ``opening``; finished
+    at ``tolerance`` or as soon as ``done_when`` holds."""
+
+    def __init__(
+        self,
+        name: PhaseName,
+        target: TargetFn,
+        opening: float,
+        tolerance: Tolerance,
+        timeout: float,
+        check: CheckFn | None = None,
+        max_speed: float | None = None,
+        done_when: Callable[[Observation], bool] | None = None,
+        back_when: Callable[[Observation], bool] | None = None,
+        slow_within: float = float("inf"),
+    ) -> None:
+        super().__init__(name, timeout)
+        self.back_when = back_when
+        """When true, the executor returns to the previous phase (the object moved away: re-approach)."""
+        self.target = target
+        self.opening = opening
+        self.tolerance = tolerance
+        self.check = check
+        self.max_speed = max_speed
+        self.done_when = done_when
+        self.slow_within = slow_within
+        """``max_speed`` applies only within this distance (m) of the target (a gentle touch-down)."""
+        self._slow_since: float | None = None
+
+    def setpoint(self, obs: Observation) -> Setpoint:
+        target = self.target(obs)
+        near = float(np.linalg.norm(target.position - obs.tcp.position)) < self.slow_within
+        return Setpoint(target, self.opening, self.max_speed if near else None)
+
+    def finished(self, obs: Observation, setpoint: Setpoint) -> bool:
+        if self.done_when is not None and self.done_when(obs):
+            return True
+        tol = self.tolerance
+        distance = float(np.linalg.norm(setpoint.tcp.position - obs.tcp.position))
+        angle = float(np.linalg.norm(orientation_error(setpoint.tcp.rotation, obs.tcp.rotation)))
+        slow = obs.tcp_speed < tol.speed
+        if distance < tol.position and angle < tol.angle and slow:
+            return True
+        if tol.blocked is None:
+            return False
+        if slow and distance < tol.blocked_distance and angle < tol.angle:
+            if self._slow_since is None:
+                self._slow_since = obs.t
+            return obs.t - self._slow_since >= tol.blocked
+        self._slow_since = None
+        return False
+
+    def failure(self, obs: Observation) -> str | None:
+        return None if self.check is None else self.check(obs)
+
+
+class Actuate(Phase):
+    """Hold the TCP at ``target`` while the gripper goes to ``opening``; finished after ``duration`` s
+    once the fingers have stopped (width changing slower than ``still_rate`` m/s) and ``ready`` holds."""
+
+    def __init__(
+        self,
+        name: PhaseName,
+        target: TargetFn,
+        opening: float,
+        duration: float,
+        timeout: float,
+        ready: Callable[[float], bool] | None = None,
+        still_rate: float = 0.005,
+    ) -> None:
+        super().__init__(name, timeout)
+        self.target = target
+        self.opening = opening
+        self.duration = duration
+        self.ready = ready
+        self.still_rate = still_rate
+        self._last: tuple[float, float] | None = None
+        self._rate = float("inf")
+
+    def setpoint(self, obs: Observation) -> Setpoint:
+        return Setpoint(self.target(obs), self.opening)
+
+    def finished(self, obs: Observation, setpoint: Setpoint) -> bool:
+        if self._last is None:
+            self._last = (obs.t, obs.finger_width)
+        elif obs.t - self._last[0] >= 0.05:  # rate over 50 ms windows: one step's change is noise
+            self._rate = abs(obs.finger_width - self._last[1]) / (obs.t - self._last[0])
+            self._last = (obs.t, obs.finger_width)
+        rate = self._rate
+        if self.elapsed(obs.t) < self.duration or rate > self.still_rate:
+            return False
+        return self.ready is None or self.ready(obs.finger_width)

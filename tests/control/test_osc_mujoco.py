@@ -1,0 +1,90 @@
+"""The OSC on the MuJoCo Panda of dlgp_sim: static accuracy and a 0.3 m reach (issue 6 targets)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import dlgp_planner
+import numpy as np
+import pytest
+from dlgp_control.frames import Pose, top_down_hand
+from dlgp_control.limits import TorqueLimiter
+from dlgp_control.osc import OperationalSpaceController, orientation_error
+from dlgp_control.panda import TAU_MAX, TAU_RATE_MAX, PandaModel
+from dlgp_planner.problem import Problem, load_problem
+from dlgp_sim.simulation import Simulation
+
+FIG3 = Path(dlgp_planner.__file__).parent / "problems" / "fig3.json"
+
+
+@pytest.fixture(scope="module")
+def problem() -> Problem:
+    return load_problem(FIG3)
+
+
+@pytest.fixture(scope="module")
+def panda() -> PandaModel:
+    return PandaModel()
+
+
+def track(sim: Simulation, panda: PandaModel, target: Pose, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """Run the OSC (1 kHz) toward ``target``; returns times (s) and per-step [position error vector (m),
+    orientation error (rad), max |tau| ratio to the limit, max |dtau/dt| (N·m/s)]."""
+    osc, limiter = OperationalSpaceController(), TorqueLimiter()
+    dt = sim.timestep
+    times, rows = [], []
+    last = None
+    while sim.time < duration - 1e-9:
+        _, q, v, _ = sim.joint_state()
+        kin = panda.compute(q[:7], v[:7])
+        tau = limiter(osc.torques(kin, q[:7], v[:7], target, dt), dt)
+        sim.set_effort(tau, sim.time)
+        sim.step()
+        rate = 0.0 if last is None else float(np.max(np.abs(tau - last))) / dt
+        last = tau
+        p, R = sim.tcp_pose()  # measured in MuJoCo, independent of Pinocchio
+        angle = float(np.linalg.norm(orientation_error(target.rotation, R)))
+        times.append(sim.time)
+        rows.append([*(p - target.position), angle, float(np.max(np.abs(tau) / TAU_MAX)), rate])
+    return np.array(times), np.array(rows)
+
+
+@pytest.mark.parametrize(
+    ("xyz", "yaw"),
+    [
+        ((0.45, 0.0, 0.25), 0.0),
+        ((0.55, 0.25, 0.12), 0.6),
+        ((0.35, -0.35, 0.30), -0.9),
+        ((0.65, -0.1, 0.08), 0.3),
+    ],
+)
+def test_static_target_error_within_2_mm_and_1_degree(
+    problem: Problem, panda: PandaModel, xyz: tuple[float, float, float], yaw: float
+) -> None:
+    sim = Simulation(problem)
+    target = Pose(np.array(xyz), top_down_hand(yaw))
+    _, rows = track(sim, panda, target, 3.0)
+    final = rows[-200:]  # the last 0.2 s
+    assert np.max(np.linalg.norm(final[:, :3], axis=1)) <= 0.002
+    assert np.max(np.degrees(final[:, 3])) <= 1.0
+    assert np.max(rows[:, 4]) <= 1.0 + 1e-9  # never beyond the Franka's torque limits
+    assert np.max(rows[:, 5]) <= TAU_RATE_MAX + 1e-6
+
+
+@pytest.mark.parametrize("direction", [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -0.6, -0.8), (-0.6, 0.6, 0.5)])
+def test_a_03_m_reach_settles_within_1_5_s_without_overshoot(
+    problem: Problem, panda: PandaModel, direction: tuple[float, float, float]
+) -> None:
+    sim = Simulation(problem)
+    start, _ = sim.tcp_pose()
+    u = np.array(direction) / np.linalg.norm(direction)
+    target = Pose(start + 0.3 * u, top_down_hand(0.0))
+    times, rows = track(sim, panda, target, 2.5)
+    error = np.linalg.norm(rows[:, :3], axis=1)
+    outside = np.nonzero(error > 0.002)[0]
+    settle = times[outside[-1]] if outside.size else 0.0
+    overshoot = float(np.max(rows[:, :3] @ u))  # displacement beyond the target along the reach
+    assert settle <= 1.5, f"settles after {settle:.3f} s"
+    assert overshoot <= 0.01, f"overshoot {overshoot:.4f} m"
+    assert math.degrees(float(rows[-1, 3])) <= 1.0
