@@ -28,6 +28,7 @@ result is replayed by the validator; if it were invalid or not better, the DTS p
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -36,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from dlgp_planner import geometry as geo
+from dlgp_planner import polygons as pg
 from dlgp_planner.actions import Action, BlockTarget, TableTarget
 from dlgp_planner.metrics import ee_displacement
 from dlgp_planner.mip_model import MipModel, MipSolverError
@@ -46,7 +48,6 @@ from dlgp_planner.placement import (
     pull_placement_problem,
     static_regions,
 )
-from dlgp_planner import polygons as pg
 from dlgp_planner.problem import Problem, TowerGoal
 from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
@@ -190,7 +191,16 @@ def full_optimization(
 
     def kept(status: str, note: str, gap: float = math.inf, n_bin: int = 0, n_var: int = 0) -> FullOptResult:
         return FullOptResult(
-            list(actions), dts_disp, dts_disp, status, gap, time.perf_counter() - start, solver, n_bin, n_var, [note]
+            list(actions),
+            dts_disp,
+            dts_disp,
+            status,
+            gap,
+            time.perf_counter() - start,
+            solver,
+            n_bin,
+            n_var,
+            [note],
         )
 
     # --- pass 1: slots, keyframe sequence (fixed points or slots) ------------------------------
@@ -200,7 +210,9 @@ def full_optimization(
     frames: list[_Pos] = [np.asarray(problem.ee_home, dtype=float)]
     for i, a in enumerate(actions):
         s = states[i]
-        obj_pos: _Pos = frames[-1] if s.held == a.object else (pos[a.object] if s.is_block(a.object) else s.xy(a.object))
+        obj_pos: _Pos = (
+            frames[-1] if s.held == a.object else (pos[a.object] if s.is_block(a.object) else s.xy(a.object))
+        )
         frames.append(obj_pos)
         if a.to is None:
             continue
@@ -236,7 +248,7 @@ def full_optimization(
 
     # --- domains from the DTS bound ------------------------------------------------------------
     fixed = [(k, f) for k, f in enumerate(frames) if not isinstance(f, _Slot)]
-    l_fixed = sum(float(np.linalg.norm(b[1] - a[1])) for a, b in zip(fixed, fixed[1:], strict=False))
+    l_fixed = sum(float(np.linalg.norm(b[1] - a[1])) for a, b in itertools.pairwise(fixed))
     budget_total = dts_disp + 1e-6
     first_seen: dict[int, int] = {}
     for k, f in enumerate(frames):
@@ -306,17 +318,21 @@ def full_optimization(
                 b.outside(slot, normals, np.full(4, a_keep), pos[c])
             if a.kind == "pull" and slot.line is not None:
                 p0, d, s_lo, s_hi = slot.line
-                rect = ForbiddenRegion.from_polygon("sweep", pg.rectangle_around_segment(p0, p0 + s_hi * d, d_pull))
+                rect = ForbiddenRegion.from_polygon(
+                    "sweep", pg.rectangle_around_segment(p0, p0 + s_hi * d, d_pull)
+                )
                 for c in s.columns():
-                    if c != a.object and isinstance(pos[c], _Slot):
-                        b.outside(pos[c], rect.normals, rect.offsets, None)
+                    other = pos[c]
+                    if c != a.object and isinstance(other, _Slot):
+                        b.outside(other, rect.normals, rect.offsets, None)
         if slot is None and isinstance(a.to, TableTarget):
             # a fixed table target (the tower base) must lie outside K(c) of variable columns, in c's frame
             target = np.asarray(a.to.pose[:2], dtype=float)
             for c in s.columns():
-                if c != a.object and isinstance(pos[c], _Slot):
+                other = pos[c]
+                if c != a.object and isinstance(other, _Slot):
                     normals = square @ geo.rotation(s.yaw(c)).T
-                    b.outside(pos[c], -normals, np.full(4, a_keep), target)
+                    b.outside(other, -normals, np.full(4, a_keep), target)
         if a.to is None:
             continue
         if s.is_block(a.object):
@@ -330,8 +346,10 @@ def full_optimization(
     # --- objective: exact EE displacement --------------------------------------------------------
     terms: list[Any] = []
     const = 0.0
-    upper = 2.0 * (problem.workspace_x[1] - problem.workspace_x[0] + problem.workspace_y[1] - problem.workspace_y[0])
-    for f0, f1 in zip(frames, frames[1:], strict=False):
+    upper = 2.0 * (
+        problem.workspace_x[1] - problem.workspace_x[0] + problem.workspace_y[1] - problem.workspace_y[0]
+    )
+    for f0, f1 in itertools.pairwise(frames):
         if not isinstance(f0, _Slot) and not isinstance(f1, _Slot):
             const += float(np.linalg.norm(f1 - f0))
             continue
@@ -354,7 +372,9 @@ def full_optimization(
         new_actions[slot.action] = Action(a.kind, a.object, TableTarget((u[0], u[1], a.to.pose[2])))
     report = validate_plan(problem, new_actions)
     if not report.ok:
-        return kept("kept_dts", "optimised plan failed validation: " + report.errors[0], outcome.gap, b.n_bin, n_var)
+        return kept(
+            "kept_dts", "optimised plan failed validation: " + report.errors[0], outcome.gap, b.n_bin, n_var
+        )
     assert report.ee_displacement is not None
     if report.ee_displacement > dts_disp:
         return kept("kept_dts", "optimised plan not better than DTS", outcome.gap, b.n_bin, n_var)

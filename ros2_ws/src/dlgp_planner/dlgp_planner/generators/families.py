@@ -100,7 +100,7 @@ def _sample_op(x: int, rng: np.random.Generator, name: str) -> dict[str, Any]:
         raise GenerationError("no room for the target")
     target.heights = [0.04]
     n_obst = x - 1
-    n_cluster = int(round(0.6 * n_obst))
+    n_cluster = round(0.6 * n_obst)
     cluster = [target]
     cols = [target]
     for i in range(n_obst):
@@ -144,7 +144,7 @@ def _tower_columns(
         cols.append(col)
     # keep the base region free for the rest
     s.keep_out.append((base, 0.13))
-    n_pairs = max(1, int(round(len(sizes) * 0.3)))
+    n_pairs = max(1, round(len(sizes) * 0.3))
     for i, k in enumerate(sizes):
         col = None
         if i % 2 == 1 and i // 2 < n_pairs:
@@ -166,7 +166,7 @@ def _sample_tower(x: int, rng: np.random.Generator, name: str, with_tool: bool) 
     keep = [(holder, 0.16)] if with_tool else []
     workspace_x = TOOL_WORKSPACE_X if with_tool else WORKSPACE_X
     s = SceneSampler(rng, workspace_x=workspace_x, keep_out=keep)
-    far = max(1, int(round(x / 4))) if with_tool else 0
+    far = max(1, round(x / 4)) if with_tool else 0
     far_cols: list[Column] = []
     for _ in range(far):
         col = s.free(r_range=(R_MAX + 0.04, R_MAX + HOOK_REACH - 0.06))

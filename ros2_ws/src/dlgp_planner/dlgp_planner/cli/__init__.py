@@ -1,0 +1,1 @@
+"""Command-line tools: ``dlgp-gen``, ``dlgp-plan``, ``dlgp-validate``, ``dlgp-bench``."""

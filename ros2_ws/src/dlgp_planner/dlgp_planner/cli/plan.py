@@ -1,0 +1,85 @@
+"""``dlgp-plan PROBLEM -o PLAN``: plan with D-LGP (exit 0 solved, 1 infeasible or timeout, 2 bad input)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from dlgp_planner.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, run
+from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.mip_model import MipSolverError
+from dlgp_planner.miqp_solver import SolverUnavailableError
+from dlgp_planner.plan import save_plan
+from dlgp_planner.problem import load_problem
+
+
+def _main() -> int:
+    parser = argparse.ArgumentParser(prog="dlgp-plan", description="Plan a problem with D-LGP.")
+    parser.add_argument("problem", help="problem file (dlgp-problem/1)")
+    parser.add_argument("-o", "--output", required=True, help="plan file to write (dlgp-plan/1)")
+    parser.add_argument("--full-opt", action="store_true", help="run the full optimisation after DTS")
+    parser.add_argument("--solver", choices=("scip", "gurobi"), default="scip", help="MIQP/MILP solver")
+    parser.add_argument(
+        "--placement",
+        choices=("planar", "miqp"),
+        default="planar",
+        help="DTS placement solver: exact planar enumeration (default) or the big-M MIQP with --solver",
+    )
+    parser.add_argument("--timeout", type=float, default=100.0, help="time limit of DTS (s)")
+    parser.add_argument(
+        "--full-opt-timeout", type=float, default=30.0, help="time limit of full optimisation (s)"
+    )
+    parser.add_argument("--plot", help="draw the plan as a strip of top views (PNG)")
+    args = parser.parse_args()
+    if args.timeout <= 0 or args.full_opt_timeout <= 0:
+        raise ValueError("time limits must be positive")
+    problem = load_problem(args.problem)
+    try:
+        result = dynamic_tree_search(
+            problem, placement=args.placement, solver=args.solver, timeout=args.timeout
+        )
+        if result.solved and args.full_opt:
+            from dlgp_planner.full_optimization import full_optimization
+
+            full = full_optimization(
+                problem, result.actions, solver=args.solver, time_limit=args.full_opt_timeout
+            )
+            result.extra["dts"] = {
+                "time_s": round(result.time_s, 6),
+                "ee_displacement": round(result.ee_displacement or 0.0, 6),
+            }
+            result.extra["full_optimization"] = full.summary()
+            result.actions = full.actions
+            result.ee_displacement = full.ee_displacement
+            result.time_s += full.time_s
+            result.planner = "d-lgp"
+    except (SolverUnavailableError, MipSolverError) as exc:
+        print(f"error: solver: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    save_plan(result, problem.name, args.output)
+    line = f"{result.status}: {result.makespan} actions, {result.nodes} nodes, {result.time_s:.3f} s"
+    if result.ee_displacement is not None:
+        line += f", EE displacement {result.ee_displacement:.4f} m"
+    if result.reason:
+        line += f" ({result.reason})"
+    print(line)
+    if "full_optimization" in result.extra:
+        f = result.extra["full_optimization"]
+        print(
+            f"full optimisation: {f['status']}, gap {f['gap']}, {f['time_s']:.3f} s, "
+            f"EE {f['dts_ee_displacement']:.4f} -> {f['ee_displacement']:.4f} m"
+        )
+    if args.plot:
+        from dlgp_planner.plot import plot_plan
+
+        plot_plan(problem, result.actions if result.solved else [], args.plot, title=line)
+        print(f"picture: {args.plot}")
+    return EXIT_OK if result.solved else EXIT_FAILED
+
+
+def main() -> int:
+    return run(_main)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
