@@ -18,5 +18,10 @@ setup(
     maintainer_email="dlgp@example.org",
     description="MuJoCo simulation of the tabletop: Franka Panda, ArUco blocks, hook, camera, disturbances",
     license="MIT",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "sim_node = dlgp_sim.sim_node:main",
+            "dlgp-sim-bench = dlgp_sim.bench:main",
+        ],
+    },
 )

@@ -130,7 +130,9 @@ def from_marker(marker: Marker) -> BlockPose:
     norm = math.sqrt(sum(v * v for v in quat))
     if abs(norm - 1.0) > 1e-3:
         raise MessageError(f"{what}: quaternion norm {norm:.4f}, expected 1")
-    orientation = (quat[0] / norm, quat[1] / norm, quat[2] / norm, quat[3] / norm)
+    orientation = (
+        quat if abs(norm - 1.0) < 1e-12 else (quat[0] / norm, quat[1] / norm, quat[2] / norm, quat[3] / norm)
+    )
     kind: Kind = "tool" if marker.ns == "tool" else "block"
     return BlockPose(
         name=marker.text,

@@ -1,0 +1,312 @@
+"""ROS 2 node ``sim_node``: the thin rclpy adapter over :class:`dlgp_sim.simulation.Simulation`.
+
+The physics runs in the main thread at ``physics_rate`` (paced to ``real_time_factor`` x wall time, or
+as fast as it can with 0); the rclpy executor runs in a background thread and only queues what
+arrives, which the physics loop applies between two steps. Every stamp is sim time.
+
+Publishes: ``/clock`` (every ``clock_every`` steps), ``/joint_states`` (``joint_state_rate``),
+``/camera/image_raw`` rgb8 + ``/camera/camera_info`` (``camera_rate``), ``/sim/ground_truth``
+(``ground_truth_rate``, MarkerArray of :mod:`dlgp_planner.messages`).
+Subscribes: ``/sim/effort_command`` (JointState: ``name`` panda_joint1..7, ``effort`` N·m, stamp =
+command time), ``/sim/gripper_command`` (Float64, opening in m), ``/sim/teleport``
+(TransformStamped, ``header.frame_id`` world, ``child_frame_id`` block or tool name) and
+``/sim/wrench`` (WrenchStamped, ``header.frame_id`` body name, world axes, for ``wrench_duration``).
+Bad messages are logged (throttled) and ignored.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
+
+import rclpy
+from dlgp_planner.messages import WORLD_FRAME, seconds_to_stamp, stamp_to_seconds, to_marker_array
+from geometry_msgs.msg import TransformStamped, WrenchStamped
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Float64
+from visualization_msgs.msg import MarkerArray
+
+from dlgp_sim.camera import CameraConfig, camera_from_problem, override_camera
+from dlgp_sim.panda_model import ARM_JOINTS
+from dlgp_sim.problem_source import resolve_problem
+from dlgp_sim.scene_builder import SceneConfig
+from dlgp_sim.simulation import SimConfig, SimInputError, Simulation
+from dlgp_sim.video import VideoRecorder
+
+OPTICAL_FRAME = "camera_optical_frame"
+_ARM_INDEX = {name: i for i, name in enumerate(ARM_JOINTS)}
+
+
+class SimNode(Node):
+    """Parameters are declared at the top of ``__init__``; :meth:`run` is the physics loop."""
+
+    def __init__(self) -> None:
+        super().__init__("sim_node")
+        self.declare_parameter("problem", "fig3")
+        self.declare_parameter("physics_rate", 1000.0)
+        self.declare_parameter("real_time_factor", 1.0)
+        self.declare_parameter("clock_every", 1)
+        self.declare_parameter("joint_state_rate", 1000.0)
+        self.declare_parameter("ground_truth_rate", 30.0)
+        self.declare_parameter("camera_enabled", True)
+        self.declare_parameter("camera_rate", 30.0)
+        self.declare_parameter("camera_position", [0.0])
+        self.declare_parameter("camera_lookat", [0.0])
+        self.declare_parameter("camera_fovy", 0.0)
+        self.declare_parameter("camera_width", 0)
+        self.declare_parameter("camera_height", 0)
+        self.declare_parameter("effort_timeout", 0.05)
+        self.declare_parameter("wrench_duration", 0.2)
+        self.declare_parameter("video_path", "")
+        self.declare_parameter("stats_period", 10.0)
+
+        if self._param("use_sim_time"):
+            # The sim is the clock: following its own /clock would only cost a callback per step.
+            self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, False)])
+        self.problem = resolve_problem(self._str("problem"))
+        self.camera = self._camera_config()
+        rate = self._float("physics_rate")
+        if not 50.0 <= rate <= 20000.0:
+            raise ValueError(f"physics_rate {rate} Hz is outside 50 .. 20000")
+        config = SimConfig(
+            scene=replace(SceneConfig(), timestep=1.0 / rate),
+            effort_timeout=self._float("effort_timeout"),
+            wrench_duration=self._float("wrench_duration"),
+        )
+        self.sim = Simulation(self.problem, self.camera, config)
+        self.rtf = max(0.0, self._float("real_time_factor"))
+        self.clock_every = max(1, int(self._param("clock_every")))
+        self.js_every = max(1, round(rate / self._float("joint_state_rate")))
+        self.gt_period = 1.0 / self._float("ground_truth_rate")
+        self.camera_enabled = bool(self._param("camera_enabled"))
+        self.camera_period = 1.0 / self._float("camera_rate")
+        self.stats_period = self._float("stats_period")
+        video_path = self._str("video_path")
+        self.video = (
+            VideoRecorder(video_path, self.camera.width, self.camera.height, 1.0 / self.camera_period)
+            if video_path and self.camera_enabled
+            else None
+        )
+
+        self.pub_clock = self.create_publisher(Clock, "/clock", 10)
+        self.pub_joints = self.create_publisher(JointState, "/joint_states", 10)
+        self.pub_image = self.create_publisher(Image, "/camera/image_raw", 2)
+        self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", 2)
+        self.pub_truth = self.create_publisher(MarkerArray, "/sim/ground_truth", 10)
+        self.create_subscription(JointState, "/sim/effort_command", self._on_effort, 10)
+        self.create_subscription(Float64, "/sim/gripper_command", self._on_gripper, 10)
+        self.create_subscription(TransformStamped, "/sim/teleport", self._on_teleport, 10)
+        self.create_subscription(WrenchStamped, "/sim/wrench", self._on_wrench, 10)
+        self._inbox: deque[tuple[str, Callable[[], None]]] = deque()
+        self._info = self._camera_info()
+        self.get_logger().info(
+            f"problem {self.problem.name}: {len(self.problem.blocks)} blocks, physics {rate:.0f} Hz, "
+            f"real-time factor {self.rtf or 'unpaced'}, camera {self.camera.width}x{self.camera.height} "
+            f"at {self.camera.position} fovy {self.camera.fovy_deg:.1f} deg"
+        )
+
+    # -- parameters -------------------------------------------------------------------------------
+    def _param(self, name: str) -> Any:
+        return self.get_parameter(name).value
+
+    def _str(self, name: str) -> str:
+        return str(self._param(name))
+
+    def _float(self, name: str) -> float:
+        value = float(self._param(name))
+        if not math.isfinite(value):
+            raise ValueError(f"parameter {name} must be finite")
+        return value
+
+    def _camera_config(self) -> CameraConfig:
+        base = camera_from_problem(self.problem)
+        fields: dict[str, object] = {}
+        for key, name in (("position", "camera_position"), ("lookat", "camera_lookat")):
+            value = list(self._param(name))
+            if len(value) == 3:
+                fields[key] = value
+        if self._float("camera_fovy") > 0.0:
+            fields["fovy_deg"] = self._float("camera_fovy")
+        for key in ("width", "height"):
+            if int(self._param(f"camera_{key}")) > 0:
+                fields[key] = int(self._param(f"camera_{key}"))
+        return override_camera(base, fields)
+
+    def _camera_info(self) -> CameraInfo:
+        info = CameraInfo()
+        info.header.frame_id = OPTICAL_FRAME
+        info.width, info.height = self.camera.width, self.camera.height
+        info.distortion_model = "plumb_bob"
+        info.d = [0.0] * 5
+        info.k = [float(v) for v in self.camera.k_matrix().ravel()]
+        info.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        info.p = [float(v) for v in self.camera.p_matrix().ravel()]
+        return info
+
+    # -- inputs (executor thread: check, then queue for the physics loop) -------------------------
+    def _reject(self, topic: str, reason: str) -> None:
+        self.get_logger().warning(f"{topic}: ignored: {reason}", throttle_duration_sec=1.0)
+
+    def _on_effort(self, msg: JointState) -> None:
+        if len(msg.effort) != len(msg.name):
+            self._reject("/sim/effort_command", f"{len(msg.name)} names but {len(msg.effort)} efforts")
+            return
+        given = dict(zip(msg.name, msg.effort, strict=True))
+        missing = [name for name in ARM_JOINTS if name not in given]
+        if missing:
+            self._reject("/sim/effort_command", f"no effort for {missing}")
+            return
+        effort = [float(given[name]) for name in ARM_JOINTS]
+        stamp = stamp_to_seconds(msg.header.stamp)
+        self._inbox.append(("/sim/effort_command", lambda: self.sim.set_effort(effort, stamp)))
+
+    def _on_gripper(self, msg: Float64) -> None:
+        opening = float(msg.data)
+        self._inbox.append(("/sim/gripper_command", lambda: self.sim.set_gripper(opening)))
+
+    def _on_teleport(self, msg: TransformStamped) -> None:
+        if msg.header.frame_id != WORLD_FRAME:
+            self._reject("/sim/teleport", f"frame {msg.header.frame_id!r}, expected {WORLD_FRAME!r}")
+            return
+        t, r = msg.transform.translation, msg.transform.rotation
+        name = msg.child_frame_id
+        position, quat = [t.x, t.y, t.z], [r.w, r.x, r.y, r.z]
+        self._inbox.append(("/sim/teleport", lambda: self.sim.teleport(name, position, quat)))
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        f, t = msg.wrench.force, msg.wrench.torque
+        body = msg.header.frame_id
+        force, torque = [f.x, f.y, f.z], [t.x, t.y, t.z]
+        self._inbox.append(("/sim/wrench", lambda: self.sim.apply_wrench(body, force, torque)))
+
+    def _apply_inbox(self) -> None:
+        while self._inbox:
+            topic, command = self._inbox.popleft()
+            try:
+                command()
+            except SimInputError as exc:
+                self._reject(topic, str(exc))
+
+    # -- outputs ----------------------------------------------------------------------------------
+    def _publish_clock(self) -> None:
+        self.pub_clock.publish(Clock(clock=seconds_to_stamp(self.sim.time)))
+
+    def _publish_joints(self) -> None:
+        names, q, qd, tau = self.sim.joint_state()
+        msg = JointState(name=list(names), position=q.tolist(), velocity=qd.tolist(), effort=tau.tolist())
+        msg.header.stamp = seconds_to_stamp(self.sim.time)
+        self.pub_joints.publish(msg)
+
+    def _publish_truth(self) -> None:
+        self.pub_truth.publish(to_marker_array(self.sim.ground_truth()))
+
+    def _publish_camera(self) -> float:
+        start = time.perf_counter()
+        frame = self.sim.render()
+        rendered = time.perf_counter() - start
+        stamp = seconds_to_stamp(self.sim.time)
+        image = Image(height=frame.shape[0], width=frame.shape[1], encoding="rgb8", is_bigendian=0)
+        image.step = frame.shape[1] * 3
+        image.data = frame.tobytes()
+        image.header.stamp = stamp
+        image.header.frame_id = OPTICAL_FRAME
+        self._info.header.stamp = stamp
+        self.pub_image.publish(image)
+        self.pub_info.publish(self._info)
+        if self.video is not None:
+            self.video.write(frame)
+        return rendered
+
+    # -- physics loop -----------------------------------------------------------------------------
+    def run(self) -> None:
+        """Step, publish and pace until ROS shuts down."""
+        try:
+            self._loop()
+        except Exception:
+            if rclpy.ok():
+                raise
+            # shutting down: a publish raced the context going away
+
+    def _loop(self) -> None:
+        sim = self.sim
+        eps = 0.5 * sim.timestep
+        next_truth = next_frame = sim.time
+        wall0, sim0 = time.monotonic(), sim.time
+        stats_wall, stats_sim, steps, render_s, frames = wall0, sim.time, 0, 0.0, 0
+        step_s = 0.0
+        while rclpy.ok():
+            self._apply_inbox()
+            start = time.perf_counter()
+            sim.step()
+            step_s += time.perf_counter() - start
+            steps += 1
+            if steps % self.clock_every == 0:
+                self._publish_clock()
+            if steps % self.js_every == 0:
+                self._publish_joints()
+            if sim.time >= next_truth - eps:
+                self._publish_truth()
+                next_truth += self.gt_period
+            if self.camera_enabled and sim.time >= next_frame - eps:
+                render_s += self._publish_camera()
+                frames += 1
+                next_frame += self.camera_period
+            now = time.monotonic()
+            if self.rtf > 0.0:
+                ahead = (sim.time - sim0) / self.rtf - (now - wall0)
+                if ahead > 0.002:
+                    time.sleep(ahead)
+                elif ahead < -0.2:  # fell behind (machine busy): do not burst to catch up
+                    wall0, sim0 = now, sim.time
+            if self.stats_period > 0.0 and now - stats_wall >= self.stats_period:
+                self.get_logger().info(
+                    f"stats: rtf {(sim.time - stats_sim) / (now - stats_wall):.3f} "
+                    f"step_us {1e6 * step_s / max(steps, 1):.1f} "
+                    f"render_ms {1e3 * render_s / max(frames, 1):.2f} "
+                    f"steps {steps} frames {frames} sim_time {sim.time:.3f}"
+                )
+                stats_wall, stats_sim, steps, render_s, frames, step_s = now, sim.time, 0, 0.0, 0, 0.0
+
+    def close(self) -> None:
+        """Finish the video and release the renderer."""
+        if self.video is not None:
+            self.video.close()
+            self.get_logger().info(f"video: {self.video.frames} frames in {self.video.path}")
+        self.sim.close()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = SimNode()
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
+    spinner.start()
+    try:
+        node.run()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.close()
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _spin(executor: SingleThreadedExecutor) -> None:
+    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
+        executor.spin()
+
+
+if __name__ == "__main__":
+    main()

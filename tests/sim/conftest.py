@@ -1,0 +1,97 @@
+"""Shared fixtures of the simulator tests: example problems, headless rendering, ROS graphs.
+
+ROS graphs: every test that starts ``sim_node`` gets its own ``ROS_DOMAIN_ID`` (40-69), discovery stays
+on localhost, and the node runs as a subprocess of ``.venv/bin/python -m dlgp_sim.sim_node``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from dlgp_planner.problem import Problem, load_problem
+from dlgp_sim.problem_source import resolve_problem
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ["RMW_IMPLEMENTATION"] = "rmw_fastrtps_cpp"
+
+DATA = Path(__file__).parent / "data"
+FAMILY_FILES = {
+    "op": DATA / "op3.json",
+    "tower": DATA / "tower4.json",
+    "tower_tool": DATA / "tower_tool3.json",
+}
+_DOMAINS = itertools.count(40 + (os.getpid() % 3) * 10)
+
+
+def problem_of(family: str) -> Problem:
+    """The test problem of a family (``fig3`` is the packaged tower example)."""
+    return resolve_problem("fig3") if family == "fig3" else load_problem(FAMILY_FILES[family])
+
+
+@pytest.fixture(params=["op", "tower", "tower_tool", "fig3"])
+def any_problem(request: pytest.FixtureRequest) -> Problem:
+    return problem_of(str(request.param))
+
+
+@pytest.fixture
+def ros_domain() -> int:
+    """A fresh ROS domain id in 40-69 for one test graph."""
+    domain = next(_DOMAINS)
+    assert 40 <= domain <= 69, "too many ROS graphs in one test run"
+    return domain
+
+
+class SimProcess:
+    """A ``sim_node`` subprocess; :meth:`stop` sends SIGINT and returns its exit code."""
+
+    def __init__(self, problem: str, domain: int, log: Path, **params: object) -> None:
+        args = [sys.executable, "-m", "dlgp_sim.sim_node", "--ros-args", "-p", f"problem:={problem}"]
+        args += ["-p", "use_sim_time:=true"]
+        for key, value in params.items():
+            args += ["-p", f"{key}:={value}"]
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
+        self.log = log
+        self._file = log.open("w")
+        self.process = subprocess.Popen(args, env=env, stdout=self._file, stderr=subprocess.STDOUT)
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def output(self) -> str:
+        self._file.flush()
+        return self.log.read_text()
+
+    def stop(self, timeout: float = 20.0) -> int:
+        if self.alive():
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self._file.close()
+        return int(self.process.returncode)
+
+
+@pytest.fixture
+def sim_process(tmp_path: Path, ros_domain: int) -> Iterator[type[SimProcess]]:
+    """Factory of ``sim_node`` subprocesses in this test's domain, all stopped at teardown."""
+    started: list[SimProcess] = []
+
+    class Factory(SimProcess):
+        def __init__(self, problem: str, **params: object) -> None:
+            super().__init__(problem, ros_domain, tmp_path / f"sim_node_{len(started)}.log", **params)
+            started.append(self)
+
+    yield Factory
+    for process in started:
+        process.stop()
