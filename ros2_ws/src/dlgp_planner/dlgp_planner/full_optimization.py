@@ -303,21 +303,21 @@ def full_optimization(
     pos = {bk: init.xy(bk) for bk in init.support}
     for i, a in enumerate(actions):
         s = states[i]
-        slot = slot_of_action.get(i)
-        if slot is not None:
+        here = slot_of_action.get(i)
+        if here is not None:
             A, bb = pg.outward_halfplanes(feasible_region(s))
             for n, o in zip(A, bb, strict=True):
-                m.add(float(n[0]) * slot.x + float(n[1]) * slot.y <= float(o))
-            for region in static_regions(s, a.object):
-                b.outside(slot, region.normals, region.offsets, None)
+                m.add(float(n[0]) * here.x + float(n[1]) * here.y <= float(o))
+            for static in static_regions(s, a.object):
+                b.outside(here, static.normals, static.offsets, None)
             for c in s.columns():
                 if c == a.object:
                     continue
                 yaw = s.yaw(c)
                 normals = square @ geo.rotation(yaw).T
-                b.outside(slot, normals, np.full(4, a_keep), pos[c])
-            if a.kind == "pull" and slot.line is not None:
-                p0, d, s_lo, s_hi = slot.line
+                b.outside(here, normals, np.full(4, a_keep), pos[c])
+            if a.kind == "pull" and here.line is not None:
+                p0, d, s_lo, s_hi = here.line
                 rect = ForbiddenRegion.from_polygon(
                     "sweep", pg.rectangle_around_segment(p0, p0 + s_hi * d, d_pull)
                 )
@@ -325,7 +325,7 @@ def full_optimization(
                     other = pos[c]
                     if c != a.object and isinstance(other, _Slot):
                         b.outside(other, rect.normals, rect.offsets, None)
-        if slot is None and isinstance(a.to, TableTarget):
+        if here is None and isinstance(a.to, TableTarget):
             # a fixed table target (the tower base) must lie outside K(c) of variable columns, in c's frame
             target = np.asarray(a.to.pose[:2], dtype=float)
             for c in s.columns():
@@ -336,8 +336,8 @@ def full_optimization(
         if a.to is None:
             continue
         if s.is_block(a.object):
-            if slot is not None:
-                pos[a.object] = slot
+            if here is not None:
+                pos[a.object] = here
             elif isinstance(a.to, BlockTarget):
                 pos[a.object] = pos[a.to.block]
             else:

@@ -38,6 +38,8 @@ from dlgp_planner.problem import Problem, parse_problem
 from dlgp_planner.state import WorldState
 
 FAMILIES = ("op", "tower", "tower_tool")
+#: Smallest X of each family: at least one obstructed pick needs two blocks within reach.
+MIN_SIZE = {"op": 2, "tower": 2, "tower_tool": 3}
 HOOK_REACH = 0.30
 HOLDER = (0.30, -0.55, 0.0)
 TOOL_WORKSPACE_X = (0.15, 1.0)
@@ -138,7 +140,8 @@ def _tower_columns(
         left -= k
     cols: list[Column] = []
     if rng.uniform() < on_base_prob and sizes:
-        col = Column(float(base[0]), float(base[1]), s.yaw())
+        col: Column | None = Column(float(base[0]), float(base[1]), s.yaw())
+        assert col is not None
         s.columns.append(col)
         col.heights = [float(rng.uniform(0.03, 0.08)) for _ in range(sizes.pop())]
         cols.append(col)
@@ -206,10 +209,12 @@ def generate(family: str, x: int, seed: int, max_draws: int = 200) -> Problem:
 
     if family not in FAMILIES:
         raise ValueError(f"unknown family {family!r} (choose from {', '.join(FAMILIES)})")
-    if x < 2 and family == "op":
-        raise ValueError("op needs X >= 2 (the target and at least one obstacle)")
-    if x < 1:
-        raise ValueError("X must be >= 1")
+    if x < MIN_SIZE[family]:
+        raise ValueError(
+            f"{family} needs X >= {MIN_SIZE[family]} (an obstructed pick needs two blocks within reach"
+            + (", and one block must be beyond reach" if family == "tower_tool" else "")
+            + ")"
+        )
     rng = np.random.default_rng([seed, x, FAMILIES.index(family)])
     name = f"{family.replace('_', '-')}-{x}-s{seed}"
     for _ in range(max_draws):

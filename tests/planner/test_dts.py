@@ -1,0 +1,127 @@
+"""Dynamic Tree Search with the conflict-driven TaskGraph: the paper's example, every generated
+problem, problems from another distribution, and infeasible problems."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from dlgp_planner.actions import BlockTarget, TableTarget
+from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.generators import generate
+from dlgp_planner.problem import load_problem, parse_problem
+from dlgp_planner.validate import validate_plan
+
+
+def test_fig3_gives_the_papers_skeleton(fig3_path: Path) -> None:
+    """B on C, target tower C-B-A: move B aside (#p2), C to the base (#p3), then B, then A."""
+    p = load_problem(fig3_path)
+    r = dynamic_tree_search(p)
+    assert r.solved
+    assert [(a.kind, a.object) for a in r.actions] == [
+        ("move", "B"),
+        ("move", "C"),
+        ("move", "B"),
+        ("move", "A"),
+    ]
+    assert isinstance(r.actions[0].to, TableTarget)
+    assert r.actions[1].to == TableTarget((0.6, 0.0, 0.0))
+    assert r.actions[2].to == BlockTarget("C") and r.actions[3].to == BlockTarget("B")
+    assert validate_plan(p, r.actions).ok
+    assert r.nodes >= len(r.actions)
+
+
+SIZES = {"op": range(2, 13), "tower": range(2, 13), "tower_tool": range(3, 13)}
+
+
+@pytest.mark.parametrize("family", sorted(SIZES))
+def test_every_generated_problem_is_solved_and_valid(family: str) -> None:
+    for x in SIZES[family]:
+        for seed in range(3):
+            p = generate(family, x, seed)
+            r = dynamic_tree_search(p)
+            assert r.solved, (p.name, r.reason)
+            report = validate_plan(p, r.actions)
+            assert report.ok, (p.name, report.errors)
+            assert report.ee_displacement == pytest.approx(r.ee_displacement)
+
+
+def _random_tower(seed: int) -> dict[str, Any]:
+    """Problems from a different distribution than the generators': a dense grid of columns."""
+    rng = np.random.default_rng(1000 + seed)
+    names = [f"b{i}" for i in range(9)]
+    blocks: list[dict[str, Any]] = []
+    spots = [(0.35 + 0.085 * i, -0.3 + 0.085 * j) for i in range(3) for j in range(3)]
+    for k, name in enumerate(names):
+        entry: dict[str, Any] = {
+            "name": name,
+            "marker_id": k,
+            "size": 0.05,
+            "height": float(rng.uniform(0.02, 0.1)),
+        }
+        if k < 7:
+            x, y = spots[k]
+            entry["pose"] = [x, y, float(rng.uniform(-0.3, 0.3))]
+        else:
+            entry["on"] = names[k - 2]
+        blocks.append(entry)
+    order = [names[i] for i in rng.permutation(len(names))]
+    return {
+        "format": "dlgp-problem/1",
+        "name": f"grid-{seed}",
+        "family": "tower",
+        "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
+        "reach": {"r_min": 0.25, "r_max": 0.75},
+        "clearance": 0.02,
+        "ee_home": [0.4, 0.0],
+        "blocks": blocks,
+        "goal": {"tower": {"base": [0.5, 0.3], "order": order}},
+    }
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_other_distribution_solved(seed: int) -> None:
+    p = parse_problem(_random_tower(seed))
+    r = dynamic_tree_search(p)
+    assert r.solved, r.reason
+    assert validate_plan(p, r.actions).ok
+
+
+def test_infeasible_base_beyond_reach(fig3_doc: dict[str, Any]) -> None:
+    fig3_doc["goal"]["tower"]["base"] = [0.8, 0.4]  # r = 0.89 > r_max
+    r = dynamic_tree_search(parse_problem(fig3_doc))
+    assert r.status == "infeasible" and "base" in r.reason
+
+
+def test_infeasible_block_beyond_reach_without_tool(fig3_doc: dict[str, Any]) -> None:
+    fig3_doc["blocks"][0]["pose"] = [0.8, 0.35, 0.0]  # A at r = 0.87, no hook
+    r = dynamic_tree_search(parse_problem(fig3_doc))
+    assert r.status == "infeasible" and "A" in r.reason
+
+
+def test_infeasible_block_inside_r_min(fig3_doc: dict[str, Any]) -> None:
+    fig3_doc["blocks"][0]["pose"] = [0.2, 0.05, 0.0]
+    fig3_doc["workspace"]["x"] = [0.1, 0.85]
+    r = dynamic_tree_search(parse_problem(fig3_doc))
+    assert r.status == "infeasible"
+
+
+def test_hook_skeleton(fig3_doc: dict[str, Any]) -> None:
+    """A beyond r_max but within the hook: pick the tool, pull A radially, put the tool back."""
+    fig3_doc["family"] = "tower_tool"
+    fig3_doc["workspace"]["x"] = [0.15, 1.0]
+    fig3_doc["tool"] = {"name": "hook", "hook_reach": 0.3, "holder": [0.3, -0.55, 0.0]}
+    fig3_doc["blocks"][0]["pose"] = [0.8, 0.35, 0.0]
+    p = parse_problem(fig3_doc)
+    r = dynamic_tree_search(p)
+    assert r.solved, r.reason
+    kinds = [(a.kind, a.object) for a in r.actions]
+    i = kinds.index(("pull", "A"))
+    assert kinds[i - 1] == ("pick", "hook") and kinds[i + 1] == ("place", "hook")
+    pull = r.actions[i].to
+    assert isinstance(pull, TableTarget)
+    assert math.hypot(pull.pose[0], pull.pose[1]) <= 0.75 - 0.02 + 1e-9
+    assert validate_plan(p, r.actions).ok

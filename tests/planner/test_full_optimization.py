@@ -1,0 +1,28 @@
+"""Full optimisation over all keyframes: never worse than DTS, valid, status and gap reported."""
+
+from __future__ import annotations
+
+import pytest
+from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.full_optimization import full_optimization
+from dlgp_planner.generators import generate
+from dlgp_planner.validate import validate_plan
+
+
+@pytest.mark.parametrize(("family", "x"), [("op", 6), ("tower", 4), ("tower", 8), ("tower_tool", 4)])
+def test_full_optimization_improves_and_stays_valid(family: str, x: int) -> None:
+    gains = []
+    for seed in range(3):
+        p = generate(family, x, seed)
+        dts = dynamic_tree_search(p)
+        full = full_optimization(p, dts.actions, time_limit=20.0)
+        assert full.status in ("optimal", "time_limit", "kept_dts")
+        report = validate_plan(p, full.actions)
+        assert report.ok, report.errors
+        assert [(a.kind, a.object) for a in full.actions] == [(a.kind, a.object) for a in dts.actions]
+        assert full.ee_displacement <= dts.ee_displacement + 1e-9
+        assert report.ee_displacement == pytest.approx(full.ee_displacement)
+        if full.status == "optimal":
+            assert full.gap <= 1e-4
+        gains.append(dts.ee_displacement - full.ee_displacement)
+    assert max(gains) > 0.0
