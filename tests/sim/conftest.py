@@ -67,7 +67,8 @@ class SimProcess:
         return self.process.poll() is None
 
     def output(self) -> str:
-        self._file.flush()
+        if not self._file.closed:
+            self._file.flush()
         return self.log.read_text()
 
     def stop(self, timeout: float = 20.0) -> int:
@@ -78,7 +79,8 @@ class SimProcess:
             except subprocess.TimeoutExpired:
                 self.process.kill()
                 self.process.wait()
-        self._file.close()
+        if not self._file.closed:
+            self._file.close()
         return int(self.process.returncode)
 
 

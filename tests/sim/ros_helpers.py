@@ -13,7 +13,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 
-class TestGraph:
+class RosGraph:
     """Records every message of the subscribed topics; publishers made on demand."""
 
     def __init__(self, domain: int, name: str = "sim_test") -> None:
@@ -65,8 +65,13 @@ class TestGraph:
 
 
 def stamp_s(msg: Any) -> float:
-    """Header stamp (or Clock.clock) of a message in seconds."""
-    stamp = msg.clock if hasattr(msg, "clock") else msg.header.stamp
+    """Header stamp (Clock.clock, first marker's stamp of a MarkerArray) of a message in seconds."""
+    if hasattr(msg, "clock"):
+        stamp = msg.clock
+    elif hasattr(msg, "markers"):
+        stamp = msg.markers[0].header.stamp
+    else:
+        stamp = msg.header.stamp
     return float(stamp.sec) + float(stamp.nanosec) * 1e-9
 
 

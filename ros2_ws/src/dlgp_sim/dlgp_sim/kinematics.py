@@ -8,11 +8,10 @@ sin yaw, 0), which is the TCP's attitude at :data:`~dlgp_sim.panda_model.HOME_Q`
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from dlgp_sim.panda_model import HOME_Q
 from dlgp_sim.scene_index import SceneIndex
@@ -35,9 +34,9 @@ def tcp_pose(
 def solve_top_down_ik(
     model: mujoco.MjModel,
     index: SceneIndex,
-    position: Sequence[float],
+    position: ArrayLike,
     yaw: float,
-    seed: Sequence[float] | NDArray[np.float64] = HOME_Q,
+    seed: ArrayLike = HOME_Q,
     iterations: int = 300,
     tolerance: float = 1e-5,
 ) -> NDArray[np.float64]:

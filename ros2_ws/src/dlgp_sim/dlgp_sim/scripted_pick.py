@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from dlgp_sim.kinematics import solve_top_down_ik
 from dlgp_sim.scene_index import SceneIndex
@@ -43,7 +43,7 @@ class Waypoint:
 class JointTrajectory:
     """Minimum-jerk joint trajectory through waypoints, starting at ``start`` at time ``t0``."""
 
-    def __init__(self, start: Sequence[float], waypoints: Sequence[Waypoint], t0: float = 0.0) -> None:
+    def __init__(self, start: ArrayLike, waypoints: Sequence[Waypoint], t0: float = 0.0) -> None:
         self.t0 = t0
         self._segments: list[tuple[float, float, NDArray[np.float64], NDArray[np.float64], Waypoint]] = []
         t, q = t0, np.asarray(start, dtype=float)
@@ -86,7 +86,7 @@ class BiasModel:
         self.data = mujoco.MjData(model)
         self._bias = np.zeros(model.nv)
 
-    def arm_bias(self, q9: Sequence[float], qd9: Sequence[float]) -> NDArray[np.float64]:
+    def arm_bias(self, q9: ArrayLike, qd9: ArrayLike) -> NDArray[np.float64]:
         """Bias torques (7,) for the 9 robot joints' positions and velocities (arm then fingers)."""
         ix = self.index
         self.data.qpos[np.concatenate([ix.arm_qpos, ix.finger_qpos])] = q9
@@ -117,11 +117,11 @@ def grasp_yaw(yaw: float) -> float:
 def pick_and_carry(
     model: mujoco.MjModel,
     index: SceneIndex,
-    start_q: Sequence[float],
-    centre: Sequence[float],
+    start_q: ArrayLike,
+    centre: ArrayLike,
     yaw: float,
     height: float,
-    carry: Sequence[float],
+    carry: ArrayLike,
     lift: float = 0.15,
     approach: float = 0.12,
 ) -> list[Waypoint]:
@@ -131,13 +131,14 @@ def pick_and_carry(
 
     Labels: ``"lifted"`` (block in the air, before the carry) and ``"carried"`` (after it).
     """
-    x, y, z = (float(v) for v in centre)
+    x, y, z = (float(v) for v in np.asarray(centre, dtype=float))
+    dx, dy = (float(v) for v in np.asarray(carry, dtype=float))
     z_grasp = max(z, z + height / 2.0 - GRASP_DEPTH, PAD_CLEARANCE_Z)
     g = grasp_yaw(yaw)
     above = solve_top_down_ik(model, index, (x, y, z_grasp + approach), g, start_q)
     down = solve_top_down_ik(model, index, (x, y, z_grasp), g, above)
     up = solve_top_down_ik(model, index, (x, y, z_grasp + lift), g, down)
-    away = solve_top_down_ik(model, index, (x + carry[0], y + carry[1], z_grasp + lift), g, up)
+    away = solve_top_down_ik(model, index, (x + dx, y + dy, z_grasp + lift), g, up)
     as_tuple = lambda q: tuple(float(v) for v in q)  # noqa: E731
     return [
         Waypoint(as_tuple(above), 0.08, 2.0, 0.2, "above"),

@@ -44,7 +44,7 @@ from dlgp_sim.simulation import SimConfig, SimInputError, Simulation
 from dlgp_sim.video import VideoRecorder
 
 OPTICAL_FRAME = "camera_optical_frame"
-_ARM_INDEX = {name: i for i, name in enumerate(ARM_JOINTS)}
+_RATE_LIMITED = ("/sim/effort_command", "/sim/gripper_command")
 
 
 class SimNode(Node):
@@ -108,6 +108,8 @@ class SimNode(Node):
         self.create_subscription(TransformStamped, "/sim/teleport", self._on_teleport, 10)
         self.create_subscription(WrenchStamped, "/sim/wrench", self._on_wrench, 10)
         self._inbox: deque[tuple[str, Callable[[], None]]] = deque()
+        self._last_reject: dict[str, float] = {}
+        self._suppressed: dict[str, int] = {}
         self._info = self._camera_info()
         self.get_logger().info(
             f"problem {self.problem.name}: {len(self.problem.blocks)} blocks, physics {rate:.0f} Hz, "
@@ -155,7 +157,17 @@ class SimNode(Node):
 
     # -- inputs (executor thread: check, then queue for the physics loop) -------------------------
     def _reject(self, topic: str, reason: str) -> None:
-        self.get_logger().warning(f"{topic}: ignored: {reason}", throttle_duration_sec=1.0)
+        """Log why a message was ignored: every time on the disturbance topics, at most 1/s per command topic."""
+        if topic in _RATE_LIMITED:
+            now = time.monotonic()
+            if now - self._last_reject.get(topic, -math.inf) < 1.0:
+                self._suppressed[topic] = self._suppressed.get(topic, 0) + 1
+                return
+            self._last_reject[topic] = now
+            more = self._suppressed.pop(topic, 0)
+            if more:
+                reason += f" (and {more} more rejected in the last second)"
+        self.get_logger().warning(f"{topic}: ignored: {reason}")
 
     def _on_effort(self, msg: JointState) -> None:
         if len(msg.effort) != len(msg.name):

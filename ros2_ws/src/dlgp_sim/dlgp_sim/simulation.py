@@ -10,14 +10,13 @@ than ``effort_timeout`` ago); otherwise it holds still where it was when the com
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 from dlgp_planner.messages import TOOL_ID, BlockPose
 from dlgp_planner.problem import Problem
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from dlgp_sim.camera import CameraConfig, camera_from_problem
 from dlgp_sim.gripper import MAX_OPENING
@@ -52,7 +51,7 @@ class SimConfig:
     initial_opening: float = MAX_OPENING
 
 
-def _finite(values: Sequence[float], what: str) -> NDArray[np.float64]:
+def _finite(values: ArrayLike, what: str) -> NDArray[np.float64]:
     array = np.asarray(values, dtype=float)
     if not np.all(np.isfinite(array)):
         raise SimInputError(f"{what} is not finite: {array.tolist()}")
@@ -156,7 +155,7 @@ class Simulation:
         return poses
 
     # -- inputs -----------------------------------------------------------------------------------
-    def set_effort(self, effort: Sequence[float], stamp: float) -> None:
+    def set_effort(self, effort: ArrayLike, stamp: float) -> None:
         """Arm torques (7, N·m, clipped to the motor limits) commanded at sim time ``stamp`` (s)."""
         tau = _finite(effort, "effort")
         if tau.shape != (len(ARM_JOINTS),):
@@ -173,7 +172,7 @@ class Simulation:
         value = float(_finite([opening], "gripper opening")[0])
         self._gripper = min(max(value, 0.0), MAX_OPENING)
 
-    def teleport(self, name: str, position: Sequence[float], quat_wxyz: Sequence[float]) -> None:
+    def teleport(self, name: str, position: ArrayLike, quat_wxyz: ArrayLike) -> None:
         """Put block or tool ``name`` at a world pose, at rest."""
         if name not in self._free:
             raise SimInputError(
@@ -188,7 +187,7 @@ class Simulation:
         mujoco.mj_kinematics(self.model, self.data)
 
     def apply_wrench(
-        self, body: str, force: Sequence[float], torque: Sequence[float], duration: float | None = None
+        self, body: str, force: ArrayLike, torque: ArrayLike, duration: float | None = None
     ) -> None:
         """Push ``body`` at its centre of mass with a world-axes force (N) and torque (N·m) for a while."""
         body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body)

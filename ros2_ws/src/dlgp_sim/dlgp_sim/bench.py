@@ -1,0 +1,265 @@
+"""``dlgp-sim-bench``: measure the simulator and rewrite its section of docs/benchmarks.md.
+
+Measured: physics step time (arm holding; during a grasp), camera render time per 640x480 frame,
+slip of grasped blocks carried 0.5 m, and the real-time factor of ``sim_node`` run alone as a process
+with the camera at 30 Hz (paced to wall time, and unpaced). Only the text between
+``<!-- sim-bench:begin -->`` and ``<!-- sim-bench:end -->`` is replaced (appended if missing).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import re
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from dlgp_planner.problem import Problem, parse_problem
+
+from dlgp_sim.problem_source import resolve_problem
+from dlgp_sim.scripted_pick import BiasModel, JointTrajectory, pd_torque, pick_and_carry, relative_position
+from dlgp_sim.simulation import Simulation
+
+BEGIN, END = "<!-- sim-bench:begin -->", "<!-- sim-bench:end -->"
+COMMAND = ".venv/bin/dlgp-sim-bench --out docs/benchmarks.md"
+
+
+def grid_problem(count: int) -> Problem:
+    """``count`` 5 cm blocks on a grid in front of the robot (a crowded Tower-12-like table)."""
+    blocks = []
+    for i in range(count):
+        row, col = divmod(i, 4)
+        blocks.append(
+            {
+                "name": f"B{i}",
+                "marker_id": i,
+                "size": 0.05,
+                "height": 0.03 + 0.01 * (i % 6),
+                "pose": [0.35 + 0.12 * row, -0.3 + 0.2 * col, 0.1 * i],
+            }
+        )
+    return parse_problem(
+        {
+            "format": "dlgp-problem/1",
+            "name": f"grid-{count}",
+            "family": "tower",
+            "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
+            "reach": {"r_min": 0.25, "r_max": 0.75},
+            "clearance": 0.02,
+            "ee_home": [0.4, 0.0],
+            "blocks": blocks,
+            "goal": {"tower": {"base": [0.55, 0.0], "order": [b["name"] for b in blocks]}},
+        }
+    )
+
+
+def single_block(size: float, height: float) -> Problem:
+    return parse_problem(
+        {
+            "format": "dlgp-problem/1",
+            "name": f"carry-{size}-{height}",
+            "family": "op",
+            "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
+            "reach": {"r_min": 0.25, "r_max": 0.75},
+            "clearance": 0.02,
+            "ee_home": [0.4, 0.0],
+            "blocks": [
+                {"name": "T", "marker_id": 0, "size": size, "height": height, "pose": [0.5, 0.25, 0.3]}
+            ],
+            "goal": {"holding": "T"},
+        }
+    )
+
+
+@dataclass
+class CarryResult:
+    slip_mm: float
+    travel_m: float
+    step_us: float
+
+
+def carry(problem: Problem) -> CarryResult:
+    """Grasp block T, lift it 0.15 m, carry it 0.5 m along -y; slip in the TCP frame and step time."""
+    sim = Simulation(problem)
+    _, q, _, _ = sim.joint_state()
+    start, _ = sim.body_pose("T")
+    spec = problem.block("T")
+    waypoints = pick_and_carry(sim.model, sim.index, q[:7], start, 0.3, spec.height, (0.0, -0.5))
+    trajectory = JointTrajectory(q[:7], waypoints, sim.time)
+    bias = BiasModel(sim.model, sim.index)
+    lifted_at, lifted = trajectory.label_end("lifted"), None
+    step_s, steps = 0.0, 0
+    while sim.time < trajectory.end:
+        _, q, qd, _ = sim.joint_state()
+        q_ref, qd_ref, opening = trajectory.sample(sim.time)
+        sim.set_effort(pd_torque(q[:7], qd[:7], q_ref, qd_ref, bias.arm_bias(q, qd)), sim.time)
+        sim.set_gripper(opening)
+        t0 = time.perf_counter()
+        sim.step()
+        step_s += time.perf_counter() - t0
+        steps += 1
+        if lifted is None and sim.time >= lifted_at:
+            lifted = relative_position(*sim.tcp_pose(), sim.body_pose("T")[0])
+    assert lifted is not None
+    end = relative_position(*sim.tcp_pose(), sim.body_pose("T")[0])
+    travel = float(np.linalg.norm(sim.body_pose("T")[0][:2] - start[:2]))
+    return CarryResult(1000.0 * float(np.linalg.norm(end - lifted)), travel, 1e6 * step_s / steps)
+
+
+def hold_step_us(problem: Problem, steps: int = 5000) -> float:
+    """Mean wall time (us) of one physics step with the arm holding still."""
+    sim = Simulation(problem)
+    sim.step(100)
+    t0 = time.perf_counter()
+    sim.step(steps)
+    return 1e6 * (time.perf_counter() - t0) / steps
+
+
+def render_ms(problem: Problem, frames: int = 300) -> float:
+    """Mean wall time (ms) of rendering one camera frame (640x480, RGB read back)."""
+    sim = Simulation(problem)
+    sim.render()
+    total = 0.0
+    for _ in range(frames):
+        sim.step(33)
+        t0 = time.perf_counter()
+        sim.render()
+        total += time.perf_counter() - t0
+    sim.close()
+    return 1e3 * total / frames
+
+
+_STATS = re.compile(r"stats: rtf ([\d.]+) step_us ([\d.]+) render_ms ([\d.]+)")
+
+
+def node_run(problem: str, rtf: float, seconds: float, domain: int) -> dict[str, float]:
+    """Run sim_node alone for ``seconds`` of wall time; mean of its stats windows after the first."""
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(domain),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        RMW_IMPLEMENTATION="rmw_fastrtps_cpp",
+        MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"),
+        PYTHONUNBUFFERED="1",
+    )
+    args = [sys.executable, "-m", "dlgp_sim.sim_node", "--ros-args", "-p", f"problem:={problem}"]
+    args += ["-p", "use_sim_time:=true", "-p", f"real_time_factor:={rtf}", "-p", "stats_period:=4.0"]
+    with tempfile.TemporaryFile("w+") as log:
+        process = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT)
+        time.sleep(seconds)
+        process.send_signal(signal.SIGINT)
+        process.wait(timeout=30)
+        log.seek(0)
+        text = log.read()
+    windows = [tuple(float(v) for v in m.groups()) for m in _STATS.finditer(text)][1:]
+    if not windows:
+        raise RuntimeError(f"sim_node printed no stats:\n{text}")
+    return {
+        "rtf": statistics.mean(w[0] for w in windows),
+        "rtf_min": min(w[0] for w in windows),
+        "step_us": statistics.mean(w[1] for w in windows),
+        "render_ms": statistics.mean(w[2] for w in windows),
+        "windows": float(len(windows)),
+    }
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else math.nan
+    return (
+        f"{cpu}, {os.cpu_count()} cores (shared), {platform.system()} {platform.release()}, "
+        f"Python {platform.python_version()}, MuJoCo {mujoco.__version__}, "
+        f"MUJOCO_GL={os.environ.get('MUJOCO_GL', 'unset')}, 1-min load average at start {load:.2f}"
+    )
+
+
+def measure(node_seconds: float) -> str:
+    """All measurements as the Markdown text of the section."""
+    where = machine()
+    fig3 = resolve_problem("fig3")
+    grid = grid_problem(12)
+    hold = {p.name: hold_step_us(p) for p in (fig3, grid)}
+    render = {p.name: render_ms(p) for p in (fig3, grid)}
+    sizes = [(0.03, 0.03), (0.05, 0.05), (0.05, 0.12), (0.08, 0.06)]
+    carries = {size: carry(single_block(*size)) for size in sizes}
+    paced = node_run("fig3", 1.0, node_seconds, 61)
+    unpaced = node_run("fig3", 0.0, node_seconds, 62)
+    lines = [
+        "## Simulator (dlgp_sim)",
+        "",
+        f"Measured with `{COMMAND}` on {time.strftime('%Y-%m-%d')}; machine: {where}.",
+        "",
+        "| figure | value |",
+        "|---|---|",
+        f"| physics step, arm holding, fig3 (3 blocks) | {hold['fig3']:.1f} us |",
+        f"| physics step, arm holding, 12 blocks | {hold[grid.name]:.1f} us |",
+        f"| physics step during a grasp-lift-carry (5 cm block) | {carries[(0.05, 0.05)].step_us:.1f} us |",
+        f"| camera frame 640x480 rendered and read back, fig3 | {render['fig3']:.2f} ms |",
+        f"| camera frame 640x480 rendered and read back, 12 blocks | {render[grid.name]:.2f} ms |",
+        f"| sim_node alone, paced (real_time_factor 1), camera 30 Hz: real-time factor | "
+        f"{paced['rtf']:.3f} (worst window {paced['rtf_min']:.3f}) |",
+        f"| sim_node alone, unpaced (real_time_factor 0), camera 30 Hz: real-time factor | "
+        f"{unpaced['rtf']:.2f} (worst window {unpaced['rtf_min']:.2f}) |",
+        f"| sim_node unpaced: step (physics + control) / render inside the node | "
+        f"{unpaced['step_us']:.1f} us / {unpaced['render_ms']:.2f} ms |",
+        "",
+        f"sim_node runs: {node_seconds:.0f} s of wall time each, 1 kHz physics, `/clock` and `/joint_states` "
+        "every step, camera, camera_info and ground truth at 30 Hz of sim time, nothing subscribed; the "
+        "real-time factor is sim time over wall time per 4 s window of the node's own `stats:` log, the "
+        "first window dropped.",
+        "",
+        "Grasp: block T picked top-down (25 N per finger), lifted 0.15 m and carried 0.5 m in 2 s "
+        "(`dlgp_sim.scripted_pick`); slip = displacement of the block in the TCP frame from the end of the "
+        "lift to the end of the carry.",
+        "",
+        "| block size x height (m) | carried (m) | slip (mm) |",
+        "|---|---|---|",
+    ]
+    for (size, height), result in carries.items():
+        lines.append(f"| {size:.2f} x {height:.2f} | {result.travel_m:.3f} | {result.slip_mm:.2f} |")
+    return "\n".join(lines)
+
+
+def rewrite_section(path: Path, body: str) -> None:
+    """Replace the text between the sim-bench markers of ``path`` (created or appended if missing)."""
+    text = path.read_text() if path.exists() else "# Benchmarks\n"
+    block = f"{BEGIN}\n{body}\n{END}"
+    if BEGIN in text and END in text:
+        head, rest = text.split(BEGIN, 1)
+        _, tail = rest.split(END, 1)
+        text = head + block + tail
+    else:
+        text = text.rstrip("\n") + "\n\n" + block + "\n"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--out", type=Path, default=Path("docs/benchmarks.md"), help="file to update")
+    parser.add_argument("--node-seconds", type=float, default=25.0, help="wall time of each sim_node run")
+    args = parser.parse_args(argv)
+    body = measure(args.node_seconds)
+    rewrite_section(args.out, body)
+    print(body)
+
+
+if __name__ == "__main__":
+    main()
