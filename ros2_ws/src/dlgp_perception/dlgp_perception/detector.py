@@ -1,0 +1,126 @@
+"""ArUco marker detection in one grey image (OpenCV >= 4.7 ``cv2.aruco.ArucoDetector`` API).
+
+Corners are in px (OpenCV convention: origin at the centre of the top-left pixel), in the order of the
+marker's own picture: top-left, top-right, bottom-right, bottom-left. In the marker frame (x right, y up
+in the picture, z out of the printed face) they are (-s/2, s/2), (s/2, s/2), (s/2, -s/2), (-s/2, -s/2), the
+order that ``SOLVEPNP_IPPE_SQUARE`` expects.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from dlgp_perception.corner_refinement import refine_quads
+
+
+class DetectorError(ValueError):
+    """A detector that cannot be built (unknown dictionary, bad parameter)."""
+
+
+@dataclass(frozen=True)
+class MarkerDetection:
+    """One marker seen in an image: its id and its 4 corners (4 x 2, px, picture order TL TR BR BL)."""
+
+    marker_id: int
+    corners: np.ndarray
+
+    @property
+    def min_edge_px(self) -> float:
+        """Length (px) of the shortest of the four sides (small for a marker seen at a grazing angle)."""
+        c = self.corners
+        return float(np.min(np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1)))
+
+    @property
+    def side_px(self) -> float:
+        """Mean length (px) of the four sides of the detected quadrilateral."""
+        c = self.corners
+        return float(np.mean(np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1)))
+
+
+def same_marker(a: MarkerDetection, b: MarkerDetection, tolerance_px: float = 2.0) -> bool:
+    """True if two quadrilaterals are one marker found twice (centres within ``tolerance_px``)."""
+    return float(np.linalg.norm(a.corners.mean(axis=0) - b.corners.mean(axis=0))) <= tolerance_px
+
+
+def aruco_dictionary(name: str) -> cv2.aruco.Dictionary:
+    """The predefined dictionary called ``name`` (for example ``"DICT_4X4_50"``)."""
+    code = getattr(cv2.aruco, name, None)
+    if not name.startswith("DICT_") or not isinstance(code, int):
+        raise DetectorError(f"unknown ArUco dictionary {name!r}")
+    return cv2.aruco.getPredefinedDictionary(code)
+
+
+class MarkerDetector:
+    """Finds the markers of one dictionary in grey images, corners refined to sub-pixel accuracy.
+
+    ``ids`` restricts the output to the markers of the scene (an id outside it is a decoding error).
+    ``refinement`` is ``"edges"`` (ArUco's sub-pixel corners, then the border-edge fit of
+    :mod:`dlgp_perception.corner_refinement`, the default and the most accurate), ``"subpix"`` (ArUco's
+    grey-level corner refinement only), ``"contour"``, ``"apriltag"`` or ``"none"``;
+    ``refine_window_px`` is the half-size (px) of ArUco's sub-pixel search window; ``margin`` the width of
+    the white margin around each marker as a fraction of the marker's side (0.125 for a marker covering
+    0.8 of its face).
+    """
+
+    def __init__(
+        self,
+        dictionary: str = "DICT_4X4_50",
+        ids: Iterable[int] | None = None,
+        refinement: str = "edges",
+        refine_window_px: int = 3,
+        margin: float = 0.125,
+    ) -> None:
+        methods = {
+            "edges": cv2.aruco.CORNER_REFINE_SUBPIX,
+            "subpix": cv2.aruco.CORNER_REFINE_SUBPIX,
+            "contour": cv2.aruco.CORNER_REFINE_CONTOUR,
+            "apriltag": cv2.aruco.CORNER_REFINE_APRILTAG,
+            "none": cv2.aruco.CORNER_REFINE_NONE,
+        }
+        if refinement not in methods:
+            raise DetectorError(f"unknown corner refinement {refinement!r}, one of {sorted(methods)}")
+        if refine_window_px < 1:
+            raise DetectorError(f"refine_window_px must be >= 1, got {refine_window_px}")
+        params = cv2.aruco.DetectorParameters()
+        params.cornerRefinementMethod = methods[refinement]
+        params.cornerRefinementWinSize = int(refine_window_px)
+        params.cornerRefinementMaxIterations = 50
+        params.cornerRefinementMinAccuracy = 0.01
+        # Markers of a few cm seen from about a metre are 15-40 px wide: accept small ones.
+        params.minMarkerPerimeterRate = 0.02
+        # A block's top and side markers share an edge; ArUco's own filter of close markers may drop the
+        # top one and keep a sliver of a side. Close candidates are merged here instead (same_marker).
+        params.minMarkerDistanceRate = 0.0
+        self.dictionary_name = dictionary
+        self.refinement = refinement
+        dictionary_obj = aruco_dictionary(dictionary)
+        self.cells = int(dictionary_obj.markerSize) + 2
+        self.margin_cells = margin * self.cells
+        self.ids = None if ids is None else frozenset(int(i) for i in ids)
+        self._detector = cv2.aruco.ArucoDetector(dictionary_obj, params)
+
+    def detect(self, grey: np.ndarray) -> list[MarkerDetection]:
+        """All markers in a 2-D uint8 image, sorted by id (an id may appear on several faces of a block)."""
+        if grey.ndim != 2 or grey.dtype != np.uint8:
+            raise ValueError(f"detect() needs a 2-D uint8 image, got {grey.dtype} {grey.shape}")
+        corners, ids, _ = self._detector.detectMarkers(grey)
+        if ids is None or len(ids) == 0:
+            return []
+        quads = np.asarray(corners, dtype=float).reshape(-1, 4, 2)
+        if self.refinement == "edges":
+            quads = refine_quads(grey, quads, cells=self.cells, margin_cells=self.margin_cells)
+        out = []
+        for quad, marker_id in zip(quads, np.asarray(ids).reshape(-1), strict=True):
+            mid = int(marker_id)
+            if self.ids is None or mid in self.ids:
+                out.append(MarkerDetection(mid, quad))
+        out.sort(key=lambda d: (d.marker_id, -d.side_px))
+        kept: list[MarkerDetection] = []
+        for det in out:
+            if not any(k.marker_id == det.marker_id and same_marker(k, det) for k in kept):
+                kept.append(det)
+        return kept

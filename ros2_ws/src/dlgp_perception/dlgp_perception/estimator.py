@@ -1,0 +1,247 @@
+"""The per-frame pipeline: grey image -> markers -> one flat pose per seen object -> tracks.
+
+1. ArUco detection of the scene's ids, corners refined on the markers' border edges
+   (:mod:`dlgp_perception.detector`);
+2. per marker, the IPPE solution of a flat box (:mod:`dlgp_perception.pose_estimation`): a top or a side
+   marker; a side marker's face is the one that makes the block's yaw closest to its top marker's (this
+   frame) or to its tracked yaw;
+3. per object, from the lowest up, the height of the first pose snapped to what the object rests on
+   (:mod:`dlgp_perception.stacking`: the table or a block below it as currently believed) and all its
+   faces fitted together at that height (:func:`dlgp_perception.fusion.fit_flat_block`): the
+   regularisation that turns ~1 cm of depth error along the viewing ray into a fraction of a mm in the
+   table plane. An object resting on nothing known (in the gripper) is fitted with its height free if
+   its top marker is seen, and dropped if only side markers are;
+5. fits with a large reprojection error are dropped; the rest go to the tracker
+   (:mod:`dlgp_perception.tracker`).
+
+World frame, m, rad; stamps in s.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dlgp_perception.camera_model import CameraModel
+from dlgp_perception.detector import MarkerDetection, MarkerDetector
+from dlgp_perception.fusion import FaceCorners, FlatPose, fit_flat_block
+from dlgp_perception.marker_layout import SIDE_AZIMUTH, TOP
+from dlgp_perception.pose_estimation import flat_yaw, observe_marker, wrap_angle
+from dlgp_perception.scene import MarkedObject, PerceptionScene
+from dlgp_perception.stacking import StackedBlock, snap_to_support, support_candidates
+from dlgp_perception.tracker import Measurement, TrackedBlock, Tracker, TrackerConfig
+
+#: A face assignment without a top marker must explain the detections better than the best one with a
+#: top marker by this much (px RMS) to be chosen: top markers are what the camera sees most of the time.
+SIDE_PREFERENCE_PX = 0.1
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """Parameters of the pipeline.
+
+    ``snap_tolerance_m``: largest difference (m) between the free and the support-implied centre height
+    for the object to be taken as resting there; ``max_rms_px``: largest RMS reprojection error (px) of
+    an object's fit; ``min_side_px``: smallest marker (shortest side, px) that is used;
+    ``min_side_marker_px``: the same for a side marker, which the camera sees at a grazing angle when it
+    looks down (its corners, hence its depth, are poor when it is foreshortened); ``refinement``: corner
+    refinement of the detector; ``sides_with_top``: fit side markers together with a seen top marker
+    (off by default: seen from above, side markers are foreshortened and their corners less accurate
+    than the top marker's, so they are used only for objects whose top marker is not seen).
+    """
+
+    snap_tolerance_m: float = 0.02
+    max_rms_px: float = 1.5
+    min_side_px: float = 8.0
+    min_side_marker_px: float = 12.0
+    refinement: str = "edges"
+    sides_with_top: bool = False
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+
+
+@dataclass(frozen=True)
+class ObjectFit:
+    """One object's estimate in one frame before tracking; ``faces`` the markers used (top first)."""
+
+    name: str
+    pose: FlatPose
+    support: str | None
+    rms_px: float
+    faces: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class FrameResult:
+    """What one frame gave: all tracks after it, the raw detections, the accepted fits, timing (s)."""
+
+    stamp: float
+    tracks: list[TrackedBlock]
+    detections: list[MarkerDetection]
+    fits: dict[str, ObjectFit]
+    rejected: dict[str, str]
+    processing_s: float
+
+
+def _initial_track(obj: MarkedObject) -> TrackedBlock:
+    return TrackedBlock(obj.name, obj.marker_id, obj.size, obj.height, obj.initial, "table", None, False)
+
+
+class BlockPoseEstimator:
+    """Poses of a scene's marked objects from the frames of one calibrated camera."""
+
+    def __init__(
+        self, scene: PerceptionScene, camera: CameraModel, config: EstimatorConfig | None = None
+    ) -> None:
+        self.scene = scene
+        self.camera = camera
+        self.config = config or EstimatorConfig()
+        self._objects = scene.by_id()
+        margin = (1.0 / scene.layout.top_ratio - 1.0) / 2.0
+        self.detector = MarkerDetector(
+            scene.dictionary, ids=self._objects.keys(), refinement=self.config.refinement, margin=margin
+        )
+        self.tracker = Tracker([_initial_track(o) for o in scene.objects], self.config.tracker)
+        self._faces = {o.name: scene.layout.faces(o.size, o.height) for o in scene.objects}
+
+    def set_camera(self, camera: CameraModel) -> None:
+        """Use new intrinsics/extrinsics from the next frame on."""
+        self.camera = camera
+
+    def process(self, grey: np.ndarray, stamp: float) -> FrameResult:
+        """Run one frame (a grey uint8 image of the camera's size) taken at ``stamp`` (s)."""
+        t0 = time.perf_counter()
+        intr = self.camera.intrinsics
+        if grey.shape != (intr.height, intr.width) or grey.dtype != np.uint8:
+            raise ValueError(
+                f"frame is {grey.dtype} {grey.shape}, camera is {intr.width}x{intr.height} uint8"
+            )
+        detections = self.detector.detect(grey)
+        by_object: dict[str, list[MarkerDetection]] = {}
+        for det in detections:
+            if det.min_edge_px >= self.config.min_side_px:
+                by_object.setdefault(self._objects[det.marker_id].name, []).append(det)
+        seen: list[tuple[MarkedObject, list[FaceCorners], FlatPose]] = []
+        rejected: dict[str, str] = {}
+        for obj in self.scene.objects:
+            dets = by_object.get(obj.name)
+            if not dets:
+                continue
+            faces, init = self._faces_of(obj, dets)
+            if not faces or init is None:
+                rejected[obj.name] = "no marker pose of a flat block (or side markers too small)"
+                continue
+            seen.append((obj, faces, init))
+        seen.sort(key=lambda item: item[2].z)
+        believed = self.tracker.stacked()
+        fits: dict[str, ObjectFit] = {}
+        for obj, faces, init in seen:
+            others = {k: v for k, v in believed.items() if k != obj.name}
+            cands = support_candidates(init.x, init.y, obj.size, others)
+            snap = snap_to_support(init.z, obj.height, cands, self.config.snap_tolerance_m)
+            support: str | None = None
+            if snap is not None:
+                fit = fit_flat_block(faces, self.camera, init, fixed_z=snap[1])
+                support = snap[0].name
+            elif faces[0].face.name != TOP:
+                rejected[obj.name] = "side markers only, and resting on nothing known"
+                continue
+            else:
+                fit = fit_flat_block(faces, self.camera, init)
+            if not math.isfinite(fit.rms_px) or fit.rms_px > self.config.max_rms_px:
+                rejected[obj.name] = f"reprojection error {fit.rms_px:.2f} px"
+                continue
+            if fit.pose.z < obj.height / 2.0 - self.config.snap_tolerance_m:
+                rejected[obj.name] = f"centre {fit.pose.z:.3f} m high: below the table"
+                continue
+            names = tuple(f.face.name for f in faces)
+            fits[obj.name] = ObjectFit(obj.name, fit.pose, support, fit.rms_px, names)
+            believed[obj.name] = StackedBlock(fit.pose.x, fit.pose.y, fit.pose.z, obj.height)
+        self.tracker.update(
+            stamp, {n: Measurement(f.pose, f.support, f.rms_px, f.faces[0] == TOP) for n, f in fits.items()}
+        )
+        return FrameResult(stamp, self.tracker.blocks, detections, fits, rejected, time.perf_counter() - t0)
+
+    def _faces_of(
+        self, obj: MarkedObject, dets: list[MarkerDetection]
+    ) -> tuple[list[FaceCorners], FlatPose | None]:
+        """The detections of one object assigned to its faces (top first), and a first pose from them.
+
+        Each detection that can be a top marker gives a hypothesis (it is the top, the others are side
+        markers), and one more has side markers only; every hypothesis fits the whole block to all the
+        detections and the best explains them with the smallest reprojection error (one with a top
+        marker is preferred unless one without is better by :data:`SIDE_PREFERENCE_PX`). A camera that
+        looks down at 45 deg sees a side marker's mirrored pose point straight up, so one marker alone
+        cannot tell on its own pose; the flat block fitted to it, or the block's other faces, can.
+        """
+        best: tuple[float, list[FaceCorners], FlatPose] | None = None
+        best_sides: tuple[float, list[FaceCorners], FlatPose] | None = None
+        for top_index in [*range(len(dets)), None]:
+            hyp = self._hypothesis(obj, dets, top_index)
+            if hyp is None:
+                continue
+            faces, init = hyp
+            rms = fit_flat_block(faces, self.camera, init).rms_px
+            if top_index is None:
+                best_sides = (rms, faces, init)
+            elif best is None or rms < best[0]:
+                best = (rms, faces, init)
+        if best_sides is not None and (best is None or best_sides[0] < best[0] - SIDE_PREFERENCE_PX):
+            best = best_sides
+        if best is None:
+            return [], None
+        faces, init = best[1], best[2]
+        if faces[0].face.name == TOP and not self.config.sides_with_top:
+            faces = faces[:1]
+        elif faces[0].face.name != TOP:
+            big = [
+                f for f, d in zip(faces, dets, strict=True) if d.min_edge_px >= self.config.min_side_marker_px
+            ]
+            faces = big
+        return faces, init
+
+    def _hypothesis(
+        self, obj: MarkedObject, dets: list[MarkerDetection], top_index: int | None
+    ) -> tuple[list[FaceCorners], FlatPose] | None:
+        """All of ``dets`` on faces of ``obj``, ``dets[top_index]`` on the top, None if impossible."""
+        all_faces = self._faces[obj.name]
+        top_face = all_faces[0]
+        free_sides = [f for f in all_faces if f.name != TOP]
+        normalized = self.camera.intrinsics.normalized
+        out: list[FaceCorners] = []
+        init: FlatPose | None = None
+        ref_yaw = self.tracker.block(obj.name).pose.yaw
+        if top_index is not None:
+            top = observe_marker(dets[top_index], top_face.side, self.camera, "top")
+            if top is None:
+                return None
+            ref_yaw = flat_yaw(top.R_world_marker)
+            c = top.t_world_marker
+            init = FlatPose(float(c[0]), float(c[1]), float(c[2]) - obj.height / 2.0, ref_yaw)
+            out.append(FaceCorners(top_face, normalized(top.detection.corners)))
+        for i, det in enumerate(dets):
+            if i == top_index:
+                continue
+            if not free_sides:
+                return None
+            obs = observe_marker(det, free_sides[0].side, self.camera, "side")
+            if obs is None:
+                return None
+            azimuth = math.atan2(float(obs.normal[1]), float(obs.normal[0]))
+            face = min(free_sides, key=lambda f: abs(wrap_angle(azimuth - SIDE_AZIMUTH[f.name] - ref_yaw)))
+            free_sides.remove(face)
+            if init is None:
+                yaw = wrap_angle(azimuth - SIDE_AZIMUTH[face.name])
+                c = obs.t_world_marker - _rot_z(yaw) @ face.t
+                init = FlatPose(float(c[0]), float(c[1]), float(c[2]), yaw)
+            out.append(FaceCorners(face, normalized(det.corners)))
+        if init is None:
+            return None
+        return out, init
+
+
+def _rot_z(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

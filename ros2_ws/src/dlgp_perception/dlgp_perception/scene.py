@@ -1,0 +1,117 @@
+"""What perception knows of a scene from its problem file: the marked objects, their boxes and first poses.
+
+Each block is a marked box (its ArUco id, footprint ``size``, ``height``). The hook is tracked through
+the box of its elbow pad, which carries the tool's marker with a block's layout
+(:mod:`dlgp_sim.hook`): the tool frame that is reported (``ns = "tool"``) is the pad's centre moved by
+``-hook_reach`` along the pad's x axis. Initial poses are those of the problem file (stacked blocks
+centred on their support), world frame, m and rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from dlgp_planner.problem import Problem
+from dlgp_planner.state import WorldState
+
+from dlgp_perception.camera_model import CameraIntrinsics, CameraModel, CameraPose
+from dlgp_perception.fusion import FlatPose
+from dlgp_perception.marker_layout import MarkerLayout
+
+BLOCK = "block"
+TOOL = "tool"
+
+
+@dataclass(frozen=True)
+class MarkedObject:
+    """A box carrying one marker id on its faces.
+
+    ``size``/``height``: the marked box (m); ``offset_x``: reported frame = box centre moved by this
+    along the box's x axis (m, 0 for a block); ``scale``: the reported box size (m, x y z).
+    """
+
+    name: str
+    kind: str
+    marker_id: int
+    size: float
+    height: float
+    initial: FlatPose
+    offset_x: float = 0.0
+    scale: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def reported(self, box: FlatPose) -> FlatPose:
+        """The reported frame (tool frame for the hook) of the marked box at ``box``."""
+        if self.offset_x == 0.0:
+            return box
+        c, s = math.cos(box.yaw), math.sin(box.yaw)
+        return FlatPose(box.x + c * self.offset_x, box.y + s * self.offset_x, box.z, box.yaw)
+
+
+@dataclass(frozen=True)
+class PerceptionScene:
+    """The marked objects of a problem, the marker dictionary and where markers sit on a box."""
+
+    objects: tuple[MarkedObject, ...]
+    dictionary: str
+    layout: MarkerLayout
+
+    def by_id(self) -> dict[int, MarkedObject]:
+        return {o.marker_id: o for o in self.objects}
+
+
+def scene_from_problem(problem: Problem, layout: MarkerLayout | None = None) -> PerceptionScene:
+    """The scene of ``problem`` as the simulator builds it (:mod:`dlgp_sim.scene_builder`)."""
+    from dlgp_sim.hook import tool_scale
+    from dlgp_sim.scene_builder import SceneConfig, tool_marker_id
+
+    config = SceneConfig()
+    if layout is None:
+        layout = MarkerLayout(top_ratio=config.marker_fraction, side_ratio=config.marker_fraction)
+    state = WorldState.initial(problem)
+    objects = []
+    for spec in problem.blocks:
+        x, y, yaw = state.pose[spec.name]
+        z = state.top_height(spec.name) - spec.height / 2.0
+        objects.append(
+            MarkedObject(
+                spec.name,
+                BLOCK,
+                spec.marker_id,
+                spec.size,
+                spec.height,
+                FlatPose(x, y, z, yaw),
+                scale=(spec.size, spec.size, spec.height),
+            )
+        )
+    if problem.tool is not None:
+        tool = problem.tool
+        hook = config.hook
+        hx, hy, hyaw = tool.holder
+        c, s = math.cos(hyaw), math.sin(hyaw)
+        pad = FlatPose(hx + c * tool.hook_reach, hy + s * tool.hook_reach, hook.height / 2.0, hyaw)
+        objects.append(
+            MarkedObject(
+                tool.name,
+                TOOL,
+                tool_marker_id(problem),
+                hook.pad,
+                hook.height,
+                pad,
+                offset_x=-tool.hook_reach,
+                scale=tool_scale(tool, hook),
+            )
+        )
+    return PerceptionScene(tuple(objects), problem.marker_dict, layout)
+
+
+def problem_camera(problem: Problem) -> CameraModel:
+    """The problem's camera (its ``"camera"`` field, else the simulator's default), as a camera model."""
+    from dlgp_sim.camera import camera_from_problem
+
+    cfg = camera_from_problem(problem)
+    intrinsics = CameraIntrinsics.from_camera_info(
+        cfg.k_matrix().reshape(-1).tolist(), [0.0] * 5, cfg.width, cfg.height
+    )
+    return CameraModel(intrinsics, CameraPose(cfg.optical_rotation(), np.asarray(cfg.position, dtype=float)))
