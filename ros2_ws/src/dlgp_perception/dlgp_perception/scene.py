@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from dlgp_planner.problem import Problem
@@ -19,6 +20,9 @@ from dlgp_planner.state import WorldState
 from dlgp_perception.camera_model import CameraIntrinsics, CameraModel, CameraPose
 from dlgp_perception.fusion import FlatPose
 from dlgp_perception.marker_layout import MarkerLayout
+
+if TYPE_CHECKING:
+    from dlgp_sim.camera import CameraConfig
 
 BLOCK = "block"
 TOOL = "tool"
@@ -41,12 +45,20 @@ class MarkedObject:
     offset_x: float = 0.0
     scale: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
+    def box(self, reported: FlatPose) -> FlatPose:
+        """The marked box of the object whose reported frame is at ``reported`` (inverse of reported)."""
+        return self._moved(reported, -self.offset_x)
+
     def reported(self, box: FlatPose) -> FlatPose:
         """The reported frame (tool frame for the hook) of the marked box at ``box``."""
-        if self.offset_x == 0.0:
-            return box
-        c, s = math.cos(box.yaw), math.sin(box.yaw)
-        return FlatPose(box.x + c * self.offset_x, box.y + s * self.offset_x, box.z, box.yaw)
+        return self._moved(box, self.offset_x)
+
+    @staticmethod
+    def _moved(pose: FlatPose, dx: float) -> FlatPose:
+        if dx == 0.0:
+            return pose
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        return FlatPose(pose.x + c * dx, pose.y + s * dx, pose.z, pose.yaw)
 
 
 @dataclass(frozen=True)
@@ -110,7 +122,11 @@ def problem_camera(problem: Problem) -> CameraModel:
     """The problem's camera (its ``"camera"`` field, else the simulator's default), as a camera model."""
     from dlgp_sim.camera import camera_from_problem
 
-    cfg = camera_from_problem(problem)
+    return camera_of_config(camera_from_problem(problem))
+
+
+def camera_of_config(cfg: CameraConfig) -> CameraModel:
+    """The camera model of a simulator camera configuration (position, look-at point, fovy, size)."""
     intrinsics = CameraIntrinsics.from_camera_info(
         cfg.k_matrix().reshape(-1).tolist(), [0.0] * 5, cfg.width, cfg.height
     )
