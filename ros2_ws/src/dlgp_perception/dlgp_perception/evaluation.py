@@ -22,7 +22,6 @@ from dlgp_perception.image_input import decode_image
 from dlgp_perception.scene import TOOL, camera_of_config, scene_from_problem
 from dlgp_perception.sim_visibility import VisibilityOracle
 
-
 #: Largest tilt (rad) of an object's z axis from the vertical for it to count as resting flat.
 FLAT_TILT = math.radians(10.0)
 
