@@ -158,7 +158,9 @@ def test_block_grasped_lifted_and_carried_through_the_node(
     index = SceneIndex.of(model, problem)
     bias = BiasModel(model, index)
     fk = mujoco.MjData(model)
-    node = sim_process(str(problem_path))
+    # a loaded machine may stall this Python controller for tens of ms: this test is about the grip,
+    # so the node waits longer than its default before holding the arm on stale commands
+    node = sim_process(str(problem_path), effort_timeout=0.3)
     graph = RosGraph(ros_domain)
     effort = graph.publisher("/sim/effort_command", JointState)
     gripper = graph.publisher("/sim/gripper_command", Float64)
@@ -204,10 +206,11 @@ def test_block_grasped_lifted_and_carried_through_the_node(
         end = _truth(graph)["T"]
         start = state["start"]
         assert isinstance(start, np.ndarray)
-        assert np.linalg.norm(end[:2] - start[:2]) > 0.49, "carried 0.5 m"
-        assert end[2] - start[2] > 0.12, "still lifted"
         moved = float(np.linalg.norm(slip["carried"] - slip["lifted"]))
-        assert moved < 0.005, f"slip {moved * 1000:.2f} mm"
+        report = f"start {start}, end {end}, slip {moved * 1000:.2f} mm\n{node.output()[-3000:]}"
+        assert np.linalg.norm(end[:2] - start[:2]) > 0.49, "carried 0.5 m: " + report
+        assert end[2] - start[2] > 0.12, "still lifted: " + report
+        assert moved < 0.005, report
     finally:
         graph.close()
     assert node.stop() == 0

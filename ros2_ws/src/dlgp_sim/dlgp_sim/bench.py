@@ -19,16 +19,17 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import mujoco
 import numpy as np
-from dlgp_planner.problem import Problem, parse_problem
+from dlgp_planner.problem import Problem, parse_problem, save_problem
 
 from dlgp_sim.problem_source import resolve_problem
+from dlgp_sim.scene_builder import SceneConfig
 from dlgp_sim.scripted_pick import BiasModel, JointTrajectory, pd_torque, pick_and_carry, relative_position
-from dlgp_sim.simulation import Simulation
+from dlgp_sim.simulation import SimConfig, Simulation
 
 BEGIN, END = "<!-- sim-bench:begin -->", "<!-- sim-bench:end -->"
 COMMAND = ".venv/bin/dlgp-sim-bench --out docs/benchmarks.md"
@@ -86,11 +87,12 @@ class CarryResult:
     slip_mm: float
     travel_m: float
     step_us: float
+    finger_mismatch_mm: float
 
 
-def carry(problem: Problem) -> CarryResult:
+def carry(problem: Problem, scene: SceneConfig | None = None) -> CarryResult:
     """Grasp block T, lift it 0.15 m, carry it 0.5 m along -y; slip in the TCP frame and step time."""
-    sim = Simulation(problem)
+    sim = Simulation(problem, config=SimConfig(scene=scene if scene is not None else SceneConfig()))
     _, q, _, _ = sim.joint_state()
     start, _ = sim.body_pose("T")
     spec = problem.block("T")
@@ -98,9 +100,12 @@ def carry(problem: Problem) -> CarryResult:
     trajectory = JointTrajectory(q[:7], waypoints, sim.time)
     bias = BiasModel(sim.model, sim.index)
     lifted_at, lifted = trajectory.label_end("lifted"), None
+    closed_at, mismatch = trajectory.label_end("closed"), 0.0
     step_s, steps = 0.0, 0
     while sim.time < trajectory.end:
         _, q, qd, _ = sim.joint_state()
+        if sim.time >= closed_at:
+            mismatch = max(mismatch, abs(float(q[7] - q[8])))
         q_ref, qd_ref, opening = trajectory.sample(sim.time)
         sim.set_effort(pd_torque(q[:7], qd[:7], q_ref, qd_ref, bias.arm_bias(q, qd)), sim.time)
         sim.set_gripper(opening)
@@ -113,7 +118,26 @@ def carry(problem: Problem) -> CarryResult:
     assert lifted is not None
     end = relative_position(*sim.tcp_pose(), sim.body_pose("T")[0])
     travel = float(np.linalg.norm(sim.body_pose("T")[0][:2] - start[:2]))
-    return CarryResult(1000.0 * float(np.linalg.norm(end - lifted)), travel, 1e6 * step_s / steps)
+    return CarryResult(
+        1000.0 * float(np.linalg.norm(end - lifted)), travel, 1e6 * step_s / steps, 1000.0 * mismatch
+    )
+
+
+def grasp_variants() -> dict[str, CarryResult]:
+    """The 5 cm block carried with the chosen gripper settings and with one setting changed at a time."""
+    base = SceneConfig()
+    grip = base.gripper
+    variants = {
+        "chosen: 25 N per finger, pad friction 1.5, impratio 10, stiff finger equality (0.005 s)": base,
+        "impratio 1": replace(base, impratio=1.0),
+        "finger equality as soft as the URDF mimic's default (0.02 s)": replace(
+            base, gripper=replace(grip, equality_solref=(0.02, 1.0))
+        ),
+        "noslip_iterations 5": replace(base, noslip_iterations=5),
+        "50 N per finger": replace(base, gripper=replace(grip, finger_force=50.0)),
+        "pad friction 1.0": replace(base, gripper=replace(grip, pad_friction=(1.0, 0.01, 0.0001))),
+    }
+    return {name: carry(single_block(0.05, 0.05), scene) for name, scene in variants.items()}
 
 
 def hold_step_us(problem: Problem, steps: int = 5000) -> float:
@@ -161,7 +185,8 @@ def node_run(problem: str, rtf: float, seconds: float, domain: int) -> dict[str,
         process.wait(timeout=30)
         log.seek(0)
         text = log.read()
-    windows = [tuple(float(v) for v in m.groups()) for m in _STATS.finditer(text)][1:]
+    windows = [tuple(float(v) for v in m.groups()) for m in _STATS.finditer(text)]
+    windows = windows[1:] if len(windows) > 1 else windows  # the first one includes the start-up
     if not windows:
         raise RuntimeError(f"sim_node printed no stats:\n{text}")
     return {
@@ -201,6 +226,11 @@ def measure(node_seconds: float) -> str:
     carries = {size: carry(single_block(*size)) for size in sizes}
     paced = node_run("fig3", 1.0, node_seconds, 61)
     unpaced = node_run("fig3", 0.0, node_seconds, 62)
+    with tempfile.TemporaryDirectory() as folder:
+        grid_file = Path(folder) / "grid-12.json"
+        save_problem(grid, grid_file)
+        unpaced_grid = node_run(str(grid_file), 0.0, node_seconds, 63)
+    variants = grasp_variants()
     lines = [
         "## Simulator (dlgp_sim)",
         "",
@@ -217,7 +247,9 @@ def measure(node_seconds: float) -> str:
         f"{paced['rtf']:.3f} (worst window {paced['rtf_min']:.3f}) |",
         f"| sim_node alone, unpaced (real_time_factor 0), camera 30 Hz: real-time factor | "
         f"{unpaced['rtf']:.2f} (worst window {unpaced['rtf_min']:.2f}) |",
-        f"| sim_node unpaced: step (physics + control) / render inside the node | "
+        f"| sim_node alone, unpaced, 12 blocks: real-time factor | "
+        f"{unpaced_grid['rtf']:.2f} (worst window {unpaced_grid['rtf_min']:.2f}) |",
+        f"| sim_node unpaced, fig3: step (physics + control) / render inside the node | "
         f"{unpaced['step_us']:.1f} us / {unpaced['render_ms']:.2f} ms |",
         "",
         f"sim_node runs: {node_seconds:.0f} s of wall time each, 1 kHz physics, `/clock` and `/joint_states` "
@@ -234,6 +266,18 @@ def measure(node_seconds: float) -> str:
     ]
     for (size, height), result in carries.items():
         lines.append(f"| {size:.2f} x {height:.2f} | {result.travel_m:.3f} | {result.slip_mm:.2f} |")
+    lines += [
+        "",
+        "Gripper settings, 5 cm block (0.1 kg), one change at a time; finger mismatch = largest |finger1 - "
+        "finger2| while closed:",
+        "",
+        "| gripper setting | slip (mm) | finger mismatch (mm) | step (us) |",
+        "|---|---|---|---|",
+    ]
+    for name, result in variants.items():
+        lines.append(
+            f"| {name} | {result.slip_mm:.2f} | {result.finger_mismatch_mm:.3f} | {result.step_us:.1f} |"
+        )
     return "\n".join(lines)
 
 
