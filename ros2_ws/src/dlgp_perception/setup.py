@@ -18,5 +18,10 @@ setup(
     maintainer_email="dlgp@example.org",
     description="ArUco block pose estimation from the camera",
     license="MIT",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "perception_node = dlgp_perception.perception_node:main",
+            "dlgp-perception-bench = dlgp_perception.bench:main",
+        ]
+    },
 )

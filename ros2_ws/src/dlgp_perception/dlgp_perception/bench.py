@@ -1,0 +1,5 @@
+"""Placeholder, replaced by the bench."""
+
+
+def main() -> None:
+    raise SystemExit("not yet")

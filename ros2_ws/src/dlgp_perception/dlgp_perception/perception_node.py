@@ -1,0 +1,208 @@
+"""ROS 2 node ``perception_node``: the thin rclpy adapter over :class:`dlgp_perception.estimator`.
+
+Subscribes ``/camera/camera_info`` (intrinsics K, D and image size) and ``/camera/image_raw`` (rgb8,
+bgr8, rgba8, bgra8 or mono8); for every image publishes ``/dlgp/block_poses``
+(``visualization_msgs/MarkerArray`` of :mod:`dlgp_planner.messages`, one marker per block and for the
+tool), each marker stamped with the time its object was last seen: the image's stamp for what this
+image measured, the stamp of an earlier image for what is hidden now, 0 for what has never been seen
+(pose from the problem file). Every stamp is the camera's (sim) time.
+
+Camera extrinsics: ``camera_pose`` (x y z qx qy qz qw of the optical frame in ``world``) if given, else
+the problem's camera (its ``"camera"`` field or the simulator's default) with ``camera_position`` /
+``camera_lookat`` overriding it as they do on ``sim_node``. Bad frames (unknown encoding, size that
+disagrees with camera_info, short data, no camera_info yet) are dropped with a throttled log line.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+import rclpy
+from dlgp_planner.messages import TOOL_ID, BlockPose, stamp_to_seconds, to_marker_array
+from dlgp_sim.camera import camera_from_problem, override_camera
+from dlgp_sim.problem_source import resolve_problem
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import CameraInfo, Image
+from visualization_msgs.msg import MarkerArray
+
+from dlgp_perception.camera_model import CameraIntrinsics, CameraModel, CameraModelError, CameraPose
+from dlgp_perception.estimator import BlockPoseEstimator, EstimatorConfig
+from dlgp_perception.image_input import ImageError, decode_image
+from dlgp_perception.scene import TOOL, MarkedObject, scene_from_problem
+from dlgp_perception.tracker import TrackedBlock, TrackerConfig
+
+#: A frame stamped this much (s) before the previous one means the clock restarted: tracks are reset.
+CLOCK_RESET_S = 1.0
+
+
+class PerceptionNode(Node):
+    """Parameters are declared at the top of ``__init__``."""
+
+    def __init__(self) -> None:
+        super().__init__("perception_node")
+        self.declare_parameter("problem", "fig3")
+        self.declare_parameter("camera_pose", [0.0])
+        self.declare_parameter("camera_position", [0.0])
+        self.declare_parameter("camera_lookat", [0.0])
+        self.declare_parameter("image_topic", "/camera/image_raw")
+        self.declare_parameter("camera_info_topic", "/camera/camera_info")
+        self.declare_parameter("output_topic", "/dlgp/block_poses")
+        self.declare_parameter("snap_tolerance", 0.02)
+        self.declare_parameter("max_reprojection_px", 1.5)
+        self.declare_parameter("jump_distance", 0.03)
+        self.declare_parameter("jump_angle_deg", 20.0)
+        self.declare_parameter("stats_period", 10.0)
+
+        self.problem = resolve_problem(str(self._param("problem")))
+        self.scene = scene_from_problem(self.problem)
+        self.pose = self._camera_pose()
+        self.config = EstimatorConfig(
+            snap_tolerance_m=float(self._param("snap_tolerance")),
+            max_rms_px=float(self._param("max_reprojection_px")),
+            tracker=TrackerConfig(
+                jump_m=float(self._param("jump_distance")),
+                jump_rad=math.radians(float(self._param("jump_angle_deg"))),
+            ),
+        )
+        self.stats_period = float(self._param("stats_period"))
+        self._objects = {o.name: o for o in self.scene.objects}
+        self.estimator: BlockPoseEstimator | None = None
+        self._info_key: tuple[Any, ...] | None = None
+        self._last_stamp = -math.inf
+        self._last_log: dict[str, float] = {}
+        self._frames = 0
+        self._dropped = 0
+        self._busy_s = 0.0
+        self._stats_t0 = time.monotonic()
+
+        self.pub = self.create_publisher(MarkerArray, str(self._param("output_topic")), 10)
+        self.create_subscription(CameraInfo, str(self._param("camera_info_topic")), self._on_info, 10)
+        # Depth 1: when processing falls behind, the newest image is the one worth processing.
+        self.create_subscription(Image, str(self._param("image_topic")), self._on_image, QoSProfile(depth=1))
+        c = self.pose.t_world_cam
+        self.get_logger().info(
+            f"problem {self.problem.name}: {len(self.scene.objects)} marked objects, dictionary "
+            f"{self.scene.dictionary}; camera at ({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m"
+        )
+
+    def _param(self, name: str) -> Any:
+        return self.get_parameter(name).value
+
+    def _camera_pose(self) -> CameraPose:
+        explicit = list(self._param("camera_pose"))
+        if len(explicit) == 7:
+            return CameraPose.from_xyz_quat(explicit)
+        fields: dict[str, object] = {}
+        for key, name in (("position", "camera_position"), ("lookat", "camera_lookat")):
+            value = list(self._param(name))
+            if len(value) == 3:
+                fields[key] = value
+        cfg = override_camera(camera_from_problem(self.problem), fields)
+        return CameraPose(cfg.optical_rotation(), np.asarray(cfg.position, dtype=float))
+
+    def _warn(self, key: str, text: str) -> None:
+        """Log ``text`` at most once per second for each ``key``."""
+        now = time.monotonic()
+        if now - self._last_log.get(key, -math.inf) >= 1.0:
+            self._last_log[key] = now
+            self.get_logger().warning(text)
+
+    def _on_info(self, msg: CameraInfo) -> None:
+        key = (tuple(msg.k), tuple(msg.d), msg.width, msg.height)
+        if key == self._info_key:
+            return
+        try:
+            intrinsics = CameraIntrinsics.from_camera_info(list(msg.k), list(msg.d), msg.width, msg.height)
+        except CameraModelError as exc:
+            self._warn("info", f"camera_info rejected: {exc}")
+            return
+        camera = CameraModel(intrinsics, self.pose)
+        if self.estimator is None:
+            self.estimator = BlockPoseEstimator(self.scene, camera, self.config)
+            self.get_logger().info(
+                f"camera_info {msg.width}x{msg.height}, f = {intrinsics.K[0, 0]:.1f} px: estimating"
+            )
+        else:
+            self.estimator.set_camera(camera)
+        self._info_key = key
+
+    def _on_image(self, msg: Image) -> None:
+        if self.estimator is None:
+            self._warn("no_info", "image dropped: no valid camera_info yet")
+            self._dropped += 1
+            return
+        intr = self.estimator.camera.intrinsics
+        try:
+            grey = decode_image(
+                msg.width, msg.height, msg.encoding, msg.step, msg.data, (intr.width, intr.height)
+            )
+        except ImageError as exc:
+            self._warn("image", f"image dropped: {exc}")
+            self._dropped += 1
+            return
+        stamp = stamp_to_seconds(msg.header.stamp)
+        if stamp < self._last_stamp - CLOCK_RESET_S:
+            self.get_logger().warning(
+                f"image time went back from {self._last_stamp:.3f} to {stamp:.3f} s: reset"
+            )
+            self.estimator = BlockPoseEstimator(self.scene, self.estimator.camera, self.config)
+        self._last_stamp = stamp
+        try:
+            result = self.estimator.process(grey, stamp)
+        except Exception as exc:  # a frame must never take the node down
+            self._warn("process", f"frame at {stamp:.3f} s dropped: {type(exc).__name__}: {exc}")
+            self._dropped += 1
+            return
+        self.pub.publish(to_marker_array([self._record(t) for t in result.tracks]))
+        self._frames += 1
+        self._busy_s += result.processing_s
+        self._stats()
+
+    def _record(self, track: TrackedBlock) -> BlockPose:
+        obj: MarkedObject = self._objects[track.name]
+        pose = obj.reported(track.pose)
+        half = pose.yaw / 2.0
+        return BlockPose(
+            name=track.name,
+            marker_id=TOOL_ID if obj.kind == TOOL else obj.marker_id,
+            position=(pose.x, pose.y, pose.z),
+            orientation=(0.0, 0.0, math.sin(half), math.cos(half)),
+            scale=obj.scale,
+            stamp=track.last_seen if track.last_seen is not None else 0.0,
+            kind="tool" if obj.kind == TOOL else "block",
+        )
+
+    def _stats(self) -> None:
+        elapsed = time.monotonic() - self._stats_t0
+        if self.stats_period <= 0.0 or elapsed < self.stats_period:
+            return
+        mean_ms = 1000.0 * self._busy_s / max(self._frames, 1)
+        self.get_logger().info(
+            f"{self._frames / elapsed:.1f} frames/s processed, {mean_ms:.1f} ms each, {self._dropped} dropped"
+        )
+        self._frames, self._dropped, self._busy_s, self._stats_t0 = 0, 0, 0.0, time.monotonic()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = PerceptionNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError:
+        # rclpy may fail to take a message that arrives while SIGINT shuts the context down.
+        if rclpy.ok():
+            raise
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
