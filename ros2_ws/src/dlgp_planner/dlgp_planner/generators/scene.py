@@ -75,8 +75,15 @@ class SceneSampler:
     def yaw(self) -> float:
         return float(self.rng.uniform(-0.6, 0.6))
 
-    def _gaps(self, x: float, y: float, yaw: float) -> list[float]:
-        return [geo.footprint_gap((x, y), yaw, (c.x, c.y), c.yaw, self.size) for c in self.columns]
+    def _all_gaps_at_least(self, x: float, y: float, yaw: float, threshold: float) -> bool:
+        """gap >= threshold to every column (exact test only where the circumscribed circles are close)."""
+        for c in self.columns:
+            d = math.hypot(x - c.x, y - c.y)
+            if d - self.size * geo.SQRT2 >= threshold:
+                continue  # lower bound of the gap already clears the threshold
+            if geo.footprint_gap((x, y), yaw, (c.x, c.y), c.yaw, self.size) < threshold:
+                return False
+        return True
 
     def _inside(self, x: float, y: float, r_range: tuple[float, float]) -> bool:
         r = math.hypot(x, y)
@@ -93,14 +100,14 @@ class SceneSampler:
             x, y, yaw = r * math.cos(ang), r * math.sin(ang), self.yaw()
             if not self._inside(x, y, rr):
                 continue
-            if all(g >= self.clearance + 0.005 for g in self._gaps(x, y, yaw)):
+            if self._all_gaps_at_least(x, y, yaw, self.clearance + 0.005):
                 col = Column(x, y, yaw)
                 self.columns.append(col)
                 return col
         return None
 
     def adjacent(
-        self, anchor: Column, gap_band: tuple[float, float] = (MIN_GAP, 0.016), tries: int = 200
+        self, anchor: Column, gap_band: tuple[float, float] = (MIN_GAP, 0.016), tries: int = 60
     ) -> Column | None:
         """A column whose gap to ``anchor`` lies in ``gap_band`` (< clearance) and >= MIN_GAP to all others."""
         for _ in range(tries):
@@ -109,7 +116,7 @@ class SceneSampler:
             gap = self.rng.uniform(*gap_band)
             u = np.array([math.cos(ang), math.sin(ang)])
             lo, hi = 0.0, 3.0 * self.size
-            for _ in range(40):  # the gap grows monotonically along the ray: bisect the centre distance
+            for _ in range(24):  # the gap grows monotonically along the ray: bisect the centre distance
                 mid = 0.5 * (lo + hi)
                 p = np.array([anchor.x, anchor.y]) + mid * u
                 if geo.footprint_gap((anchor.x, anchor.y), anchor.yaw, p, yaw, self.size) < gap:
@@ -119,7 +126,7 @@ class SceneSampler:
             x, y = float(anchor.x + hi * u[0]), float(anchor.y + hi * u[1])
             if not self._inside(x, y, self.r_range):
                 continue
-            if all(g >= MIN_GAP for g in self._gaps(x, y, yaw)):
+            if self._all_gaps_at_least(x, y, yaw, MIN_GAP):
                 col = Column(x, y, yaw)
                 self.columns.append(col)
                 return col
