@@ -67,6 +67,8 @@ def test_task_inertia_and_dynamically_consistent_null_space(panda: PandaModel) -
         terms = osc.terms(kin, q, np.zeros(7), Pose(p, R))
         J, M = kin.J, kin.M
         Minv = np.linalg.inv(M)
+        np.testing.assert_allclose(kin.Minv, Minv, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(M, M.T, atol=1e-12)
         N = terms.NT.T
         np.testing.assert_allclose(terms.Lambda @ (J @ Minv @ J.T), np.eye(6), atol=1e-6)
         np.testing.assert_allclose(terms.Lambda, terms.Lambda.T, atol=1e-9)
@@ -108,7 +110,7 @@ def test_gravity_compensation_holds_still_in_forward_dynamics(panda: PandaModel)
     p, R = panda.tcp_pose(q)
     assert np.linalg.norm(p - p0) < 1e-6
     assert np.linalg.norm(orientation_error(R0, R)) < 1e-6
-    np.testing.assert_allclose(panda.compute(q, np.zeros(7)).h, panda.compute(q, np.zeros(7)).g, atol=1e-9)
+    np.testing.assert_allclose(panda.compute(q, np.zeros(7)).h, panda.gravity(q), atol=1e-9)
 
 
 def test_uncompensated_arm_falls(panda: PandaModel) -> None:

@@ -9,9 +9,8 @@ import dlgp_planner
 import numpy as np
 import pytest
 from dlgp_control.frames import Pose, top_down_hand
-from dlgp_control.limits import TorqueLimiter
-from dlgp_control.osc import OperationalSpaceController, orientation_error
-from dlgp_control.panda import TAU_MAX, TAU_RATE_MAX, PandaModel
+from dlgp_control.panda import TAU_RATE_MAX, PandaModel
+from dlgp_control.sim_runner import track_pose
 from dlgp_planner.problem import Problem, load_problem
 from dlgp_sim.simulation import Simulation
 
@@ -28,28 +27,6 @@ def panda() -> PandaModel:
     return PandaModel()
 
 
-def track(sim: Simulation, panda: PandaModel, target: Pose, duration: float) -> tuple[np.ndarray, np.ndarray]:
-    """Run the OSC (1 kHz) toward ``target``; returns times (s) and per-step [position error vector (m),
-    orientation error (rad), max |tau| ratio to the limit, max |dtau/dt| (N·m/s)]."""
-    osc, limiter = OperationalSpaceController(), TorqueLimiter()
-    dt = sim.timestep
-    times, rows = [], []
-    last = None
-    while sim.time < duration - 1e-9:
-        _, q, v, _ = sim.joint_state()
-        kin = panda.compute(q[:7], v[:7])
-        tau = limiter(osc.torques(kin, q[:7], v[:7], target, dt), dt)
-        sim.set_effort(tau, sim.time)
-        sim.step()
-        rate = 0.0 if last is None else float(np.max(np.abs(tau - last))) / dt
-        last = tau
-        p, R = sim.tcp_pose()  # measured in MuJoCo, independent of Pinocchio
-        angle = float(np.linalg.norm(orientation_error(target.rotation, R)))
-        times.append(sim.time)
-        rows.append([*(p - target.position), angle, float(np.max(np.abs(tau) / TAU_MAX)), rate])
-    return np.array(times), np.array(rows)
-
-
 @pytest.mark.parametrize(
     ("xyz", "yaw"),
     [
@@ -64,7 +41,7 @@ def test_static_target_error_within_2_mm_and_1_degree(
 ) -> None:
     sim = Simulation(problem)
     target = Pose(np.array(xyz), top_down_hand(yaw))
-    _, rows = track(sim, panda, target, 3.0)
+    _, rows = track_pose(sim, panda, lambda t: target, 3.0)
     final = rows[-200:]  # the last 0.2 s
     assert np.max(np.linalg.norm(final[:, :3], axis=1)) <= 0.002
     assert np.max(np.degrees(final[:, 3])) <= 1.0
@@ -80,7 +57,7 @@ def test_a_03_m_reach_settles_within_1_5_s_without_overshoot(
     start, _ = sim.tcp_pose()
     u = np.array(direction) / np.linalg.norm(direction)
     target = Pose(start + 0.3 * u, top_down_hand(0.0))
-    times, rows = track(sim, panda, target, 2.5)
+    times, rows = track_pose(sim, panda, lambda t: target, 2.5)
     error = np.linalg.norm(rows[:, :3], axis=1)
     outside = np.nonzero(error > 0.002)[0]
     settle = times[outside[-1]] if outside.size else 0.0

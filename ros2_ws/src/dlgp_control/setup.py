@@ -18,5 +18,10 @@ setup(
     maintainer_email="dlgp@example.org",
     description="Operational-space control of the Panda on Pinocchio, tracking object-centric targets",
     license="MIT",
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [
+            "control_node = dlgp_control.control_node:main",
+            "dlgp-control-bench = dlgp_control.bench:main",
+        ]
+    },
 )

@@ -124,6 +124,7 @@ class ActionExecutor:
         self.hold_pose: Pose | None = None
         self.opening = min(MAX_OPENING, max(d.width for d in self.dims.values()) + self.config.open_margin)
         self._paused_since: float | None = None
+        self._before_pause: tuple[State, str | None] = ("idle", None)
         self._last_setpoint: Setpoint | None = None
 
     # ----------------------------------------------------------------------------- inputs
@@ -181,16 +182,14 @@ class ActionExecutor:
         elif poses_age > self.config.pose_timeout:
             stale = f"block poses stale ({poses_age:.2f} s old)"
         pause_reason = self.rejected or stale
-        in_gripper_phase = self.state == "executing" and isinstance(self._current(), Actuate)
-        if self.pending is not None and not in_gripper_phase and pause_reason is None:
-            command, self.pending = self.pending, None
-            self._begin(command, obs)
-        if pause_reason is not None and self.state in ("executing", "paused"):
+        if pause_reason is not None:
             return self._pause(obs, pause_reason)
-        if pause_reason is not None and self.state != "executing":
-            self.reason = pause_reason if self.state in ("idle", "paused") else self.reason
         if self.state == "paused":
             self._resume(obs)
+        in_gripper_phase = self.state == "executing" and isinstance(self._current(), Actuate)
+        if self.pending is not None and not in_gripper_phase:
+            command, self.pending = self.pending, None
+            self._begin(command, obs)
         if self.state != "executing":
             return self._hold(obs)
         try:
@@ -247,11 +246,16 @@ class ActionExecutor:
         return Setpoint(self.hold_pose, opening)
 
     def _pause(self, obs: Observation, reason: str) -> Setpoint:
+        """Hold still where the arm is, gripper as it was, until the reason clears."""
         if self.state != "paused":
+            self._before_pause = (self.state, self.reason)
             self.state, self._paused_since = "paused", obs.t
             self.hold_pose = obs.tcp
         self.reason = reason
-        opening = self._last_setpoint.opening if self._last_setpoint is not None else self.opening
+        executing = self._before_pause[0] == "executing" and self._last_setpoint is not None
+        opening = (
+            self._last_setpoint.opening if executing and self._last_setpoint else self._hold(obs).opening
+        )
         assert self.hold_pose is not None
         return Setpoint(self.hold_pose, opening)
 
@@ -260,7 +264,7 @@ class ActionExecutor:
             for phase in self.phases:
                 phase.shift(obs.t - self._paused_since)
         self._paused_since = None
-        self.state, self.reason = "executing", None
+        self.state, self.reason = self._before_pause
 
     def _fail(self, obs: Observation, reason: str) -> None:
         self.state, self.reason = "failed", reason

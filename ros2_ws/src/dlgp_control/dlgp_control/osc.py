@@ -118,8 +118,7 @@ class OperationalSpaceController:
         ``max_speed`` (m/s) lowers the linear speed cap for this step."""
         gains = self.gains
         linear_cap = gains.max_linear_speed if max_speed is None else min(max_speed, gains.max_linear_speed)
-        M, J = kin.M, kin.J
-        Minv = np.linalg.inv(M)
+        M, J, Minv = kin.M, kin.J, kin.Minv
         Lambda = robust_inverse(J @ Minv @ J.T, gains.singular_threshold)
         Jbar = Minv @ J.T @ Lambda
         NT = np.eye(M.shape[0]) - J.T @ Jbar.T

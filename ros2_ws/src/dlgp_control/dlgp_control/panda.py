@@ -34,16 +34,16 @@ Q_HOME: Vec = np.array(HOME_Q)
 class Kinematics:
     """Dynamics and TCP kinematics at one joint state, all in the world frame.
 
-    ``M`` (7x7, kg·m²) joint-space inertia; ``h`` (7, N·m) Coriolis, centrifugal and gravity torques;
-    ``g`` (7, N·m) gravity torques alone; ``J`` (6x7) TCP Jacobian, rows = linear (m/s per rad/s) then
+    ``M`` (7x7, kg·m²) joint-space inertia and ``Minv`` its inverse; ``h`` (7, N·m) Coriolis,
+    centrifugal and gravity torques; ``J`` (6x7) TCP Jacobian, rows = linear (m/s per rad/s) then
     angular (rad/s per rad/s) velocity in world axes; ``bias`` (6) = dJ/dt · v, the TCP's bias
     acceleration (m/s², rad/s²); ``position`` (3, m) and ``rotation`` (3x3) of the TCP; ``twist`` (6)
     its linear (m/s) and angular (rad/s) velocity in world axes.
     """
 
     M: Mat
+    Minv: Mat
     h: Vec
-    g: Vec
     J: Mat
     bias: Vec
     position: Vec
@@ -75,6 +75,8 @@ class PandaModel:
             raise ValueError(f"no frame {tcp_frame!r} in {path}")
         self.q_lower: Vec = np.array(self.model.lowerPositionLimit, dtype=float)
         self.q_upper: Vec = np.array(self.model.upperPositionLimit, dtype=float)
+        self._lower = np.tril_indices(self.model.nv, -1)
+        self._zero = np.zeros(self.model.nv)
 
     @property
     def nv(self) -> int:
@@ -87,25 +89,34 @@ class PandaModel:
         v = np.asarray(v, dtype=float)
         pin.computeAllTerms(model, data, q, v)  # M (upper triangle), nle, Jacobians, frame placements
         pin.updateFramePlacements(model, data)
-        M = np.triu(data.M) + np.triu(data.M, 1).T
+        M = np.array(data.M, dtype=float)
+        M[self._lower] = M.T[self._lower]
+        h = np.array(data.nle, dtype=float)
         frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        J = pin.getFrameJacobian(model, data, self.tcp_id, frame)
+        J = np.array(pin.getFrameJacobian(model, data, self.tcp_id, frame), dtype=float)
+        placement = data.oMf[self.tcp_id]
+        position = np.array(placement.translation, dtype=float)
+        rotation = np.array(placement.rotation, dtype=float)
         # Bias acceleration of the TCP: its classical acceleration at zero joint acceleration.
-        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+        pin.forwardKinematics(model, data, q, v, self._zero)
         acc = pin.getFrameClassicalAcceleration(model, data, self.tcp_id, frame)
         vel = pin.getFrameVelocity(model, data, self.tcp_id, frame)
-        g = pin.computeGeneralizedGravity(model, data, q)
-        placement = data.oMf[self.tcp_id]
+        Minv = np.array(pin.computeMinverse(model, data, q), dtype=float)
+        Minv[self._lower] = Minv.T[self._lower]
         return Kinematics(
             M=M,
-            h=np.array(data.nle, dtype=float),
-            g=np.array(g, dtype=float),
-            J=np.array(J, dtype=float),
+            Minv=Minv,
+            h=h,
+            J=J,
             bias=np.concatenate([acc.linear, acc.angular]),
-            position=np.array(placement.translation, dtype=float),
-            rotation=np.array(placement.rotation, dtype=float),
+            position=position,
+            rotation=rotation,
             twist=np.concatenate([vel.linear, vel.angular]),
         )
+
+    def gravity(self, q: Vec) -> Vec:
+        """Gravity torques (N·m) at ``q`` (rad)."""
+        return np.array(pin.computeGeneralizedGravity(self.model, self.data, np.asarray(q, dtype=float)))
 
     def tcp_pose(self, q: Vec) -> tuple[Vec, Mat]:
         """TCP position (m) and rotation matrix in the world frame at ``q`` (rad)."""

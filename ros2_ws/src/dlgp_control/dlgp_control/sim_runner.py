@@ -19,8 +19,10 @@ from dlgp_sim.simulation import SimConfig, Simulation
 from dlgp_control.action_executor import ExecutorConfig
 from dlgp_control.action_format import ActionCommand, make_action_command
 from dlgp_control.control_loop import ArmController, ControlOutput
-from dlgp_control.osc import OscGains
-from dlgp_control.panda import PandaModel
+from dlgp_control.frames import Pose
+from dlgp_control.limits import TorqueLimiter
+from dlgp_control.osc import OperationalSpaceController, OscGains, orientation_error
+from dlgp_control.panda import TAU_MAX, PandaModel
 
 
 @dataclass
@@ -121,3 +123,36 @@ class ClosedLoop:
 
     def tcp_position(self) -> Any:
         return np.array(self.sim.tcp_pose()[0])
+
+
+def track_pose(
+    sim: Simulation,
+    panda: PandaModel,
+    target: Callable[[float], Pose],
+    duration: float,
+    gains: OscGains | None = None,
+) -> tuple[Any, Any]:
+    """The bare OSC (1 kHz, Franka limits) driving the TCP toward ``target(t)`` for ``duration`` s.
+
+    Returns sim times (s) and one row per step: TCP - target position (3, m, TCP measured in MuJoCo),
+    orientation error (rad), largest |tau| / limit, largest |dtau/dt| (N·m/s).
+    """
+    osc, limiter = OperationalSpaceController(gains), TorqueLimiter()
+    dt = sim.timestep
+    times, rows = [], []
+    last = None
+    end = sim.time + duration
+    while sim.time < end - 1e-9:
+        _, q, v, _ = sim.joint_state()
+        kin = panda.compute(q[:7], v[:7])
+        goal = target(sim.time)
+        tau = limiter(osc.torques(kin, q[:7], v[:7], goal, dt), dt)
+        sim.set_effort(tau.tolist(), sim.time)
+        sim.step()
+        rate = 0.0 if last is None else float(np.max(np.abs(tau - last))) / dt
+        last = tau
+        p, R = sim.tcp_pose()
+        angle = float(np.linalg.norm(orientation_error(goal.rotation, R)))
+        times.append(sim.time)
+        rows.append([*(p - target(sim.time).position), angle, float(np.max(np.abs(tau) / TAU_MAX)), rate])
+    return np.array(times), np.array(rows)

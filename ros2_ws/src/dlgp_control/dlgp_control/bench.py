@@ -1,0 +1,326 @@
+"""``dlgp-control-bench``: measured figures of the controller, written into docs/benchmarks.md.
+
+Sections: OSC accuracy in MuJoCo (static error, a 0.3 m reach, tracking a moving target), actions with
+ground-truth poses (seeded pick-and-place moves, pulls), the cost of one control cycle without ROS, and
+the control loop of ``control_node`` against ``sim_node`` (rate and jitter in sim and wall time). The
+section sits between ``<!-- control-bench:begin -->`` and ``<!-- control-bench:end -->``; nothing else
+of the file is touched.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from dlgp_planner.actions import Action, HolderTarget, TableTarget
+from dlgp_planner.problem import parse_problem
+from dlgp_sim.problem_source import resolve_problem
+from dlgp_sim.simulation import Simulation
+
+from dlgp_control.frames import Pose, top_down_hand
+from dlgp_control.panda import PandaModel
+from dlgp_control.scenarios import SIZE, polar, problem_doc, run_moves
+from dlgp_control.sim_runner import ClosedLoop, track_pose
+
+BEGIN = "<!-- control-bench:begin -->"
+END = "<!-- control-bench:end -->"
+
+
+RADIUS = 0.1
+"""Radius (m) of the tracked circle."""
+
+
+def _fixed(pose: Pose) -> Callable[[float], Pose]:
+    return lambda t: pose
+
+
+def osc_accuracy(panda: PandaModel) -> list[str]:
+    """Static error at 8 targets, 0.3 m reaches in 8 directions, a circle tracked at two speeds."""
+    problem = resolve_problem("fig3")
+    rng = np.random.default_rng(0)
+    static = []
+    for _ in range(8):
+        xyz = (*polar(rng.uniform(0.35, 0.7), rng.uniform(-0.9, 0.9)), rng.uniform(0.06, 0.35))
+        target = Pose(np.array(xyz), top_down_hand(rng.uniform(-0.8, 0.8)))
+        _, rows = track_pose(Simulation(problem), panda, _fixed(target), 3.0)
+        static.append((np.max(np.linalg.norm(rows[-200:, :3], axis=1)), np.degrees(np.max(rows[-200:, 3]))))
+    reach = []
+    for k in range(8):
+        sim = Simulation(problem)
+        start, _ = sim.tcp_pose()
+        azimuth, elevation = 2 * math.pi * k / 8, (-0.6, 0.0, 0.5)[k % 3]
+        u = np.array([math.cos(azimuth) * math.cos(elevation), math.sin(azimuth) * math.cos(elevation)])
+        u = np.append(u, math.sin(elevation))
+        goal = Pose(start + 0.3 * u, top_down_hand(0.0))
+        times, rows = track_pose(sim, panda, _fixed(goal), 2.5)
+        error = np.linalg.norm(rows[:, :3], axis=1)
+        outside = np.nonzero(error > 0.002)[0]
+        settle = float(times[outside[-1]] - times[0]) if outside.size else 0.0
+        reach.append(
+            (
+                settle,
+                float(max(0.0, np.max(rows[:, :3] @ u))),
+                float(np.max(rows[:, 4])),
+                float(np.max(rows[:, 5])),
+            )
+        )
+    circle = []
+    for speed in (0.05, 0.1, 0.2):
+        sim = Simulation(problem)
+        centre, _ = sim.tcp_pose()
+        omega = speed / RADIUS
+
+        def on_circle(t: float, c: Any = centre, w: float = omega) -> Pose:
+            return Pose(
+                c + RADIUS * np.array([math.cos(w * t) - 1.0, math.sin(w * t), 0.0]), top_down_hand(0.0)
+            )
+
+        times, rows = track_pose(sim, panda, on_circle, 1.0 + 2 * math.pi / omega)
+        late = np.linalg.norm(rows[times > 1.0, :3], axis=1)
+        circle.append((speed, 1e3 * float(np.sqrt(np.mean(late**2))), 1e3 * float(np.max(late))))
+    s = np.array(static)
+    r = np.array(reach)
+    lines = [
+        "| figure | value |",
+        "|---|---|",
+        f"| static error, 8 random targets (last 0.2 s of 3 s) | position max {1e3 * s[:, 0].max():.3f} mm, "
+        f"orientation max {s[:, 1].max():.3f} deg |",
+        f"| 0.3 m reach, 8 directions: settling into 2 mm | max {r[:, 0].max():.3f} s, mean {r[:, 0].mean():.3f} s |",
+        f"| 0.3 m reach: overshoot along the reach | max {1e3 * r[:, 1].max():.2f} mm |",
+        f"| 0.3 m reach: largest torque / limit, torque rate | {r[:, 2].max():.2f}, {r[:, 3].max():.0f} N·m/s |",
+    ]
+    for speed, rms, worst in circle:
+        lines.append(
+            f"| circle r = 0.1 m at {speed:.2f} m/s (pose target moving, no feed-forward) | "
+            f"RMS {rms:.2f} mm, max {worst:.2f} mm |"
+        )
+    return lines
+
+
+def actions(seeds: int) -> list[str]:
+    """Seeded pick-and-place moves (4 per scene, 500 Hz) and pulls from r = 0.85 m."""
+    total = successes = 0
+    failures: list[str] = []
+    sim_time = 0.0
+    wall = time.perf_counter()
+    for seed in range(seeds):
+        done, failed, spent = run_moves(seed, 4, control_every=2)
+        total += done + len(failed)
+        successes += done
+        failures += failed
+        sim_time += spent
+    wall = time.perf_counter() - wall
+    pulls, pull_lines = 0, []
+    angles = (-0.6, -0.3, 0.0, 0.3, 0.6)
+    for angle in angles:
+        x, y = polar(0.85, angle)
+        blocks = [{"name": "P", "marker_id": 0, "size": SIZE, "height": 0.05, "pose": [x, y, angle + 0.1]}]
+        loop = ClosedLoop(parse_problem(problem_doc(blocks, tool=True, name="pull")), control_every=2)
+        gx, gy = polar(0.70, angle)
+        ok = True
+        for action in (
+            Action("pick", "hook"),
+            Action("pull", "P", TableTarget((gx, gy, angle + 0.1))),
+            Action("place", "hook", HolderTarget()),
+        ):
+            ok = ok and loop.run_action(action, timeout=25.0)["state"] == "done"
+        px, py, _, pyaw = loop.body_xyz_yaw("P")
+        r = math.hypot(px, py)
+        pulls += ok and r <= 0.75
+        turn = math.degrees(abs((pyaw - angle - 0.1 + math.pi / 4) % (math.pi / 2) - math.pi / 4))
+        pull_lines.append(
+            f"{angle:+.1f} rad: r {r:.3f} m, {1e3 * math.hypot(px - gx, py - gy):.1f} mm off, "
+            f"turned {turn:.0f} deg"
+        )
+    lines = [
+        "| figure | value |",
+        "|---|---|",
+        f"| seeded pick-and-place moves ({seeds} scenes x 4, table or stacking, 500 Hz) | "
+        f"{successes}/{total} succeed |",
+        f"| sim time per move | {sim_time / max(successes, 1):.2f} s (wall {wall / max(successes, 1):.2f} s) |",
+        f"| pulls from r = 0.85 m to r = 0.70 m (then the hook back to its holder) | {pulls}/{len(angles)} end "
+        f"within r_max = 0.75 m |",
+        f"| pulls, per azimuth | {'; '.join(pull_lines)} |",
+    ]
+    if failures:
+        lines.append(f"| failures | {'; '.join(failures)} |")
+    return lines
+
+
+def cycle_cost() -> list[str]:
+    """Wall time of one ArmController.step (Pinocchio + executor + OSC + limits), no ROS."""
+    loop = ClosedLoop(resolve_problem("fig3"))
+    loop.command(Action("move", "A", TableTarget((0.55, 0.1, 0.0))))
+    samples = []
+    while loop.time < 4.0:
+        start = time.perf_counter()
+        loop.step()
+        samples.append(time.perf_counter() - start)
+    controller = loop.controller
+    q, v = (x[:7] for x in loop.sim.joint_state()[1:3])
+    only = []
+    for _ in range(2000):
+        start = time.perf_counter()
+        controller.step(loop.time, q, v, 0.05)
+        only.append(time.perf_counter() - start)
+    a, b = 1e3 * np.array(only), 1e3 * np.array(samples)
+    return [
+        "| figure | value |",
+        "|---|---|",
+        f"| one control cycle without ROS (ArmController.step) | mean {a.mean():.3f} ms, p99 {np.percentile(a, 99):.3f} ms |",
+        f"| one cycle + one MuJoCo step (ClosedLoop.step, during a move) | mean {b.mean():.3f} ms, "
+        f"p99 {np.percentile(b, 99):.3f} ms |",
+    ]
+
+
+def ros_loop(seconds: float, rtf: float) -> dict[str, Any]:
+    """sim_node + control_node (ground truth as block poses) running moves of fig3 for ``seconds`` of
+    wall time at ``rtf`` x real time; returns the control node's loop statistics."""
+    from std_msgs.msg import String
+
+    from dlgp_control.action_format import make_action_command
+    from dlgp_control.ros_harness import Listener, NodeProcess, next_domain, params
+
+    problem = resolve_problem("fig3")
+    folder = Path(tempfile.mkdtemp(prefix="dlgp-control-bench-"))
+    domain = next_domain()
+    sim = NodeProcess(
+        "dlgp_sim.sim_node",
+        domain,
+        folder / "sim.log",
+        params(problem="fig3", camera_enabled="false", real_time_factor=rtf, stats_period=0.0),
+    )
+    control = NodeProcess(
+        "dlgp_control.control_node",
+        domain,
+        folder / "control.log",
+        [
+            *params(problem="fig3", use_sim_time="true", stats_period=0.0, stats_path=folder / "stats.json"),
+            "-r",
+            "/dlgp/block_poses:=/sim/ground_truth",
+        ],
+    )
+    listener = Listener(domain)
+    goals = [TableTarget((0.55, 0.1, 0.0)), TableTarget((0.45, 0.25, 0.0))]
+    seq = {"n": 0, "done": 0}
+    try:
+        listener.spin_until(
+            lambda: bool(listener.statuses) and listener.statuses[-1]["state"] == "idle", 90.0
+        )
+        start = time.monotonic()
+
+        def publish() -> None:
+            status = listener.statuses[-1] if listener.statuses else {}
+            action = status.get("action") or {}
+            if status.get("state") == "done" and action.get("seq") == seq["n"]:
+                seq["n"] += 1
+                seq["done"] += 1
+            command = make_action_command(
+                "bench", seq["n"], 0.0, Action("move", "A", goals[seq["n"] % 2]), problem
+            )
+            listener.action.publish(String(data=json.dumps(command.to_dict())))
+
+        listener.spin_until(lambda: time.monotonic() - start > seconds, seconds + 5.0, every=publish)
+    finally:
+        listener.close()
+        control.stop()
+        sim.stop()
+    stats = json.loads((folder / "stats.json").read_text())
+    summary: dict[str, Any] = stats["summary"]
+    summary["moves_done"] = seq["done"]
+    return summary
+
+
+def ros_lines(results: list[tuple[float, dict[str, Any]]], seconds: float) -> list[str]:
+    lines = [
+        "| sim real-time factor | cycles | rate, sim time | interval sim: mean / std / p99 / max (ms) | "
+        "rate, wall | interval wall: mean / std / p99 / max (ms) | cycle compute mean / p99 (ms) | moves done |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for rtf, s in results:
+        sim, wall, compute = s["sim"], s["wall"], s.get("compute_ms", {})
+        lines.append(
+            f"| {rtf:g} | {s['cycles']} | {sim['rate_hz']:.0f} Hz | {sim['interval_mean_ms']:.2f} / "
+            f"{sim['interval_std_ms']:.2f} / {sim['interval_p99_ms']:.2f} / {sim['interval_max_ms']:.2f} | "
+            f"{wall['rate_hz']:.0f} Hz | {wall['interval_mean_ms']:.2f} / {wall['interval_std_ms']:.2f} / "
+            f"{wall['interval_p99_ms']:.2f} / {wall['interval_max_ms']:.2f} | {compute.get('mean', 0):.3f} / "
+            f"{compute.get('p99', 0):.3f} | {s['moves_done']} |"
+        )
+    lines.append("")
+    lines.append(
+        f"Each row: {seconds:.0f} s of wall time of fig3 moves (A back and forth), sim_node physics at "
+        "1 kHz publishing /joint_states at 1 kHz, one control cycle per joint state (depth-1 queue: a "
+        "cycle that falls behind skips samples rather than queueing them)."
+    )
+    return lines
+
+
+def write_section(path: Path, body: str) -> None:
+    """Replace the text between the markers (or append the markers) in ``path``."""
+    text = path.read_text() if path.exists() else "# Benchmarks\n"
+    block = f"{BEGIN}\n{body.rstrip()}\n{END}"
+    if BEGIN in text and END in text:
+        head, rest = text.split(BEGIN, 1)
+        _, tail = rest.split(END, 1)
+        text = head + block + tail
+    else:
+        text = text.rstrip("\n") + "\n\n" + block + "\n"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10, help="pick-and-place scenes (4 moves each)")
+    parser.add_argument("--ros-seconds", type=float, default=30.0, help="wall time of each ROS run")
+    parser.add_argument("--rtf", type=float, nargs="*", default=[1.0, 0.5], help="sim real-time factors")
+    parser.add_argument("--out", type=Path, default=Path("docs/benchmarks.md"))
+    args = parser.parse_args(argv)
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    started = time.perf_counter()
+    panda = PandaModel()
+    load_before = os.getloadavg()
+    sections = [
+        "## Control (dlgp_control)",
+        "",
+        f"Measured by `dlgp-control-bench --seeds {args.seeds} --ros-seconds {args.ros_seconds:g} --rtf "
+        f"{' '.join(f'{r:g}' for r in args.rtf)}` on this machine ({os.cpu_count()} cores, "
+        f"{platform.python_implementation()} {platform.python_version()}; load average "
+        f"{load_before[0]:.1f} at the start: the cores are shared with other work, which the wall-time "
+        "figures include). Sim time is MuJoCo's (1 ms steps); ground-truth poses at 30 Hz stand in for "
+        "perception.",
+        "",
+        "### OSC in MuJoCo (bare controller, 1 kHz, Franka torque and torque-rate limits)",
+        "",
+        *osc_accuracy(panda),
+        "",
+        "### Actions with ground-truth poses",
+        "",
+        *actions(args.seeds),
+        "",
+        "### Cost of a control cycle",
+        "",
+        *cycle_cost(),
+        "",
+        "### control_node against sim_node (ROS 2, Fast DDS, localhost)",
+        "",
+        *ros_lines([(rtf, ros_loop(args.ros_seconds, rtf)) for rtf in args.rtf], args.ros_seconds),
+        "",
+        f"Bench wall time: {time.perf_counter() - started:.0f} s.",
+    ]
+    body = "\n".join(sections)
+    write_section(args.out, body)
+    print(body)
+
+
+if __name__ == "__main__":
+    main()

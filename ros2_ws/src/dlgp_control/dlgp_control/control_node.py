@@ -1,0 +1,265 @@
+"""ROS 2 node ``control_node``: the thin rclpy adapter over :class:`dlgp_control.control_loop.ArmController`.
+
+One control cycle per ``/joint_states`` message (the sim publishes them at 1 kHz of sim time), stamped
+with that message's sim time. Every stamp is sim time; nothing of the simulator is read but topics.
+
+Subscribes: ``/joint_states`` (sensor_msgs/JointState: panda_joint1..7 and the two finger joints),
+``/dlgp/action`` (std_msgs/String, ``dlgp-action/1``), ``/dlgp/block_poses`` (MarkerArray of
+:mod:`dlgp_planner.messages`).
+Publishes: ``/sim/effort_command`` (JointState: ``name`` panda_joint1..7, ``effort`` N·m, stamp = sim
+time of the joint state it answers), ``/sim/gripper_command`` (Float64, opening in m; when it changes and at ``gripper_rate``: a publish
+costs about as much as the whole OSC cycle), ``/dlgp/ee_pose``
+(PoseStamped, TCP in ``world``, ``ee_pose_rate``), ``/dlgp/action_status`` (String,
+``dlgp-action-status/1``, on change and at ``status_rate``).
+Bad input is logged (throttled) and never crashes the node; stale input makes the arm hold still.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from typing import Any
+
+import numpy as np
+import rclpy
+from dlgp_planner.documents import DocumentError
+from dlgp_planner.messages import WORLD_FRAME, from_marker_array, seconds_to_stamp, stamp_to_seconds
+from dlgp_sim.problem_source import resolve_problem
+from geometry_msgs.msg import PoseStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, String
+from visualization_msgs.msg import MarkerArray
+
+from dlgp_control.action_executor import ExecutorConfig
+from dlgp_control.action_format import parse_action_command
+from dlgp_control.control_loop import ArmController, ControlOutput
+from dlgp_control.loop_stats import LoopStats
+from dlgp_control.osc import OscGains
+from dlgp_control.panda import ARM_JOINTS, FINGER_JOINTS
+
+
+class ControlNode(Node):
+    """Parameters are declared at the top of ``__init__``; the work happens in :meth:`_on_joints`."""
+
+    def __init__(self) -> None:
+        super().__init__("control_node")
+        self.declare_parameter("problem", "fig3")
+        self.declare_parameter("position_frequency", OscGains.position_frequency)
+        self.declare_parameter("orientation_frequency", OscGains.orientation_frequency)
+        self.declare_parameter("max_linear_speed", OscGains.max_linear_speed)
+        self.declare_parameter("pose_timeout", ExecutorConfig.pose_timeout)
+        self.declare_parameter("action_timeout", 1.0)
+        self.declare_parameter("joint_state_timeout", 0.2)
+        self.declare_parameter("status_rate", 10.0)
+        self.declare_parameter("ee_pose_rate", 100.0)
+        self.declare_parameter("gripper_rate", 50.0)
+        self.declare_parameter("stats_period", 10.0)
+        self.declare_parameter("stats_path", "")
+
+        self.problem = resolve_problem(str(self._param("problem")))
+        gains = OscGains(
+            position_frequency=self._float("position_frequency"),
+            orientation_frequency=self._float("orientation_frequency"),
+            max_linear_speed=self._float("max_linear_speed"),
+        )
+        config = ExecutorConfig(pose_timeout=self._float("pose_timeout"))
+        self.controller = ArmController(self.problem, gains, config)
+        self.action_timeout = self._float("action_timeout")
+        self.joint_state_timeout = self._float("joint_state_timeout")
+        self.status_period = 1.0 / self._float("status_rate")
+        self.ee_period = 1.0 / self._float("ee_pose_rate")
+        self.gripper_period = 1.0 / self._float("gripper_rate")
+        self.stats_period = self._float("stats_period")
+        self.stats_path = str(self._param("stats_path"))
+
+        self.pub_effort = self.create_publisher(JointState, "/sim/effort_command", 10)
+        self.pub_gripper = self.create_publisher(Float64, "/sim/gripper_command", 10)
+        self.pub_ee = self.create_publisher(PoseStamped, "/dlgp/ee_pose", 10)
+        self.pub_status = self.create_publisher(String, "/dlgp/action_status", 10)
+        # Only the newest joint state matters: a cycle that falls behind skips, it does not queue.
+        self.create_subscription(JointState, "/joint_states", self._on_joints, QoSProfile(depth=1))
+        self.create_subscription(String, "/dlgp/action", self._on_action, 10)
+        self.create_subscription(MarkerArray, "/dlgp/block_poses", self._on_poses, 10)
+        self.create_timer(0.1, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+        self.stats = LoopStats()
+        self._sim_time: float | None = None
+        self._joint_index: dict[str, int] | None = None
+        self._last_joints_wall = -math.inf
+        self._last_action_time: float | None = None
+        self._next_status = 0.0
+        self._next_ee = 0.0
+        self._next_gripper = 0.0
+        self._last_opening = math.nan
+        self._last_status_key: Any = None
+        self._last_reject: dict[str, float] = {}
+        self._stats_wall = time.monotonic()
+        self.get_logger().info(
+            f"problem {self.problem.name}: OSC at {gains.position_frequency:.0f} rad/s, "
+            f"v_max {gains.max_linear_speed:.2f} m/s; one cycle per /joint_states"
+        )
+
+    # -- parameters ----------------------------------------------------------------------------------
+    def _param(self, name: str) -> Any:
+        return self.get_parameter(name).value
+
+    def _float(self, name: str) -> float:
+        value = float(self._param(name))
+        if not math.isfinite(value) or value < 0.0:
+            raise ValueError(f"parameter {name} must be finite and >= 0, got {value}")
+        return value
+
+    def _warn(self, topic: str, reason: str) -> None:
+        """Log a rejected input, at most once a second per topic."""
+        now = time.monotonic()
+        if now - self._last_reject.get(topic, -math.inf) >= 1.0:
+            self._last_reject[topic] = now
+            self.get_logger().warning(f"{topic}: ignored: {reason}")
+
+    # -- inputs --------------------------------------------------------------------------------------
+    def _on_action(self, msg: String) -> None:
+        try:
+            command = parse_action_command(msg.data)
+        except DocumentError as exc:
+            self._warn("/dlgp/action", str(exc))
+            self.controller.reject(f"rejected /dlgp/action: {exc}")
+            return
+        if command.problem is not None and command.problem != self.problem.name:
+            reason = f"action is for problem {command.problem!r}, this node runs {self.problem.name!r}"
+            self._warn("/dlgp/action", reason)
+            self.controller.reject(f"rejected /dlgp/action: {reason}")
+            return
+        self._last_action_time = self._sim_time
+        self.controller.submit(command)
+
+    def _on_poses(self, msg: MarkerArray) -> None:
+        records, errors = from_marker_array(msg)
+        for error in errors:
+            self._warn("/dlgp/block_poses", error)
+        if self._sim_time is not None:
+            self.controller.update_poses(records, self._sim_time)
+
+    def _on_joints(self, msg: JointState) -> None:
+        wall = time.perf_counter()
+        try:
+            t, q, v, width = self._read_joints(msg)
+        except ValueError as exc:
+            self._warn("/joint_states", str(exc))
+            return
+        if self._sim_time is not None and t <= self._sim_time:
+            return  # an old sample (or the same one again): never act twice on it
+        self._sim_time = t
+        self._last_joints_wall = time.monotonic()
+        self._check_action_freshness(t)
+        out = self.controller.step(t, q, v, width)
+        self._publish_commands(msg, out)
+        self._publish_ee(t, out)
+        self._publish_status(t)
+        self.stats.add(t, wall, time.perf_counter() - wall, out.error)
+        if self.stats_period > 0.0 and time.monotonic() - self._stats_wall >= self.stats_period:
+            self._stats_wall = time.monotonic()
+            self.get_logger().info(f"stats: {self.stats.summary_line()}")
+
+    def _read_joints(self, msg: JointState) -> tuple[float, Any, Any, float]:
+        if self._joint_index is None or len(msg.name) != len(self._joint_index):
+            names = list(msg.name)
+            missing = [n for n in (*ARM_JOINTS, *FINGER_JOINTS) if n not in names]
+            if missing:
+                raise ValueError(f"no {missing} in the joint state")
+            self._joint_index = {n: names.index(n) for n in names}
+        index = self._joint_index
+        if len(msg.position) != len(index) or len(msg.velocity) != len(index):
+            raise ValueError("position and velocity must have one value per name")
+        q = np.array([msg.position[index[n]] for n in ARM_JOINTS])
+        v = np.array([msg.velocity[index[n]] for n in ARM_JOINTS])
+        width = float(sum(msg.position[index[n]] for n in FINGER_JOINTS))
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and math.isfinite(width)):
+            raise ValueError("joint state is not finite")
+        return stamp_to_seconds(msg.header.stamp), q, v, width
+
+    def _check_action_freshness(self, t: float) -> None:
+        executor = self.controller.executor
+        if self.action_timeout <= 0.0 or self._last_action_time is None:
+            return
+        age = t - self._last_action_time
+        if age > self.action_timeout and executor.state in ("executing", "paused"):
+            executor.reject(f"/dlgp/action stale ({age:.1f} s old)")
+        elif executor.rejected is not None and executor.rejected.startswith("/dlgp/action stale"):
+            executor.rejected = None
+
+    # -- outputs -------------------------------------------------------------------------------------
+    def _publish_commands(self, joints: JointState, out: ControlOutput) -> None:
+        effort = JointState(name=list(ARM_JOINTS), effort=[float(x) for x in out.tau])
+        effort.header.stamp = joints.header.stamp
+        self.pub_effort.publish(effort)
+        t = stamp_to_seconds(joints.header.stamp)
+        if out.opening != self._last_opening or t >= self._next_gripper:
+            self._last_opening = out.opening
+            self._next_gripper = t + self.gripper_period
+            self.pub_gripper.publish(Float64(data=float(out.opening)))
+
+    def _publish_ee(self, t: float, out: ControlOutput) -> None:
+        if t < self._next_ee:
+            return
+        self._next_ee = t + self.ee_period
+        msg = PoseStamped()
+        msg.header.stamp = seconds_to_stamp(t)
+        msg.header.frame_id = WORLD_FRAME
+        p, qu = out.tcp.position, out.tcp.quaternion()
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(c) for c in p)
+        o = msg.pose.orientation
+        o.x, o.y, o.z, o.w = (float(c) for c in qu)
+        self.pub_ee.publish(msg)
+
+    def _publish_status(self, t: float) -> None:
+        """On change of state, phase, reason, hand contents or action, and every ``status_period`` s."""
+        executor = self.controller.executor
+        obs = self.controller.last_observation
+        if obs is None:
+            return
+        command = executor.command
+        ids = None if command is None else (command.plan_id, command.seq)
+        key = (executor.state, executor.phase, executor.reason, executor.holds(obs.finger_width), ids)
+        if key == self._last_status_key and t < self._next_status:
+            return
+        self._last_status_key = key
+        self._next_status = t + self.status_period
+        self.pub_status.publish(String(data=json.dumps(executor.status(obs))))
+
+    def _watchdog(self) -> None:
+        """Wall-clock check: with no joint states the node cannot act; it says so in the status."""
+        silent = time.monotonic() - self._last_joints_wall
+        if silent < self.joint_state_timeout or self.controller.last_observation is None:
+            return
+        status = self.controller.status()
+        if status is None:
+            return
+        status["state"] = "paused"
+        status["reason"] = f"/joint_states stale ({silent:.1f} s without one): not commanding the arm"
+        self.pub_status.publish(String(data=json.dumps(status)))
+
+    def close(self) -> None:
+        if self.stats_path:
+            self.stats.write(self.stats_path)
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = ControlNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
