@@ -1,0 +1,12 @@
+# Container of the D-LGP stack: the same pip-only set-up as `make setup`, headless rendering.
+# NOTE: this machine has no Docker engine, so this file has NOT been built or tested here; the
+# closed-loop issue will complete and verify it (launcher as the entry point).
+FROM python:3.11-slim-bookworm
+RUN apt-get update && apt-get install -y --no-install-recommends \
+        make git libegl1 libgl1 libgles2 libosmesa6 ffmpeg \
+    && rm -rf /var/lib/apt/lists/*
+WORKDIR /dlgp
+COPY . /dlgp
+ENV ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST MUJOCO_GL=egl PYOPENGL_PLATFORM=egl
+RUN make setup
+CMD ["make", "run"]
