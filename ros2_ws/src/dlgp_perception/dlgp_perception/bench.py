@@ -1,5 +1,280 @@
-"""Placeholder, replaced by the bench."""
+"""dlgp-perception-bench: perception against the simulator's ground truth, written to docs/benchmarks.md.
+
+Three cases, each on MuJoCo renders of the simulator's own scenes (:class:`dlgp_sim.simulation.Simulation`)
+scored by :class:`dlgp_perception.evaluation.SimEvaluator` at 30 Hz of sim time:
+
+- static: generated problems of every family (seeded), arm at its home pose, blocks at rest;
+- manipulation: the control helper's closed loop (:mod:`dlgp_control.sim_runner`, driven by ground truth,
+  not by perception) doing seeded pick-and-place moves (:mod:`dlgp_control.scenarios`) while the camera
+  watches;
+- disturbances: blocks of a static scene teleported (``/sim/teleport``'s effect) or pushed by a wrench
+  (``/sim/wrench``'s) every half second.
+
+Figures: position error (m) and yaw error of every visible flat object's published pose, detection rate
+(visible top markers measured in that frame), processing time per frame (s, wall time of
+:meth:`BlockPoseEstimator.process` on this shared machine). Only the text between
+``<!-- perception-bench:begin -->`` and ``<!-- perception-bench:end -->`` of the output file is replaced.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from dlgp_planner.actions import Action, TableTarget
+from dlgp_planner.generators.families import generate
+from dlgp_planner.problem import Problem
+from dlgp_sim.camera import camera_from_problem
+from dlgp_sim.scene_builder import SceneConfig
+from dlgp_sim.simulation import SimConfig, Simulation
+
+from dlgp_perception.evaluation import FrameScore, SimEvaluator
+
+if TYPE_CHECKING:
+    from dlgp_control.sim_runner import ClosedLoop
+
+BEGIN, END = "<!-- perception-bench:begin -->", "<!-- perception-bench:end -->"
+FRAME_STEPS = 33  # 1 kHz physics, 30 Hz camera
+STATIC_PROBLEMS = ("op-6", "op-12", "tower-8", "tower-12", "tower_tool-4", "tower_tool-8")
 
 
-def main() -> None:
-    raise SystemExit("not yet")
+@dataclass
+class Tally:
+    """Scores of one case accumulated over frames."""
+
+    position: list[float] = field(default_factory=list)
+    yaw: list[float] = field(default_factory=list)
+    visible: int = 0
+    measured: int = 0
+    tilted: int = 0
+    frames: int = 0
+    processing: list[float] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    def add(self, frame: FrameScore) -> None:
+        self.frames += 1
+        self.processing.append(frame.processing_s)
+        self.tilted += len(frame.tilted)
+        for obj in frame.objects:
+            self.visible += 1
+            self.measured += obj.measured
+            self.position.append(obj.position_error)
+            self.yaw.append(obj.yaw_error)
+
+    def row(self, case: str) -> str:
+        p = np.array(self.position) * 1e3
+        y = np.degrees(np.array(self.yaw))
+        t = np.array(self.processing) * 1e3
+        rate = 100.0 * self.measured / max(self.visible, 1)
+        return (
+            f"| {case} | {self.frames} | {self.visible} | {rate:.2f} % | {np.median(p):.2f} | "
+            f"{np.percentile(p, 95):.2f} | {p.max():.1f} | {np.median(y):.2f} | {np.percentile(y, 95):.2f} | "
+            f"{np.median(t):.1f} | {np.percentile(t, 95):.1f} | {t.max():.0f} |"
+        )
+
+
+def _problem(name: str, seed: int) -> Problem:
+    family, x = name.rsplit("-", 1)
+    return generate(family, int(x), seed)
+
+
+def static_case(seeds: int, frames: int, sim_config: SimConfig) -> Tally:
+    tally = Tally()
+    heights = set()
+    for name in STATIC_PROBLEMS:
+        for seed in range(seeds):
+            sim = Simulation(_problem(name, seed), config=sim_config)
+            heights.add(round(sim.camera.position[2], 2))
+            sim.step(100)
+            ev = SimEvaluator(sim)
+            for _ in range(frames):
+                tally.add(ev.frame())
+                sim.step(FRAME_STEPS)
+            ev.close()
+            sim.close()
+    tally.notes.append("camera heights " + ", ".join(f"{h:.2f}" for h in sorted(heights)) + " m")
+    return tally
+
+
+def manipulation_case(seeds: int, moves: int, sim_config: SimConfig) -> Tally:
+    from dlgp_control.scenarios import random_move, random_scene
+    from dlgp_control.sim_runner import ClosedLoop
+
+    tally = Tally()
+    done = failed = 0
+    for seed in range(seeds):
+        rng = np.random.default_rng(seed)
+        loop = ClosedLoop(random_scene(rng, count=4), sim_config=sim_config, control_every=2)
+        ev = SimEvaluator(loop.sim)
+        support = {b.name: "table" for b in loop.problem.blocks}
+        for _ in range(moves):
+            action = random_move(rng, loop, support)
+            if not _watched_action(loop, ev, tally, action):
+                failed += 1
+                break
+            done += 1
+            support[action.object] = "table" if isinstance(action.to, TableTarget) else action.to.block  # type: ignore[union-attr]
+        ev.close()
+        loop.sim.close()
+    tally.notes.append(f"{done} moves done, {failed} failed (a failed move ends its scene)")
+    return tally
+
+
+def _watched_action(loop: ClosedLoop, ev: SimEvaluator, tally: Tally, action: Action) -> bool:
+    """Run ``action`` in the closed loop with a camera frame scored every 1/30 s; True if done."""
+    executor = loop.controller.executor
+    next_frame = loop.time
+
+    def until() -> bool:
+        nonlocal next_frame
+        if loop.time >= next_frame - 1e-9:
+            tally.add(ev.frame())
+            next_frame += FRAME_STEPS / 1000.0
+        return executor.state in ("done", "failed") and executor.pending is None
+
+    loop.command(action)
+    loop.step()
+    loop.run(25.0, until)
+    return bool(executor.state == "done")
+
+
+def _free_spot(sim: Simulation, rng: np.random.Generator, name: str) -> tuple[float, float]:
+    others = [t.position[:2] for t in sim.ground_truth() if t.name != name]
+    while True:
+        xy = (rng.uniform(0.3, 0.75), rng.uniform(-0.45, 0.45))
+        if all(math.dist(xy, o) > 0.12 for o in others) and math.dist(xy, (0.4, 0.0)) > 0.12:
+            return xy
+
+
+def disturbance_case(seeds: int, events: int, sim_config: SimConfig) -> Tally:
+    tally = Tally()
+    delays: list[int] = []
+    for seed in range(seeds):
+        rng = np.random.default_rng(1000 + seed)
+        sim = Simulation(_problem("op-6", seed), config=sim_config)
+        sim.step(100)
+        ev = SimEvaluator(sim)
+        blocks = [b.name for b in sim.problem.blocks]
+        for k in range(events):
+            for _ in range(10):
+                tally.add(ev.frame())
+                sim.step(FRAME_STEPS)
+            name = str(rng.choice(blocks))
+            if k % 2 == 0:
+                height = sim.problem.block(name).height
+                x, y = _free_spot(sim, rng, name)
+                yaw = rng.uniform(-math.pi, math.pi)
+                sim.teleport(name, [x, y, height / 2.0], [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+                delays.append(_frames_to_follow(ev, tally, name, (x, y)))
+            else:
+                angle = rng.uniform(-math.pi, math.pi)
+                sim.apply_wrench(name, [3.0 * math.cos(angle), 3.0 * math.sin(angle), 0.0], [0.0, 0.0, 0.0])
+        ev.close()
+        sim.close()
+    counts = {d: delays.count(d) for d in sorted(set(delays))}
+    tally.notes.append(
+        f"{len(delays)} teleports: published at the new place (within 3 mm) on frame "
+        + ", ".join(f"{d}: {n}x" for d, n in counts.items())
+        + " after the jump; wrench pushes: 3 N for 0.2 s"
+    )
+    return tally
+
+
+def _frames_to_follow(ev: SimEvaluator, tally: Tally, name: str, xy: tuple[float, float]) -> int:
+    """Frames after a teleport until the published pose of ``name`` is within 3 mm of ``xy``."""
+    for k in range(1, 11):
+        ev.sim.step(FRAME_STEPS)
+        tally.add(ev.frame())
+        pose = ev.estimator.tracker.block(name).pose
+        if math.dist((pose.x, pose.y), xy) < 0.003:
+            return k
+    return 99
+
+
+def write_section(path: Path, body: str) -> None:
+    """Put ``body`` between this bench's markers in ``path`` (appended if missing); the rest is kept."""
+    text = path.read_text() if path.exists() else "# Benchmarks\n"
+    block = f"{BEGIN}\n{body.rstrip()}\n{END}"
+    if BEGIN in text and END in text:
+        before, rest = text.split(BEGIN, 1)
+        text = before + block + rest.split(END, 1)[1]
+    else:
+        text = f"{text.rstrip()}\n\n{block}\n"
+    tmp = path.with_name(path.name + ".perception.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _timed(label: str, run: Callable[[], Tally]) -> Tally:
+    t0 = time.perf_counter()
+    tally = run()
+    print(f"{label}: {tally.frames} frames in {time.perf_counter() - t0:.0f} s", flush=True)
+    return tally
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3, help="seeds per static problem and per other case")
+    parser.add_argument("--frames", type=int, default=20, help="frames per static scene")
+    parser.add_argument("--moves", type=int, default=3, help="pick-and-place moves per manipulation scene")
+    parser.add_argument("--events", type=int, default=6, help="disturbances per scene")
+    parser.add_argument("--marker-cell", type=int, default=0, help="texture pixels per block face (0: sim's)")
+    parser.add_argument("--out", type=Path, default=Path("docs/benchmarks.md"))
+    args = parser.parse_args(argv)
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    scene = SceneConfig() if args.marker_cell <= 0 else SceneConfig(marker_cell=args.marker_cell)
+    sim_config = SimConfig(scene=scene)
+    load = os.getloadavg()[0]
+    started = time.perf_counter()
+    static = _timed("static", lambda: static_case(args.seeds, args.frames, sim_config))
+    manipulation = _timed("manipulation", lambda: manipulation_case(args.seeds, args.moves, sim_config))
+    disturbed = _timed("disturbances", lambda: disturbance_case(args.seeds, args.events, sim_config))
+    command = "dlgp-perception-bench " + " ".join(
+        f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items() if k != "out"
+    )
+    cam = camera_from_problem(_problem("op-6", 0))
+    lines = [
+        "## Perception (dlgp_perception)",
+        "",
+        f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}; {platform.processor() or 'cpu'}, "
+        f"{os.cpu_count()} cores shared with other work (1-min load average {load:.1f} at the start), Python "
+        f"{platform.python_version()}, OpenCV ArUco, MuJoCo renders (MUJOCO_GL={os.environ['MUJOCO_GL']}). "
+        f"Camera: the simulator's default of each problem, {cam.width}x{cam.height}, fovy {cam.fovy_deg:g} "
+        f"deg, looking straight down ({'; '.join(static.notes)}); marker texture {scene.marker_cell} px per "
+        "face, markers 0.8 of the face.",
+        "",
+        "Errors are those of the *published* pose (the tracker's) of every object whose top marker is fully "
+        "visible in the frame (MuJoCo segmentation) and that rests flat; detection rate = such markers "
+        "measured in that frame; time = wall time of one 640x480 frame through detection, pose and tracking.",
+        "",
+        "| case | frames | visible markers | detected | pos. median (mm) | pos. p95 (mm) | pos. max (mm) | "
+        "yaw median (deg) | yaw p95 (deg) | time median (ms) | time p95 (ms) | time max (ms) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        static.row(f"static: {', '.join(STATIC_PROBLEMS)} x {args.seeds} seeds"),
+        manipulation.row(f"manipulation: {args.seeds} scenes x {args.moves} pick-and-place moves"),
+        disturbed.row(f"disturbances: op-6 x {args.seeds} seeds, {args.events} events each"),
+        "",
+        f"- manipulation: {'; '.join(manipulation.notes)}; the controller is closed on ground truth "
+        "(dlgp_control.sim_runner), perception only watches.",
+        f"- disturbances: {'; '.join(disturbed.notes)}. A jump of a block seen in the frame before is held "
+        "back one frame (jump rejection), so the frame right after a teleport counts with the old pose.",
+        f"- tilted visible objects (not scored, the flat-block model does not hold): "
+        f"{static.tilted + manipulation.tilted + disturbed.tilted} object-frames.",
+        "",
+        f"Bench wall time: {time.perf_counter() - started:.0f} s.",
+    ]
+    body = "\n".join(lines)
+    write_section(args.out, body)
+    print(body)
+
+
+if __name__ == "__main__":
+    main()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -54,7 +55,7 @@ class CameraIntrinsics:
         K = np.array([[f, 0.0, (width - 1) / 2.0], [0.0, f, (height - 1) / 2.0], [0.0, 0.0, 1.0]])
         return CameraIntrinsics(K=K, D=np.zeros(5), width=int(width), height=int(height))
 
-    @property
+    @cached_property
     def has_distortion(self) -> bool:
         return bool(np.any(self.D != 0.0))
 

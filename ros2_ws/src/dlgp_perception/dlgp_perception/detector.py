@@ -41,9 +41,23 @@ class MarkerDetection:
         return float(np.mean(np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1)))
 
 
-def same_marker(a: MarkerDetection, b: MarkerDetection, tolerance_px: float = 2.0) -> bool:
-    """True if two quadrilaterals are one marker found twice (centres within ``tolerance_px``)."""
-    return float(np.linalg.norm(a.corners.mean(axis=0) - b.corners.mean(axis=0))) <= tolerance_px
+def distinct_markers(
+    quads: np.ndarray, ids: np.ndarray, wanted: frozenset[int] | None, tolerance_px: float = 2.0
+) -> np.ndarray:
+    """Indices of the candidates to keep, sorted by id then size: of the quads (Q x 4 x 2, px) of one id
+    whose centres are within ``tolerance_px`` (one marker found at several thresholds), the largest;
+    ids outside ``wanted`` (when given) are dropped."""
+    centres = quads.mean(axis=1)
+    perimeter = np.linalg.norm(quads - np.roll(quads, -1, axis=1), axis=2).sum(axis=1)
+    order = np.lexsort((-perimeter, ids))
+    kept: list[int] = []
+    for i in order:
+        if wanted is not None and int(ids[i]) not in wanted:
+            continue
+        same = [k for k in kept if ids[k] == ids[i]]
+        if not same or np.min(np.linalg.norm(centres[same] - centres[i], axis=1)) > tolerance_px:
+            kept.append(int(i))
+    return np.array(kept, dtype=int)
 
 
 def aruco_dictionary(name: str) -> cv2.aruco.Dictionary:
@@ -93,7 +107,7 @@ class MarkerDetector:
         # Markers of a few cm seen from about a metre are 15-40 px wide: accept small ones.
         params.minMarkerPerimeterRate = 0.02
         # A block's top and side markers share an edge; ArUco's own filter of close markers may drop the
-        # top one and keep a sliver of a side. Close candidates are merged here instead (same_marker).
+        # top one and keep a sliver of a side. Close candidates are merged here instead (distinct_markers).
         params.minMarkerDistanceRate = 0.0
         self.dictionary_name = dictionary
         self.refinement = refinement
@@ -111,16 +125,9 @@ class MarkerDetector:
         if ids is None or len(ids) == 0:
             return []
         quads = np.asarray(corners, dtype=float).reshape(-1, 4, 2)
-        if self.refinement == "edges":
+        marker_ids = np.asarray(ids).reshape(-1)
+        keep = distinct_markers(quads, marker_ids, self.ids)
+        quads, marker_ids = quads[keep], marker_ids[keep]
+        if self.refinement == "edges" and len(quads):
             quads = refine_quads(grey, quads, cells=self.cells, margin_cells=self.margin_cells)
-        out = []
-        for quad, marker_id in zip(quads, np.asarray(ids).reshape(-1), strict=True):
-            mid = int(marker_id)
-            if self.ids is None or mid in self.ids:
-                out.append(MarkerDetection(mid, quad))
-        out.sort(key=lambda d: (d.marker_id, -d.side_px))
-        kept: list[MarkerDetection] = []
-        for det in out:
-            if not any(k.marker_id == det.marker_id and same_marker(k, det) for k in kept):
-                kept.append(det)
-        return kept
+        return [MarkerDetection(int(m), q) for q, m in zip(quads, marker_ids, strict=True)]

@@ -29,7 +29,13 @@ from dlgp_perception.camera_model import CameraModel
 from dlgp_perception.detector import MarkerDetection, MarkerDetector
 from dlgp_perception.fusion import FaceCorners, FlatPose, fit_flat_block
 from dlgp_perception.marker_layout import SIDE_AZIMUTH, TOP
-from dlgp_perception.pose_estimation import flat_yaw, observe_marker, wrap_angle
+from dlgp_perception.pose_estimation import (
+    MarkerSolution,
+    flat_yaw,
+    ippe_solutions,
+    observe_marker,
+    wrap_angle,
+)
 from dlgp_perception.scene import MarkedObject, PerceptionScene
 from dlgp_perception.stacking import StackedBlock, snap_to_support, support_candidates
 from dlgp_perception.tracker import Measurement, TrackedBlock, Tracker, TrackerConfig
@@ -75,7 +81,8 @@ class ObjectFit:
 
 @dataclass(frozen=True)
 class FrameResult:
-    """What one frame gave: all tracks after it, the raw detections, the accepted fits, timing (s)."""
+    """What one frame gave: all tracks after it, the raw detections, the accepted fits, the reasons of
+    the rejected ones, and its wall and CPU (all threads of the process) processing times (s)."""
 
     stamp: float
     tracks: list[TrackedBlock]
@@ -83,6 +90,7 @@ class FrameResult:
     fits: dict[str, ObjectFit]
     rejected: dict[str, str]
     processing_s: float
+    processing_cpu_s: float
 
 
 def _initial_track(obj: MarkedObject) -> TrackedBlock:
@@ -112,7 +120,7 @@ class BlockPoseEstimator:
 
     def process(self, grey: np.ndarray, stamp: float) -> FrameResult:
         """Run one frame (a grey uint8 image of the camera's size) taken at ``stamp`` (s)."""
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         intr = self.camera.intrinsics
         if grey.shape != (intr.height, intr.width) or grey.dtype != np.uint8:
             raise ValueError(
@@ -162,7 +170,8 @@ class BlockPoseEstimator:
         self.tracker.update(
             stamp, {n: Measurement(f.pose, f.support, f.rms_px, f.faces[0] == TOP) for n, f in fits.items()}
         )
-        return FrameResult(stamp, self.tracker.blocks, detections, fits, rejected, time.perf_counter() - t0)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return FrameResult(stamp, self.tracker.blocks, detections, fits, rejected, wall, cpu)
 
     def _faces_of(
         self, obj: MarkedObject, dets: list[MarkerDetection]
@@ -176,15 +185,18 @@ class BlockPoseEstimator:
         looks down at 45 deg sees a side marker's mirrored pose point straight up, so one marker alone
         cannot tell on its own pose; the flat block fitted to it, or the block's other faces, can.
         """
+        unit = [ippe_solutions(d.corners, 1.0, self.camera) for d in dets]
+        hypotheses = []
+        for top_index in [*range(len(dets)), None]:
+            hyp = self._hypothesis(obj, dets, unit, top_index)
+            if hyp is not None:
+                hypotheses.append((top_index is not None, *hyp))
         best: tuple[float, list[FaceCorners], FlatPose] | None = None
         best_sides: tuple[float, list[FaceCorners], FlatPose] | None = None
-        for top_index in [*range(len(dets)), None]:
-            hyp = self._hypothesis(obj, dets, top_index)
-            if hyp is None:
-                continue
-            faces, init = hyp
-            rms = fit_flat_block(faces, self.camera, init).rms_px
-            if top_index is None:
+        for with_top, faces, init in hypotheses:
+            # A lone hypothesis needs no score (the common case: one top marker seen from above).
+            rms = fit_flat_block(faces, self.camera, init).rms_px if len(hypotheses) > 1 else 0.0
+            if not with_top:
                 best_sides = (rms, faces, init)
             elif best is None or rms < best[0]:
                 best = (rms, faces, init)
@@ -203,9 +215,14 @@ class BlockPoseEstimator:
         return faces, init
 
     def _hypothesis(
-        self, obj: MarkedObject, dets: list[MarkerDetection], top_index: int | None
+        self,
+        obj: MarkedObject,
+        dets: list[MarkerDetection],
+        unit: list[list[MarkerSolution]],
+        top_index: int | None,
     ) -> tuple[list[FaceCorners], FlatPose] | None:
-        """All of ``dets`` on faces of ``obj``, ``dets[top_index]`` on the top, None if impossible."""
+        """All of ``dets`` on faces of ``obj``, ``dets[top_index]`` on the top, None if impossible;
+        ``unit[i]`` are the IPPE solutions of ``dets[i]`` for a marker of side 1 m."""
         all_faces = self._faces[obj.name]
         top_face = all_faces[0]
         free_sides = [f for f in all_faces if f.name != TOP]
@@ -214,7 +231,7 @@ class BlockPoseEstimator:
         init: FlatPose | None = None
         ref_yaw = self.tracker.block(obj.name).pose.yaw
         if top_index is not None:
-            top = observe_marker(dets[top_index], top_face.side, self.camera, "top")
+            top = observe_marker(dets[top_index], top_face.side, self.camera, "top", unit[top_index])
             if top is None:
                 return None
             ref_yaw = flat_yaw(top.R_world_marker)
@@ -226,7 +243,7 @@ class BlockPoseEstimator:
                 continue
             if not free_sides:
                 return None
-            obs = observe_marker(det, free_sides[0].side, self.camera, "side")
+            obs = observe_marker(det, free_sides[0].side, self.camera, "side", unit[i])
             if obs is None:
                 return None
             azimuth = math.atan2(float(obs.normal[1]), float(obs.normal[0]))

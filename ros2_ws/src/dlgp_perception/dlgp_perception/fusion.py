@@ -23,7 +23,7 @@ from dlgp_perception.marker_layout import FaceFrame
 from dlgp_perception.pose_estimation import wrap_angle
 
 #: The fit stops when no parameter moves by more than this in an iteration (m, rad).
-STEP_TOLERANCE = 1e-7
+STEP_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -59,26 +59,23 @@ class BlockFit:
 def _residual_and_jacobian(
     params: np.ndarray, model: np.ndarray, observed: np.ndarray, R_cw: np.ndarray, C: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Normalised-coordinate residuals (2N,) of block points ``model`` (N x 3) and their Jacobian (2N x 4)
-    with respect to (x, y, z, yaw)."""
-    x, y, z, yaw = params
-    c, s = math.cos(yaw), math.sin(yaw)
-    mx, my, mz = model[:, 0], model[:, 1], model[:, 2]
-    pw = np.column_stack([c * mx - s * my + x, s * mx + c * my + y, mz + z])
-    pc = (pw - C) @ R_cw.T
-    inv_z = 1.0 / pc[:, 2]
-    u = pc[:, 0] * inv_z
-    v = pc[:, 1] * inv_z
-    r = np.column_stack([u - observed[:, 0], v - observed[:, 1]]).reshape(-1)
-    # d p_cam / d params: columns of R_cw for x, y, z; R_cw @ dR/dyaw m for yaw.
-    d_yaw_w = np.column_stack([-s * mx - c * my, c * mx - s * my, np.zeros_like(mx)])
-    d_yaw_c = d_yaw_w @ R_cw.T  # N x 3
-    dpc = np.empty((len(model), 3, 4))
-    dpc[:, :, :3] = R_cw[None, :, :]
-    dpc[:, :, 3] = d_yaw_c
-    du = (dpc[:, 0, :] - u[:, None] * dpc[:, 2, :]) * inv_z[:, None]
-    dv = (dpc[:, 1, :] - v[:, None] * dpc[:, 2, :]) * inv_z[:, None]
-    J = np.stack([du, dv], axis=1).reshape(-1, 4)
+    """Normalised-coordinate residuals (2N,: all u, then all v) of block points ``model`` (N x 3) seen
+    as ``observed`` (N x 2), and their Jacobian (2N x 4) with respect to (x, y, z, yaw)."""
+    c, s = math.cos(params[3]), math.sin(params[3])
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    dRz = np.array([[-s, -c, 0.0], [c, -s, 0.0], [0.0, 0.0, 0.0]])
+    pc = model @ (R_cw @ Rz).T + R_cw @ (params[:3] - C)  # N x 3, optical frame
+    d_yaw = model @ (R_cw @ dRz).T  # N x 3: d pc / d yaw; d pc / d (x, y, z) = R_cw
+    iz = 1.0 / pc[:, 2]
+    u = pc[:, 0] * iz
+    v = pc[:, 1] * iz
+    J = np.empty((2 * len(model), 4))
+    n = len(model)
+    J[:n, :3] = (R_cw[0] - u[:, None] * R_cw[2]) * iz[:, None]
+    J[n:, :3] = (R_cw[1] - v[:, None] * R_cw[2]) * iz[:, None]
+    J[:n, 3] = (d_yaw[:, 0] - u * d_yaw[:, 2]) * iz
+    J[n:, 3] = (d_yaw[:, 1] - v * d_yaw[:, 2]) * iz
+    r = np.concatenate([u - observed[:, 0], v - observed[:, 1]])
     return r, J
 
 
@@ -112,8 +109,9 @@ def fit_flat_block(
         Jf = J[:, free]
         H = Jf.T @ Jf
         g = Jf.T @ r
+        H.flat[:: len(free) + 1] *= 1.0 + damping  # Levenberg: scale the diagonal
         try:
-            delta = -np.linalg.solve(H + damping * np.diag(np.diag(H)), g)
+            delta = -np.linalg.solve(H, g)
         except np.linalg.LinAlgError:
             break
         trial = params.copy()

@@ -85,9 +85,16 @@ def ippe_solutions(corners_px: np.ndarray, side: float, camera: CameraModel) -> 
 
 
 def observe_marker(
-    detection: MarkerDetection, side: float, camera: CameraModel, kind: str
+    detection: MarkerDetection,
+    side: float,
+    camera: CameraModel,
+    kind: str,
+    unit_solutions: list[MarkerSolution] | None = None,
 ) -> MarkerObservation | None:
     """The detection as a ``kind`` ("top" or "side") marker of a flat block, or None if it cannot be one.
+
+    ``unit_solutions``: the detection's IPPE solutions for a marker of side 1 m, if already computed (a
+    marker of side ``side`` has the same rotations and reprojection errors, translations times ``side``).
 
     Of IPPE's solutions that explain the corners about as well as the best one (within
     :data:`MAX_EXTRA_RMS_PX`), the one whose world normal is closest to up (top) or to the horizontal
@@ -96,7 +103,10 @@ def observe_marker(
     if kind not in ("top", "side"):
         raise ValueError(f"marker kind must be 'top' or 'side', got {kind!r}")
     R_wc = camera.pose.R_world_cam
-    solutions = ippe_solutions(detection.corners, side, camera)
+    if unit_solutions is None:
+        solutions = ippe_solutions(detection.corners, side, camera)
+    else:
+        solutions = [MarkerSolution(u.R_cam_marker, u.t_cam_marker * side, u.rms_px) for u in unit_solutions]
     if not solutions:
         return None
     least = min(s.rms_px for s in solutions)
