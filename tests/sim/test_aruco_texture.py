@@ -9,9 +9,9 @@ import mujoco
 import numpy as np
 import pytest
 from conftest import problem_of
-from dlgp_planner.problem import Problem, parse_problem
 from dlgp_sim.aruco_texture import aruco_dictionary, block_cube_texture, dictionary_size, marker_image
 from dlgp_sim.camera import camera_from_problem
+from dlgp_sim.example_problems import single_block
 from dlgp_sim.scene_builder import build_scene_spec, tool_marker_id
 
 
@@ -40,28 +40,10 @@ def test_cube_texture_layout() -> None:
     assert bottom.min() == bottom.max(), "the bottom face is blank"
 
 
-def _single_block(size: float, height: float, yaw: float) -> Problem:
-    return parse_problem(
-        {
-            "format": "dlgp-problem/1",
-            "name": "one-block",
-            "family": "op",
-            "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-            "reach": {"r_min": 0.25, "r_max": 0.75},
-            "clearance": 0.02,
-            "ee_home": [0.4, 0.0],
-            "blocks": [
-                {"name": "T", "marker_id": 9, "size": size, "height": height, "pose": [0.6, 0.3, yaw]}
-            ],
-            "goal": {"holding": "T"},
-        }
-    )
-
-
 @pytest.mark.parametrize(("size", "height"), [(0.05, 0.03), (0.05, 0.08), (0.03, 0.03)])
 def test_every_face_decodes_upright_and_square(size: float, height: float) -> None:
     yaw = 0.4
-    problem = _single_block(size, height, yaw)
+    problem = single_block(size, height, (0.6, 0.3, yaw), marker_id=9)
     spec = build_scene_spec(problem)
     centre = np.array([0.6, 0.3, height / 2.0])
     rot = np.array(
@@ -118,4 +100,6 @@ def test_default_camera_decodes_every_uncovered_top_marker(family: str) -> None:
         body = model.body(block.name).id
         top = data.xpos[body] + data.xmat[body].reshape(3, 3) @ np.array([0.0, 0.0, block.height / 2.0])
         projected = camera.project(top[None, :])[0]
-        assert np.linalg.norm(found[block.marker_id].mean(axis=0) - projected) < 0.6, block.name
+        error = float(np.linalg.norm(found[block.marker_id].mean(axis=0) - projected))
+        print(f"{family} {block.name}: decoded marker centre {error:.3f} px from its projection")  # pytest -s
+        assert error < 0.6, block.name

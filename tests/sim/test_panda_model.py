@@ -75,6 +75,7 @@ def test_pinocchio_and_mujoco_agree_on_mass_matrix_gravity_and_coriolis(
         worst["g"] = max(worst["g"], _relative(gravity_mj, gravity_pin))
         worst["Cv"] = max(worst["Cv"], _relative(data.qfrc_bias[:n] - gravity_mj, coriolis_pin))
         assert np.all(full[:n, n:] == 0.0), "robot dofs must not couple to the free bodies"
+    print(f"worst relative error over 25 configurations: {worst}")  # shown by pytest -s
     assert max(worst.values()) <= TOLERANCE, worst
 
 

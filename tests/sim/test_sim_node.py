@@ -158,9 +158,7 @@ def test_block_grasped_lifted_and_carried_through_the_node(
     index = SceneIndex.of(model, problem)
     bias = BiasModel(model, index)
     fk = mujoco.MjData(model)
-    # a loaded machine may stall this Python controller for tens of ms: this test is about the grip,
-    # so the node waits longer than its default before holding the arm on stale commands
-    node = sim_process(str(problem_path), effort_timeout=0.3)
+    node = sim_process(str(problem_path))
     graph = RosGraph(ros_domain)
     effort = graph.publisher("/sim/effort_command", JointState)
     gripper = graph.publisher("/sim/gripper_command", Float64)
@@ -181,11 +179,15 @@ def test_block_grasped_lifted_and_carried_through_the_node(
                 return
             centre = _truth(graph)["T"]
             waypoints = pick_and_carry(model, index, q[:7], centre, 0.3, 0.05, (0.0, -0.5))
-            state["trajectory"] = JointTrajectory(q[:7], waypoints, t + 0.1)
-            state["start"] = centre
+            state.update(trajectory=JointTrajectory(q[:7], waypoints, t + 0.1), start=centre, clock=t, last=t)
         trajectory = state["trajectory"]
         assert isinstance(trajectory, JointTrajectory)
-        q_ref, qd_ref, opening = trajectory.sample(t)
+        # The reference advances with sim time, but by at most 4 ms per state handled: when this process
+        # stalls (a loaded machine) the node holds the arm, and the motion resumes where it stopped
+        # instead of jumping ahead.
+        clock = float(state["clock"]) + min(max(t - float(state["last"]), 0.0), 0.004)
+        state.update(clock=clock, last=t)
+        q_ref, qd_ref, opening = trajectory.sample(clock)
         tau = pd_torque(q[:7], qd[:7], q_ref, qd_ref, bias.arm_bias(q, qd))
         command = JointState(name=list(ARM_JOINTS), effort=tau.tolist())
         command.header.stamp = msg.header.stamp
@@ -193,13 +195,13 @@ def test_block_grasped_lifted_and_carried_through_the_node(
         if opening != state.get("opening"):
             gripper.publish(Float64(data=opening))
             state["opening"] = opening
-        if "lifted" not in slip and t >= trajectory.label_end("lifted"):
+        if "lifted" not in slip and clock >= trajectory.label_end("lifted"):
             slip["lifted"] = block_in_hand(q)
-        if t >= trajectory.end:
+        if clock >= trajectory.end:
             slip["carried"] = block_in_hand(q)
 
     graph.subscribe("/sim/ground_truth", MarkerArray, depth=10)
-    graph.subscribe("/joint_states", JointState, depth=5, callback=control)
+    graph.subscribe("/joint_states", JointState, depth=1, callback=control)  # always the latest state
     try:
         assert graph.spin_until(lambda: "carried" in slip or not node.alive(), 120.0), node.output()
         assert "carried" in slip, node.output()

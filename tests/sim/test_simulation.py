@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 from conftest import problem_of
-from dlgp_planner.problem import Problem, parse_problem
+from dlgp_sim.example_problems import single_block
 from dlgp_sim.panda_model import ARM_EFFORT_LIMITS, JOINT_NAMES
-from dlgp_sim.scripted_pick import BiasModel, JointTrajectory, pd_torque, pick_and_carry, relative_position
+from dlgp_sim.scripted_pick import run_pick_and_carry
 from dlgp_sim.simulation import SimInputError, Simulation
 
 
@@ -144,60 +144,13 @@ def test_gripper_command_is_clipped_and_nan_rejected(sim: Simulation) -> None:
         sim.set_gripper(math.nan)
 
 
-def _one_block(size: float, height: float, yaw: float) -> Problem:
-    return parse_problem(
-        {
-            "format": "dlgp-problem/1",
-            "name": "carry",
-            "family": "op",
-            "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-            "reach": {"r_min": 0.25, "r_max": 0.75},
-            "clearance": 0.02,
-            "ee_home": [0.4, 0.0],
-            "blocks": [
-                {"name": "T", "marker_id": 0, "size": size, "height": height, "pose": [0.5, 0.25, yaw]}
-            ],
-            "goal": {"holding": "T"},
-        }
-    )
-
-
-def run_carry(sim: Simulation, block: str, height: float, carry: tuple[float, float]) -> dict[str, float]:
-    """Pick ``block``, lift it 0.15 m and carry it by ``carry``; slip of the block in the TCP frame (m)."""
-    _, q, _, _ = sim.joint_state()
-    pos, quat = sim.body_pose(block)
-    yaw = 2.0 * math.atan2(quat[3], quat[0])
-    trajectory = JointTrajectory(
-        q[:7], pick_and_carry(sim.model, sim.index, q[:7], pos, yaw, height, carry), sim.time
-    )
-    bias = BiasModel(sim.model, sim.index)
-    lifted_at, lifted = trajectory.label_end("lifted"), None
-    while sim.time < trajectory.end:
-        _, q, qd, _ = sim.joint_state()
-        q_ref, qd_ref, opening = trajectory.sample(sim.time)
-        sim.set_effort(pd_torque(q[:7], qd[:7], q_ref, qd_ref, bias.arm_bias(q, qd)), sim.time)
-        sim.set_gripper(opening)
-        sim.step()
-        if lifted is None and sim.time >= lifted_at:
-            lifted = relative_position(*sim.tcp_pose(), sim.body_pose(block)[0])
-            lift_z = float(sim.body_pose(block)[0][2])
-    assert lifted is not None
-    carried = relative_position(*sim.tcp_pose(), sim.body_pose(block)[0])
-    travelled = float(np.linalg.norm(sim.body_pose(block)[0][:2] - pos[:2]))
-    return {
-        "slip": float(np.linalg.norm(carried - lifted)),
-        "travel": travelled,
-        "lift": lift_z - float(pos[2]),
-    }
-
-
 @pytest.mark.parametrize(("size", "height"), [(0.03, 0.03), (0.05, 0.05), (0.08, 0.06)])
 def test_block_grasped_lifted_and_carried_does_not_slip(size: float, height: float) -> None:
-    sim = Simulation(_one_block(size, height, 0.3))
-    result = run_carry(sim, "T", height, (0.0, -0.5))
-    assert result["lift"] > 0.12, "the block was lifted with the hand"
-    assert result["travel"] == pytest.approx(0.5, abs=0.01), "and carried 0.5 m"
-    assert result["slip"] < 0.005, f"slip {result['slip'] * 1000:.2f} mm"
+    result = run_pick_and_carry(Simulation(single_block(size, height)), "T", (0.0, -0.5))
+    assert result.lift_m > 0.12, "the block was lifted with the hand"
+    assert result.travel_m == pytest.approx(0.5, abs=0.01), "and carried 0.5 m"
+    assert result.slip_mm < 5.0, f"slip {result.slip_mm:.2f} mm"
+    assert result.finger_mismatch_mm < 0.1, "the fingers stay coupled under load"
 
 
 def test_ground_truth_records(sim: Simulation) -> None:

@@ -19,108 +19,26 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
-import numpy as np
-from dlgp_planner.problem import Problem, parse_problem, save_problem
+from dlgp_planner.problem import Problem, save_problem
 
+from dlgp_sim.example_problems import grid_problem, single_block
 from dlgp_sim.problem_source import resolve_problem
 from dlgp_sim.scene_builder import SceneConfig
-from dlgp_sim.scripted_pick import BiasModel, JointTrajectory, pd_torque, pick_and_carry, relative_position
+from dlgp_sim.scripted_pick import CarryResult, run_pick_and_carry
 from dlgp_sim.simulation import SimConfig, Simulation
 
 BEGIN, END = "<!-- sim-bench:begin -->", "<!-- sim-bench:end -->"
 COMMAND = ".venv/bin/dlgp-sim-bench --out docs/benchmarks.md"
 
 
-def grid_problem(count: int) -> Problem:
-    """``count`` 5 cm blocks on a grid in front of the robot (a crowded Tower-12-like table)."""
-    blocks = []
-    for i in range(count):
-        row, col = divmod(i, 4)
-        blocks.append(
-            {
-                "name": f"B{i}",
-                "marker_id": i,
-                "size": 0.05,
-                "height": 0.03 + 0.01 * (i % 6),
-                "pose": [0.35 + 0.12 * row, -0.3 + 0.2 * col, 0.1 * i],
-            }
-        )
-    return parse_problem(
-        {
-            "format": "dlgp-problem/1",
-            "name": f"grid-{count}",
-            "family": "tower",
-            "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-            "reach": {"r_min": 0.25, "r_max": 0.75},
-            "clearance": 0.02,
-            "ee_home": [0.4, 0.0],
-            "blocks": blocks,
-            "goal": {"tower": {"base": [0.55, 0.0], "order": [b["name"] for b in blocks]}},
-        }
-    )
-
-
-def single_block(size: float, height: float) -> Problem:
-    return parse_problem(
-        {
-            "format": "dlgp-problem/1",
-            "name": f"carry-{size}-{height}",
-            "family": "op",
-            "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-            "reach": {"r_min": 0.25, "r_max": 0.75},
-            "clearance": 0.02,
-            "ee_home": [0.4, 0.0],
-            "blocks": [
-                {"name": "T", "marker_id": 0, "size": size, "height": height, "pose": [0.5, 0.25, 0.3]}
-            ],
-            "goal": {"holding": "T"},
-        }
-    )
-
-
-@dataclass
-class CarryResult:
-    slip_mm: float
-    travel_m: float
-    step_us: float
-    finger_mismatch_mm: float
-
-
 def carry(problem: Problem, scene: SceneConfig | None = None) -> CarryResult:
-    """Grasp block T, lift it 0.15 m, carry it 0.5 m along -y; slip in the TCP frame and step time."""
+    """Grasp block T, lift it 0.15 m and carry it 0.5 m along -y (see :func:`run_pick_and_carry`)."""
     sim = Simulation(problem, config=SimConfig(scene=scene if scene is not None else SceneConfig()))
-    _, q, _, _ = sim.joint_state()
-    start, _ = sim.body_pose("T")
-    spec = problem.block("T")
-    waypoints = pick_and_carry(sim.model, sim.index, q[:7], start, 0.3, spec.height, (0.0, -0.5))
-    trajectory = JointTrajectory(q[:7], waypoints, sim.time)
-    bias = BiasModel(sim.model, sim.index)
-    lifted_at, lifted = trajectory.label_end("lifted"), None
-    closed_at, mismatch = trajectory.label_end("closed"), 0.0
-    step_s, steps = 0.0, 0
-    while sim.time < trajectory.end:
-        _, q, qd, _ = sim.joint_state()
-        if sim.time >= closed_at:
-            mismatch = max(mismatch, abs(float(q[7] - q[8])))
-        q_ref, qd_ref, opening = trajectory.sample(sim.time)
-        sim.set_effort(pd_torque(q[:7], qd[:7], q_ref, qd_ref, bias.arm_bias(q, qd)), sim.time)
-        sim.set_gripper(opening)
-        t0 = time.perf_counter()
-        sim.step()
-        step_s += time.perf_counter() - t0
-        steps += 1
-        if lifted is None and sim.time >= lifted_at:
-            lifted = relative_position(*sim.tcp_pose(), sim.body_pose("T")[0])
-    assert lifted is not None
-    end = relative_position(*sim.tcp_pose(), sim.body_pose("T")[0])
-    travel = float(np.linalg.norm(sim.body_pose("T")[0][:2] - start[:2]))
-    return CarryResult(
-        1000.0 * float(np.linalg.norm(end - lifted)), travel, 1e6 * step_s / steps, 1000.0 * mismatch
-    )
+    return run_pick_and_carry(sim, "T", (0.0, -0.5))
 
 
 def grasp_variants() -> dict[str, CarryResult]:
@@ -192,10 +110,19 @@ def node_run(problem: str, rtf: float, seconds: float, domain: int) -> dict[str,
     return {
         "rtf": statistics.mean(w[0] for w in windows),
         "rtf_min": min(w[0] for w in windows),
+        "rtf_max": max(w[0] for w in windows),
+        "load": os.getloadavg()[0],
         "step_us": statistics.mean(w[1] for w in windows),
         "render_ms": statistics.mean(w[2] for w in windows),
         "windows": float(len(windows)),
     }
+
+
+def _rtf(run: dict[str, float]) -> str:
+    return (
+        f"{run['rtf']:.3f} (windows {run['rtf_min']:.3f} .. {run['rtf_max']:.3f}; "
+        f"1-min load average after the run {run['load']:.2f})"
+    )
 
 
 def machine() -> str:
@@ -243,19 +170,21 @@ def measure(node_seconds: float) -> str:
         f"| physics step during a grasp-lift-carry (5 cm block) | {carries[(0.05, 0.05)].step_us:.1f} us |",
         f"| camera frame 640x480 rendered and read back, fig3 | {render['fig3']:.2f} ms |",
         f"| camera frame 640x480 rendered and read back, 12 blocks | {render[grid.name]:.2f} ms |",
-        f"| sim_node alone, paced (real_time_factor 1), camera 30 Hz: real-time factor | "
-        f"{paced['rtf']:.3f} (worst window {paced['rtf_min']:.3f}) |",
-        f"| sim_node alone, unpaced (real_time_factor 0), camera 30 Hz: real-time factor | "
-        f"{unpaced['rtf']:.2f} (worst window {unpaced['rtf_min']:.2f}) |",
-        f"| sim_node alone, unpaced, 12 blocks: real-time factor | "
-        f"{unpaced_grid['rtf']:.2f} (worst window {unpaced_grid['rtf_min']:.2f}) |",
+        "| sim_node alone, paced (real_time_factor 1), camera 30 Hz: real-time factor | "
+        + _rtf(paced)
+        + " |",
+        "| sim_node alone, unpaced (real_time_factor 0), camera 30 Hz: real-time factor | "
+        + _rtf(unpaced)
+        + " |",
+        "| sim_node alone, unpaced, 12 blocks: real-time factor | " + _rtf(unpaced_grid) + " |",
         f"| sim_node unpaced, fig3: step (physics + control) / render inside the node | "
         f"{unpaced['step_us']:.1f} us / {unpaced['render_ms']:.2f} ms |",
         "",
         f"sim_node runs: {node_seconds:.0f} s of wall time each, 1 kHz physics, `/clock` and `/joint_states` "
         "every step, camera, camera_info and ground truth at 30 Hz of sim time, nothing subscribed; the "
         "real-time factor is sim time over wall time per 4 s window of the node's own `stats:` log, the "
-        "first window dropped.",
+        "first window dropped. The machine is shared with other agents: a load average above 2 means the "
+        "node did not have a core to itself, and the unpaced figures drop with it.",
         "",
         "Grasp: block T picked top-down (25 N per finger), lifted 0.15 m and carried 0.5 m in 2 s "
         "(`dlgp_sim.scripted_pick`); slip = displacement of the block in the TCP frame from the end of the "

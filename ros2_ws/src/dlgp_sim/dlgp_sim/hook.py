@@ -46,7 +46,8 @@ def tool_scale(tool: ToolSpec, geometry: HookGeometry) -> tuple[float, float, fl
     return (tool.hook_reach + geometry.rear, geometry.width, geometry.height)
 
 
-def _yaw_quat(yaw: float) -> list[float]:
+def yaw_quat(yaw: float) -> list[float]:
+    """MuJoCo quaternion (w, x, y, z) of a rotation by ``yaw`` (rad) about world z."""
     return [math.cos(yaw / 2.0), 0.0, 0.0, math.sin(yaw / 2.0)]
 
 
@@ -55,7 +56,7 @@ def add_hook(spec: mujoco.MjSpec, tool: ToolSpec, geometry: HookGeometry, pad_ma
     g = geometry
     reach = tool.hook_reach
     x, y, yaw = tool.holder
-    body = spec.worldbody.add_body(name=tool.name, pos=[x, y, g.height / 2.0], quat=_yaw_quat(yaw))
+    body = spec.worldbody.add_body(name=tool.name, pos=[x, y, g.height / 2.0], quat=yaw_quat(yaw))
     body.add_freejoint(name=tool.name)
     colour = [0.85, 0.35, 0.1, 1.0]
     half_h = g.height / 2.0
@@ -90,7 +91,7 @@ def add_holder(spec: mujoco.MjSpec, tool: ToolSpec, geometry: HookGeometry) -> N
     """Add the static holder: two rails either side of the handle, from ``rail_start`` to the pad."""
     g = geometry
     x, y, yaw = tool.holder
-    body = spec.worldbody.add_body(name=HOLDER_BODY, pos=[x, y, 0.0], quat=_yaw_quat(yaw))
+    body = spec.worldbody.add_body(name=HOLDER_BODY, pos=[x, y, 0.0], quat=yaw_quat(yaw))
     x_end = tool.hook_reach - g.pad / 2.0 - 0.01
     if x_end <= g.rail_start:
         return

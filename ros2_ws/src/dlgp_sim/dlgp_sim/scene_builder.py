@@ -13,7 +13,6 @@ Names in the model (used by teleports, wrenches and :mod:`dlgp_sim.scene_index`)
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import mujoco
@@ -23,7 +22,7 @@ from dlgp_planner.problem import BlockSpec, Problem
 from dlgp_sim.aruco_texture import block_cube_texture, dictionary_size
 from dlgp_sim.camera import CameraConfig, camera_from_problem
 from dlgp_sim.gripper import GripperConfig, add_gripper
-from dlgp_sim.hook import HOLDER_BODY, HookGeometry, add_holder, add_hook
+from dlgp_sim.hook import HOLDER_BODY, HookGeometry, add_holder, add_hook, yaw_quat
 from dlgp_sim.panda_model import ARM_EFFORT_LIMITS, ARM_JOINTS, TCP_BODY, panda_spec
 
 CAMERA = "camera"
@@ -70,10 +69,6 @@ def block_world_pose(problem: Problem, spec: BlockSpec) -> tuple[tuple[float, fl
     assert base.pose is not None  # parse_problem guarantees every column ends on the table
     below = sum(b.height for b in chain[1:])
     return (base.pose[0], base.pose[1], below + spec.height / 2.0), base.pose[2]
-
-
-def _yaw_quat(yaw: float) -> list[float]:
-    return [math.cos(yaw / 2.0), 0.0, 0.0, math.sin(yaw / 2.0)]
 
 
 def _add_marker_material(
@@ -177,7 +172,7 @@ def build_scene_spec(
             config,
         )
         pos, yaw = block_world_pose(problem, block)
-        body = spec.worldbody.add_body(name=block.name, pos=list(pos), quat=_yaw_quat(yaw))
+        body = spec.worldbody.add_body(name=block.name, pos=list(pos), quat=yaw_quat(yaw))
         body.add_freejoint(name=block.name)
         body.add_geom(
             name=block.name,

@@ -9,8 +9,10 @@ payload). Times in s, joints in rad, openings in m.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -18,6 +20,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from dlgp_sim.kinematics import solve_top_down_ik
 from dlgp_sim.scene_index import SceneIndex
+
+if TYPE_CHECKING:
+    from dlgp_sim.simulation import Simulation
 
 PD_KP = np.array([600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0])
 """Joint stiffness of the tracking PD (N·m/rad)."""
@@ -154,3 +159,56 @@ def relative_position(
 ) -> NDArray[np.float64]:
     """``point`` (world) in the TCP frame (m)."""
     return np.asarray(tcp_r.T @ (np.asarray(point) - tcp_p), dtype=float)
+
+
+@dataclass(frozen=True)
+class CarryResult:
+    """Outcome of :func:`run_pick_and_carry` (m, mm, us)."""
+
+    slip_mm: float
+    """Displacement of the block in the TCP frame from the end of the lift to the end of the carry."""
+    travel_m: float
+    """Horizontal distance the block's centre moved."""
+    lift_m: float
+    """Height the block had gained at the end of the lift."""
+    finger_mismatch_mm: float
+    """Largest |finger1 - finger2| while the gripper was closed."""
+    step_us: float
+    """Mean wall time of one physics step."""
+
+
+def run_pick_and_carry(sim: Simulation, block: str, carry: ArrayLike = (0.0, -0.5)) -> CarryResult:
+    """Grasp ``block`` top-down, lift it 0.15 m and carry it by ``carry`` (dx, dy) in the core simulation."""
+    _, q, _, _ = sim.joint_state()
+    start, quat = sim.body_pose(block)
+    yaw = 2.0 * math.atan2(quat[3], quat[0])
+    height = sim.problem.block(block).height
+    waypoints = pick_and_carry(sim.model, sim.index, q[:7], start, yaw, height, carry)
+    trajectory = JointTrajectory(q[:7], waypoints, sim.time)
+    bias = BiasModel(sim.model, sim.index)
+    lifted_at, closed_at = trajectory.label_end("lifted"), trajectory.label_end("closed")
+    lifted: NDArray[np.float64] | None = None
+    lift, mismatch, step_s, steps = 0.0, 0.0, 0.0, 0
+    while sim.time < trajectory.end:
+        _, q, qd, _ = sim.joint_state()
+        q_ref, qd_ref, opening = trajectory.sample(sim.time)
+        sim.set_effort(pd_torque(q[:7], qd[:7], q_ref, qd_ref, bias.arm_bias(q, qd)), sim.time)
+        sim.set_gripper(opening)
+        t0 = time.perf_counter()
+        sim.step()
+        step_s += time.perf_counter() - t0
+        steps += 1
+        if sim.time >= closed_at:
+            mismatch = max(mismatch, abs(float(q[7] - q[8])))
+        if lifted is None and sim.time >= lifted_at:
+            position = sim.body_pose(block)[0]
+            lifted, lift = relative_position(*sim.tcp_pose(), position), float(position[2] - start[2])
+    assert lifted is not None
+    end = sim.body_pose(block)[0]
+    return CarryResult(
+        slip_mm=1000.0 * float(np.linalg.norm(relative_position(*sim.tcp_pose(), end) - lifted)),
+        travel_m=float(np.linalg.norm(end[:2] - start[:2])),
+        lift_m=lift,
+        finger_mismatch_mm=1000.0 * mismatch,
+        step_us=1e6 * step_s / max(steps, 1),
+    )

@@ -256,12 +256,23 @@ class SimNode(Node):
         wall0, sim0 = time.monotonic(), sim.time
         stats_wall, stats_sim, steps, render_s, frames = wall0, sim.time, 0, 0.0, 0
         step_s = 0.0
+        holding = sim.holding
         while rclpy.ok():
             self._apply_inbox()
             start = time.perf_counter()
             sim.step()
             step_s += time.perf_counter() - start
             steps += 1
+            if sim.holding != holding:
+                holding = sim.holding
+                self.get_logger().info(
+                    f"t={sim.time:.3f}: "
+                    + (
+                        "no fresh effort command: holding the arm still"
+                        if holding
+                        else "effort commands obeyed"
+                    )
+                )
             if steps % self.clock_every == 0:
                 self._publish_clock()
             if steps % self.js_every == 0:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from dlgp_planner.messages import TOOL_ID, BlockPose
+from dlgp_planner.messages import TOOL_ID, BlockPose, Kind
 from dlgp_planner.problem import Problem
 from numpy.typing import ArrayLike, NDArray
 
@@ -125,34 +125,26 @@ class Simulation:
 
     def ground_truth(self) -> list[BlockPose]:
         """True poses of every block and of the tool, stamped now (records of ``dlgp_planner.messages``)."""
-        poses = []
-        for spec in self.problem.blocks:
-            pos, q = free_pose(self.data, self._free[spec.name])
-            poses.append(
-                BlockPose(
-                    name=spec.name,
-                    marker_id=spec.marker_id,
-                    position=(float(pos[0]), float(pos[1]), float(pos[2])),
-                    orientation=(float(q[1]), float(q[2]), float(q[3]), float(q[0])),
-                    scale=(spec.size, spec.size, spec.height),
-                    stamp=self.time,
-                )
-            )
+        poses = [
+            self._record(spec.name, spec.marker_id, (spec.size, spec.size, spec.height), "block")
+            for spec in self.problem.blocks
+        ]
         tool = self.problem.tool
         if tool is not None:
-            pos, q = free_pose(self.data, self._free[tool.name])
-            poses.append(
-                BlockPose(
-                    name=tool.name,
-                    marker_id=TOOL_ID,
-                    position=(float(pos[0]), float(pos[1]), float(pos[2])),
-                    orientation=(float(q[1]), float(q[2]), float(q[3]), float(q[0])),
-                    scale=tool_scale(tool, self.config.scene.hook),
-                    stamp=self.time,
-                    kind="tool",
-                )
-            )
+            poses.append(self._record(tool.name, TOOL_ID, tool_scale(tool, self.config.scene.hook), "tool"))
         return poses
+
+    def _record(self, name: str, marker_id: int, scale: tuple[float, float, float], kind: Kind) -> BlockPose:
+        pos, q = free_pose(self.data, self._free[name])
+        return BlockPose(
+            name=name,
+            marker_id=marker_id,
+            position=(float(pos[0]), float(pos[1]), float(pos[2])),
+            orientation=(float(q[1]), float(q[2]), float(q[3]), float(q[0])),
+            scale=scale,
+            stamp=self.time,
+            kind=kind,
+        )
 
     # -- inputs -----------------------------------------------------------------------------------
     def set_effort(self, effort: ArrayLike, stamp: float) -> None:
