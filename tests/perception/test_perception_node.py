@@ -9,11 +9,11 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from dlgp_perception.ros_graph import Listener, NodeProcess
 from dlgp_planner.generators.families import generate
 from dlgp_planner.messages import TOOL_ID, BlockPose, from_marker_array, stamp_to_seconds
 from dlgp_planner.problem import save_problem
 from geometry_msgs.msg import TransformStamped
-from perception_graph import Listener, NodeProcess
 from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray
 

@@ -22,6 +22,7 @@ import argparse
 import math
 import os
 import platform
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -57,11 +58,13 @@ class Tally:
     tilted: int = 0
     frames: int = 0
     processing: list[float] = field(default_factory=list)
+    cpu: list[float] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
     def add(self, frame: FrameScore) -> None:
         self.frames += 1
         self.processing.append(frame.processing_s)
+        self.cpu.append(frame.result.processing_cpu_s)
         self.tilted += len(frame.tilted)
         for obj in frame.objects:
             self.visible += 1
@@ -73,11 +76,12 @@ class Tally:
         p = np.array(self.position) * 1e3
         y = np.degrees(np.array(self.yaw))
         t = np.array(self.processing) * 1e3
+        c = np.array(self.cpu) * 1e3
         rate = 100.0 * self.measured / max(self.visible, 1)
         return (
             f"| {case} | {self.frames} | {self.visible} | {rate:.2f} % | {np.median(p):.2f} | "
             f"{np.percentile(p, 95):.2f} | {p.max():.1f} | {np.median(y):.2f} | {np.percentile(y, 95):.2f} | "
-            f"{np.median(t):.1f} | {np.percentile(t, 95):.1f} | {t.max():.0f} |"
+            f"{np.median(t):.1f} / {np.percentile(t, 95):.1f} | {np.median(c):.1f} / {np.percentile(c, 95):.1f} |"
         )
 
 
@@ -199,6 +203,65 @@ def _frames_to_follow(ev: SimEvaluator, tally: Tally, name: str, xy: tuple[float
     return 99
 
 
+def ros_case(seconds: float, rtf: float, domain: int, workdir: Path) -> str:
+    """sim_node and perception_node as processes for ``seconds`` of wall time: one table row."""
+    import rclpy  # noqa: F401  (ROS only for this case)
+    from dlgp_planner.messages import from_marker_array, stamp_to_seconds
+    from dlgp_planner.problem import save_problem
+    from sensor_msgs.msg import CameraInfo
+    from visualization_msgs.msg import MarkerArray
+
+    from dlgp_perception.ros_graph import Listener, NodeProcess
+
+    problem = workdir / "tower_tool-8-s1.json"
+    save_problem(generate("tower_tool", 8, 1), problem)
+    common = {"problem": str(problem), "use_sim_time": "true"}
+    sim = NodeProcess(
+        "dlgp_sim.sim_node",
+        domain,
+        workdir / f"sim_{rtf}.log",
+        {**common, "real_time_factor": rtf, "stats_period": 0.0},
+    )
+    node = NodeProcess("dlgp_perception.perception_node", domain, workdir / f"perception_{rtf}.log", common)
+    listener = Listener(domain)
+    try:
+        for topic, kind in (("/dlgp/block_poses", MarkerArray), ("/sim/ground_truth", MarkerArray)):
+            listener.subscribe(topic, kind)
+        listener.subscribe("/camera/camera_info", CameraInfo)
+        poses = listener.messages["/dlgp/block_poses"]
+        if not listener.spin_until(lambda: len(poses) >= 5, timeout=120.0):
+            return f"| {rtf:g} | perception_node published nothing: {node.output()[-300:]} |"
+        start = len(poses)
+        listener.spin_until(lambda: False, timeout=seconds)
+        window = poses[start:]
+        frame_times = [max(stamp_to_seconds(m.header.stamp) for m in msg.markers) for msg in window]
+        t0, t1 = frame_times[0], frame_times[-1]
+        images = {stamp_to_seconds(m.header.stamp) for m in listener.messages["/camera/camera_info"]}
+        images = {t for t in images if t0 <= t <= t1}
+        answered = len(images & set(frame_times))
+        truth = listener.messages["/sim/ground_truth"]
+        truth_at = {stamp_to_seconds(m.markers[0].header.stamp): m for m in truth if m.markers}
+        errors = []
+        for msg, t in zip(window, frame_times, strict=True):
+            ref = truth_at.get(t)
+            if ref is None:
+                continue
+            true = {p.name: p for p in from_marker_array(ref)[0]}
+            for rec in from_marker_array(msg)[0]:
+                if rec.stamp == t:
+                    errors.append(math.dist(rec.position, true[rec.name].position))
+        e = np.array(errors) * 1e3
+        rate = (len(frame_times) - 1) / max(t1 - t0, 1e-9)
+        return (
+            f"| {rtf:g} | {t1 - t0:.1f} | {len(images)} | {100.0 * answered / max(len(images), 1):.1f} % | "
+            f"{rate:.1f} | {len(e)} | {np.median(e):.2f} / {np.percentile(e, 95):.2f} |"
+        )
+    finally:
+        listener.close()
+        node.stop()
+        sim.stop()
+
+
 def write_section(path: Path, body: str) -> None:
     """Put ``body`` between this bench's markers in ``path`` (appended if missing); the rest is kept."""
     text = path.read_text() if path.exists() else "# Benchmarks\n"
@@ -227,6 +290,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--moves", type=int, default=3, help="pick-and-place moves per manipulation scene")
     parser.add_argument("--events", type=int, default=6, help="disturbances per scene")
     parser.add_argument("--marker-cell", type=int, default=0, help="texture pixels per block face (0: sim's)")
+    parser.add_argument("--ros-seconds", type=float, default=20.0, help="wall time of each ROS run")
+    parser.add_argument("--rtf", type=float, nargs="*", default=[1.0, 0.5], help="sim_node real-time factors")
     parser.add_argument("--out", type=Path, default=Path("docs/benchmarks.md"))
     args = parser.parse_args(argv)
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -237,8 +302,12 @@ def main(argv: list[str] | None = None) -> None:
     static = _timed("static", lambda: static_case(args.seeds, args.frames, sim_config))
     manipulation = _timed("manipulation", lambda: manipulation_case(args.seeds, args.moves, sim_config))
     disturbed = _timed("disturbances", lambda: disturbance_case(args.seeds, args.events, sim_config))
+    with tempfile.TemporaryDirectory() as workdir:
+        ros_rows = [ros_case(args.ros_seconds, rtf, 128, Path(workdir)) for rtf in args.rtf]
     command = "dlgp-perception-bench " + " ".join(
-        f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items() if k != "out"
+        f"--{k.replace('_', '-')} {' '.join(map(str, v)) if isinstance(v, list) else v}"
+        for k, v in vars(args).items()
+        if k != "out"
     )
     cam = camera_from_problem(_problem("op-6", 0))
     lines = [
@@ -253,11 +322,12 @@ def main(argv: list[str] | None = None) -> None:
         "",
         "Errors are those of the *published* pose (the tracker's) of every object whose top marker is fully "
         "visible in the frame (MuJoCo segmentation) and that rests flat; detection rate = such markers "
-        "measured in that frame; time = wall time of one 640x480 frame through detection, pose and tracking.",
+        "measured in that frame; times = one 640x480 frame through detection, pose and tracking, wall and CPU "
+        "(all threads of the process; less sensitive than wall time to the other work on the cores).",
         "",
         "| case | frames | visible markers | detected | pos. median (mm) | pos. p95 (mm) | pos. max (mm) | "
-        "yaw median (deg) | yaw p95 (deg) | time median (ms) | time p95 (ms) | time max (ms) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "yaw median (deg) | yaw p95 (deg) | wall ms median / p95 | CPU ms median / p95 |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
         static.row(f"static: {', '.join(STATIC_PROBLEMS)} x {args.seeds} seeds"),
         manipulation.row(f"manipulation: {args.seeds} scenes x {args.moves} pick-and-place moves"),
         disturbed.row(f"disturbances: op-6 x {args.seeds} seeds, {args.events} events each"),
@@ -268,6 +338,20 @@ def main(argv: list[str] | None = None) -> None:
         "back one frame (jump rejection), so the frame right after a teleport counts with the old pose.",
         f"- tilted visible objects (not scored, the flat-block model does not hold): "
         f"{static.tilted + manipulation.tilted + disturbed.tilted} object-frames.",
+        "",
+        "### perception_node against sim_node (ROS 2, Fast DDS, localhost)",
+        "",
+        f"Both nodes as processes (tower_tool-8 seed 1, `use_sim_time`), {args.ros_seconds:g} s of wall time "
+        "each, measured from a third process: images = camera_info stamps in the window; answered = images "
+        "whose stamp a /dlgp/block_poses message carries (the node's image queue has depth 1: when it falls "
+        "behind it skips images rather than lagging); errors of the objects seen in each frame against "
+        "/sim/ground_truth of the same stamp. At real-time factor 1, sim_node (physics at 1 kHz and the "
+        "renders) and perception_node share the two cores with each other and with the other work.",
+        "",
+        "| sim real-time factor | sim s | images | answered | block_poses rate (Hz, sim time) | object-frames "
+        "| pos. median / p95 (mm) |",
+        "|---|---|---|---|---|---|---|",
+        *ros_rows,
         "",
         f"Bench wall time: {time.perf_counter() - started:.0f} s.",
     ]

@@ -1,4 +1,4 @@
-"""Node subprocesses and a listening rclpy node for the perception node tests (own domain, localhost)."""
+"""Node subprocesses and a listening rclpy node, for the node test and the bench (own domain, localhost)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +33,7 @@ def ros_env(domain: int) -> dict[str, str]:
 class NodeProcess:
     """``python -m MODULE --ros-args -p k:=v ...`` in the background, its output in ``log``."""
 
-    def __init__(self, module: str, domain: int, log: Path, params: dict[str, object]) -> None:
+    def __init__(self, module: str, domain: int, log: Path, params: Mapping[str, object]) -> None:
         args = [sys.executable, "-m", module, "--ros-args"]
         for key, value in params.items():
             args += ["-p", f"{key}:={value}"]
