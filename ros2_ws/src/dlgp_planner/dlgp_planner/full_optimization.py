@@ -40,14 +40,16 @@ from dlgp_planner import geometry as geo
 from dlgp_planner import polygons as pg
 from dlgp_planner.actions import Action, BlockTarget, TableTarget
 from dlgp_planner.metrics import ee_displacement
-from dlgp_planner.mip_model import MipModel, MipSolverError
+from dlgp_planner.mip_model import MipModel, MipOutcome, MipSolverError
 from dlgp_planner.placement import (
     PULL_CORRIDOR_EXTRA,
     ForbiddenRegion,
     feasible_region,
+    keepout_square,
     pull_placement_problem,
     static_regions,
 )
+from dlgp_planner.planar_solver import min_two_point_path
 from dlgp_planner.problem import Problem, TowerGoal
 from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
@@ -95,6 +97,11 @@ class _Slot:
     x: Any = None
     y: Any = None
     s: Any = None
+    relaxation: list[ForbiddenRegion] = field(default_factory=list)
+    grid: np.ndarray | None = None
+    grid_values: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    grid_error: float = 0.0
+    lb: float = 0.0
 
 
 _Pos = np.ndarray | _Slot
@@ -109,6 +116,41 @@ def _is_goal_fixed(problem: Problem, action: Action) -> bool:
         and action.object == goal.order[0]
         and float(np.linalg.norm(np.asarray(action.to.pose[:2]) - np.asarray(goal.base))) <= geo.BASE_TOL
     )
+
+
+#: Resolution (m) of the grids that bound each slot's detour.
+GRID_STEP = 0.004
+
+
+def _slot_grid(slot: _Slot, region: np.ndarray, own: list[tuple[np.ndarray, np.ndarray | None]]) -> None:
+    """Grid lower bound of sum_occ detour(u) over the slot's relaxed feasible set (sets slot.lb etc.)."""
+    if not own:
+        return
+    h = GRID_STEP
+    if slot.line is None:
+        lo, hi = region.min(axis=0), region.max(axis=0)
+        xs = np.arange(lo[0], hi[0] + h, h)
+        ys = np.arange(lo[1], hi[1] + h, h)
+        pts = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+    else:
+        p0, d, s_lo, s_hi = slot.line
+        pts = p0 + np.arange(s_lo, s_hi + h, h)[:, None] * d
+    delta = h / math.sqrt(2.0)
+    A, b = pg.outward_halfplanes(region)
+    ok = np.all(pts @ A.T <= b + delta, axis=1)
+    for r in slot.relaxation:
+        ok &= r.depth(pts) >= -delta
+    pts = pts[ok]
+    if len(pts) == 0:
+        return
+    values = np.zeros(len(pts))
+    for prev, nxt in own:
+        values += np.linalg.norm(pts - prev, axis=1)
+        if nxt is not None:
+            values += np.linalg.norm(pts - nxt, axis=1) - float(np.linalg.norm(nxt - prev))
+    slot.grid, slot.grid_values = pts, values
+    slot.grid_error = 2.0 * len(own) * delta
+    slot.lb = max(0.0, float(values.min()) - slot.grid_error)
 
 
 def _ellipse_box(f1: np.ndarray, f2: np.ndarray | None, budget: float) -> Box:
@@ -174,92 +216,58 @@ class _Builder:
         self.m.add(sum(zs) >= 1)
 
 
-def full_optimization(
-    problem: Problem,
-    actions: list[Action],
-    solver: str = "scip",
-    time_limit: float = 30.0,
-    facets: int = 32,
-) -> FullOptResult:
-    """Improve the placements of a feasible skeleton ``actions`` (from DTS) globally."""
-    start = time.perf_counter()
-    init = WorldState.initial(problem)
-    dts_disp = ee_displacement(init, actions)
-    states = [init]
-    for a in actions:
-        states.append(states[-1].apply(a))
+TRUST_RADIUS = 0.12
 
-    def kept(status: str, note: str, gap: float = math.inf, n_bin: int = 0, n_var: int = 0) -> FullOptResult:
-        return FullOptResult(
-            list(actions),
-            dts_disp,
-            dts_disp,
-            status,
-            gap,
-            time.perf_counter() - start,
-            solver,
-            n_bin,
-            n_var,
-            [note],
-        )
 
-    # --- pass 1: slots, keyframe sequence (fixed points or slots) ------------------------------
-    slots: list[_Slot] = []
-    slot_of_action: dict[int, _Slot] = {}
-    pos: dict[str, _Pos] = {b: init.xy(b) for b in init.support}
-    frames: list[_Pos] = [np.asarray(problem.ee_home, dtype=float)]
-    for i, a in enumerate(actions):
-        s = states[i]
-        obj_pos: _Pos = (
-            frames[-1] if s.held == a.object else (pos[a.object] if s.is_block(a.object) else s.xy(a.object))
-        )
-        frames.append(obj_pos)
-        if a.to is None:
-            continue
-        target: _Pos
-        if isinstance(a.to, TableTarget) and not _is_goal_fixed(problem, a):
-            line = None
-            if a.kind == "pull":
-                if isinstance(pos[a.object], _Slot):
-                    target = np.asarray(a.to.pose[:2], dtype=float)
-                    pos[a.object] = target
-                    frames.append(target)
-                    continue
-                prob = pull_placement_problem(s, a.object, [s.xy(a.object)])
-                assert prob.line is not None
-                p0, d, s_lo, s_hi = prob.line
-                r0 = geo.radius(p0)
-                corridor = r0 - (problem.r_max - geo.PULL_MARGIN - PULL_CORRIDOR_EXTRA)
-                s_dts = float((np.asarray(a.to.pose[:2]) - p0) @ d)
-                line = (p0, d, min(s_lo, s_dts), max(min(s_hi, corridor), s_dts))
-            slot = _Slot(len(slots), i, np.asarray(a.to.pose[:2], dtype=float), line)
-            slots.append(slot)
-            slot_of_action[i] = slot
-            target = slot
-        elif isinstance(a.to, BlockTarget):
-            target = pos[a.to.block]
-        else:
-            target = s.target_xy(a.to)
-        frames.append(target)
-        if s.is_block(a.object):
-            pos[a.object] = target
-    if not slots:
-        return kept("kept_dts", "no free placement in the skeleton", 0.0)
+@dataclass
+class _Context:
+    problem: Problem
+    actions: list[Action]
+    states: list[WorldState]
+    frames: list[_Pos]
+    slots: list[_Slot]
+    slot_of_action: dict[int, _Slot]
+    l_fixed: float
 
-    # --- domains from the DTS bound ------------------------------------------------------------
-    fixed = [(k, f) for k, f in enumerate(frames) if not isinstance(f, _Slot)]
-    l_fixed = sum(float(np.linalg.norm(b[1] - a[1])) for a, b in itertools.pairwise(fixed))
-    budget_total = dts_disp + 1e-6
-    first_seen: dict[int, int] = {}
-    for k, f in enumerate(frames):
-        if isinstance(f, _Slot) and f.index not in first_seen:
-            first_seen[f.index] = k
+
+def _with_values(actions: list[Action], slots: list[_Slot], values: list[np.ndarray]) -> list[Action]:
+    out = list(actions)
+    for slot, u in zip(slots, values, strict=True):
+        a = actions[slot.action]
+        assert isinstance(a.to, TableTarget)
+        out[slot.action] = Action(a.kind, a.object, TableTarget((float(u[0]), float(u[1]), a.to.pose[2])))
+    return out
+
+
+def _replay_disp(
+    problem: Problem, actions: list[Action], slots: list[_Slot], values: list[np.ndarray]
+) -> float | None:
+    report = validate_plan(problem, _with_values(actions, slots, values))
+    return report.ee_displacement if report.ok else None
+
+
+def _solve_phase(
+    ctx: _Context,
+    solver: str,
+    facets: int,
+    budget_total: float,
+    total_lower: float,
+    start_values: list[np.ndarray],
+    radius: float | None,
+    time_limit: float,
+) -> tuple[MipOutcome, list[np.ndarray], int] | None:
+    """Build and solve the program once, with domains from ``budget_total`` (and a trust region)."""
+    problem, actions, states, frames, slots = ctx.problem, ctx.actions, ctx.states, ctx.frames, ctx.slots
+    l_fixed, slot_of_action = ctx.l_fixed, ctx.slot_of_action
+    init = states[0]
     for slot in slots:
-        k = first_seen[slot.index]
-        prev = next(f for j, f in reversed(fixed) if j < k)
-        nxt = next((f for j, f in fixed if j > k), None)
-        gap_fixed = float(np.linalg.norm(nxt - prev)) if nxt is not None else 0.0
-        lo, hi = _ellipse_box(prev, nxt, budget_total - (l_fixed - gap_fixed))
+        budget = budget_total - l_fixed - (total_lower - slot.lb)
+        keep = slot.grid_values <= budget + slot.grid_error
+        if slot.grid is not None and keep.any():
+            pts = slot.grid[keep]
+            lo, hi = pts.min(axis=0) - GRID_STEP, pts.max(axis=0) + GRID_STEP
+        else:
+            lo, hi = np.full(2, -np.inf), np.full(2, np.inf)
         region = feasible_region(states[slot.action])
         lo = np.maximum(lo, region.min(axis=0))
         hi = np.minimum(hi, region.max(axis=0))
@@ -268,22 +276,23 @@ def full_optimization(
             ends = np.stack([p0 + s_lo * d, p0 + s_hi * d])
             lo = np.maximum(lo, ends.min(axis=0) - 1e-9)
             hi = np.minimum(hi, ends.max(axis=0) + 1e-9)
-        lo = np.minimum(lo, slot.dts - 1e-7)
-        hi = np.maximum(hi, slot.dts + 1e-7)
+        start_u = start_values[slot.index]
+        if radius is not None:
+            lo = np.maximum(lo, start_u - radius)
+            hi = np.minimum(hi, start_u + radius)
+        lo = np.minimum(lo, start_u - 1e-7)
+        hi = np.maximum(hi, start_u + 1e-7)
         slot.box = (lo, hi)
 
-    try:
-        b = _Builder(problem, actions, solver)
-    except MipSolverError as exc:
-        raise MipSolverError(str(exc)) from exc
+    b = _Builder(problem, actions, solver)
     m = b.m
     for slot in slots:
         lo, hi = slot.box
         if slot.line is None:
             slot.x = m.continuous(float(lo[0]), float(hi[0]))
             slot.y = m.continuous(float(lo[1]), float(hi[1]))
-            m.hint(slot.x, float(slot.dts[0]))
-            m.hint(slot.y, float(slot.dts[1]))
+            m.hint(slot.x, float(start_values[slot.index][0]))
+            m.hint(slot.y, float(start_values[slot.index][1]))
         else:
             p0, d, s_lo, s_hi = slot.line
             slot.s = m.continuous(s_lo, s_hi)
@@ -291,16 +300,16 @@ def full_optimization(
             slot.y = m.continuous(float(lo[1]), float(hi[1]))
             m.add(slot.x == float(p0[0]) + float(d[0]) * slot.s)
             m.add(slot.y == float(p0[1]) + float(d[1]) * slot.s)
-            s_dts = float((slot.dts - p0) @ d)
+            s_dts = float((start_values[slot.index] - p0) @ d)
             m.hint(slot.s, s_dts)
-            m.hint(slot.x, float(slot.dts[0]))
-            m.hint(slot.y, float(slot.dts[1]))
+            m.hint(slot.x, float(start_values[slot.index][0]))
+            m.hint(slot.y, float(start_values[slot.index][1]))
 
     # --- pass 2: constraints at the time of each action ----------------------------------------
     a_keep = geo.keepout_half_side(problem.size, problem.clearance) + geo.PLANNER_MARGIN
     square = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
     d_pull = geo.pull_sweep_clearance(problem.size, problem.clearance) + geo.PLANNER_MARGIN
-    pos = {bk: init.xy(bk) for bk in init.support}
+    pos: dict[str, _Pos] = {bk: init.xy(bk) for bk in init.support}
     for i, a in enumerate(actions):
         s = states[i]
         here = slot_of_action.get(i)
@@ -359,25 +368,157 @@ def full_optimization(
             continue
         terms.append(m.norm_bound(x1 - x0, y1 - y0, upper, facets))
     m.minimize(sum(terms) + const)
-    outcome = m.solve(time_limit)
-    n_var = len(slots)
+    try:
+        outcome = m.solve(time_limit)
+    except MipSolverError:
+        if solver != "scip" or radius is None:
+            raise
+        return None
     if outcome.status in ("infeasible", "no_solution"):
-        return kept("kept_dts", f"solver returned {outcome.status}", n_bin=b.n_bin, n_var=n_var)
+        return None
+    return outcome, [np.array([m.value(slot.x), m.value(slot.y)]) for slot in slots], b.n_bin
 
-    new_actions = list(actions)
+
+def full_optimization(
+    problem: Problem,
+    actions: list[Action],
+    solver: str = "scip",
+    time_limit: float = 30.0,
+    facets: int = 32,
+) -> FullOptResult:
+    """Improve the placements of a feasible skeleton ``actions`` (from DTS) globally."""
+    start = time.perf_counter()
+    init = WorldState.initial(problem)
+    dts_disp = ee_displacement(init, actions)
+    states = [init]
+    for a in actions:
+        states.append(states[-1].apply(a))
+
+    def kept(status: str, note: str, gap: float = math.inf, n_bin: int = 0, n_var: int = 0) -> FullOptResult:
+        return FullOptResult(
+            list(actions),
+            dts_disp,
+            dts_disp,
+            status,
+            gap,
+            time.perf_counter() - start,
+            solver,
+            n_bin,
+            n_var,
+            [note],
+        )
+
+    a_plain = geo.keepout_half_side(problem.size, problem.clearance)
+    # --- pass 1: slots, keyframe sequence (fixed points or slots) ------------------------------
+    slots: list[_Slot] = []
+    slot_of_action: dict[int, _Slot] = {}
+    pos: dict[str, _Pos] = {b: init.xy(b) for b in init.support}
+    frames: list[_Pos] = [np.asarray(problem.ee_home, dtype=float)]
+    for i, a in enumerate(actions):
+        s = states[i]
+        obj_pos: _Pos = (
+            frames[-1] if s.held == a.object else (pos[a.object] if s.is_block(a.object) else s.xy(a.object))
+        )
+        frames.append(obj_pos)
+        if a.to is None:
+            continue
+        target: _Pos
+        if isinstance(a.to, TableTarget) and not _is_goal_fixed(problem, a):
+            line = None
+            if a.kind == "pull":
+                if isinstance(pos[a.object], _Slot):
+                    target = np.asarray(a.to.pose[:2], dtype=float)
+                    pos[a.object] = target
+                    frames.append(target)
+                    continue
+                prob = pull_placement_problem(s, a.object, [s.xy(a.object)])
+                assert prob.line is not None
+                p0, d, s_lo, s_hi = prob.line
+                r0 = geo.radius(p0)
+                corridor = r0 - (problem.r_max - geo.PULL_MARGIN - PULL_CORRIDOR_EXTRA)
+                s_dts = float((np.asarray(a.to.pose[:2]) - p0) @ d)
+                line = (p0, d, min(s_lo, s_dts), max(min(s_hi, corridor), s_dts))
+            slot = _Slot(len(slots), i, np.asarray(a.to.pose[:2], dtype=float), line)
+            slot.relaxation = static_regions(s, a.object) + [
+                ForbiddenRegion.from_polygon(c, keepout_square(xy, s.yaw(c), a_plain))
+                for c in s.columns()
+                if c != a.object and not isinstance(xy := pos[c], _Slot)
+            ]
+            slots.append(slot)
+            slot_of_action[i] = slot
+            target = slot
+        elif isinstance(a.to, BlockTarget):
+            target = pos[a.to.block]
+        else:
+            target = s.target_xy(a.to)
+        frames.append(target)
+        if s.is_block(a.object):
+            pos[a.object] = target
+    if not slots:
+        return kept("kept_dts", "no free placement in the skeleton", 0.0)
+
+    # --- domains from the DTS bound ------------------------------------------------------------
+    # The path is L_fixed (the chain through the fixed keyframes) plus the detours of the gaps between
+    # them that hold variable keyframes. A slot whose gaps hold it alone contributes sum_occ detour(u),
+    # bounded below on a grid of its relaxed feasible set (fixed obstacles of its time only; grid points
+    # within h/sqrt(2) of that set kept; Lipschitz error subtracted); a gap shared by several slots
+    # contributes at least its best two-point shortest path. Each slot's domain is the set where its own
+    # detour fits in what the incumbent leaves over the others' lower bounds.
+    fixed = [(k, f) for k, f in enumerate(frames) if not isinstance(f, _Slot)]
+    l_fixed = sum(float(np.linalg.norm(b[1] - a[1])) for a, b in itertools.pairwise(fixed))
+    occurrences: list[tuple[_Slot, tuple[int, int | None], np.ndarray, np.ndarray | None]] = []
+    for k, f in enumerate(frames):
+        if isinstance(f, _Slot):
+            j_prev, f_prev = next((j, g) for j, g in reversed(fixed) if j < k)
+            j_next, f_next = next(((j, g) for j, g in fixed if j > k), (None, None))
+            occurrences.append((f, (j_prev, j_next), f_prev, f_next))
+    per_gap: dict[tuple[int, int | None], int] = {}
+    for _, gap, _, _ in occurrences:
+        per_gap[gap] = per_gap.get(gap, 0) + 1
+    lower: dict[tuple[int, int | None], float] = {}
+    for f, gap, f_prev, f_next in occurrences:
+        if per_gap[gap] > 1 and f_next is not None and f.line is None:
+            shortest = min_two_point_path(feasible_region(states[f.action]), f.relaxation, f_prev, f_next)
+            lb = (
+                max(0.0, shortest - float(np.linalg.norm(f_next - f_prev)) - 1e-5)
+                if np.isfinite(shortest)
+                else 0.0
+            )
+            lower[gap] = max(lower.get(gap, 0.0), lb)
     for slot in slots:
-        a = actions[slot.action]
-        assert isinstance(a.to, TableTarget)
-        u = (m.value(slot.x), m.value(slot.y))
-        new_actions[slot.action] = Action(a.kind, a.object, TableTarget((u[0], u[1], a.to.pose[2])))
+        own = [(p, n) for f, gap, p, n in occurrences if f is slot and per_gap[gap] == 1]
+        _slot_grid(slot, feasible_region(states[slot.action]), own)
+    total_lower = sum(lower.values()) + sum(slot.lb for slot in slots)
+    ctx = _Context(problem, actions, states, frames, slots, slot_of_action, l_fixed)
+    total_time = time_limit
+    incumbent = [slot.dts for slot in slots]
+    best_disp = dts_disp
+    outcome, values, n_bin = None, incumbent, 0
+    # phase A: a trust region of TRUST_RADIUS around DTS finds a good incumbent quickly;
+    # phase B: the global program, its domains bounded by that incumbent.
+    for radius in (TRUST_RADIUS, None):
+        budget = best_disp / (math.cos(math.pi / facets) if facets > 0 else 1.0) + 1e-6
+        limit = max(0.1, total_time - (time.perf_counter() - start))
+        res = _solve_phase(ctx, solver, facets, budget, total_lower, incumbent, radius, limit)
+        if res is None:
+            continue
+        outcome, cand, n_bin = res
+        disp = _replay_disp(problem, actions, slots, cand)
+        if disp is not None and disp <= best_disp:
+            best_disp, incumbent, values = disp, cand, cand
+    n_var = len(slots)
+    if outcome is None:
+        return kept("kept_dts", "solver returned no solution", n_var=n_var)
+
+    new_actions = _with_values(actions, slots, values)
     report = validate_plan(problem, new_actions)
     if not report.ok:
         return kept(
-            "kept_dts", "optimised plan failed validation: " + report.errors[0], outcome.gap, b.n_bin, n_var
+            "kept_dts", "optimised plan failed validation: " + report.errors[0], outcome.gap, n_bin, n_var
         )
     assert report.ee_displacement is not None
     if report.ee_displacement > dts_disp:
-        return kept("kept_dts", "optimised plan not better than DTS", outcome.gap, b.n_bin, n_var)
+        return kept("kept_dts", "optimised plan not better than DTS", outcome.gap, n_bin, n_var)
     return FullOptResult(
         new_actions,
         report.ee_displacement,
@@ -386,6 +527,6 @@ def full_optimization(
         outcome.gap,
         time.perf_counter() - start,
         solver,
-        b.n_bin,
+        n_bin,
         n_var,
     )

@@ -48,21 +48,34 @@ class MipModel:
             except Exception as exc:
                 raise MipSolverError(f"gurobi unavailable: {exc}") from exc
             self.m.Params.FeasibilityTol = 1e-9
+        elif solver == "highs":
+            import highspy
+
+            self.m = highspy.Highs()
+            self.m.setOptionValue("output_flag", False)
+            self.m.setOptionValue("primal_feasibility_tolerance", 1e-9)
+            self._objective: Any = None
         else:
-            raise MipSolverError(f"unknown solver {solver!r} (scip, gurobi)")
+            raise MipSolverError(f"unknown solver {solver!r} (scip, gurobi, highs)")
 
     def continuous(self, lb: float, ub: float, name: str = "") -> Any:
+        if self.solver == "highs":
+            return self.m.addVariable(lb=lb, ub=ub)
         if self.solver == "scip":
             return self.m.addVar(name=name, lb=lb, ub=ub)
         return self.m.addVar(lb=lb, ub=ub, name=name)
 
     def binary(self, name: str = "") -> Any:
+        if self.solver == "highs":
+            return self.m.addBinary()
         if self.solver == "scip":
             return self.m.addVar(name=name, vtype="B")
         return self.m.addVar(vtype=self._gp.GRB.BINARY, name=name)
 
     def add(self, constraint: Any) -> None:
-        if self.solver == "scip":
+        if self.solver == "highs":
+            self.m.addConstr(constraint)
+        elif self.solver == "scip":
             self.m.addCons(constraint)
         else:
             self.m.addConstr(constraint)
@@ -78,8 +91,12 @@ class MipModel:
         if facets > 0:
             for k in range(facets):
                 ang = 2.0 * math.pi * k / facets
-                self.add(t >= math.cos(ang) * a + math.sin(ang) * b)
+                c, s = math.cos(ang), math.sin(ang)
+                c, s = (0.0 if abs(c) < 1e-12 else c), (0.0 if abs(s) < 1e-12 else s)
+                self.add(t >= c * a + s * b)
             return t
+        if self.solver == "highs":
+            raise MipSolverError("highs solves MILPs only: use a polyhedral norm (facets > 0)")
         ax = self.continuous(-upper, upper)
         ay = self.continuous(-upper, upper)
         self.add(ax == a)
@@ -88,7 +105,9 @@ class MipModel:
         return t
 
     def minimize(self, expr: Any) -> None:
-        if self.solver == "scip":
+        if self.solver == "highs":
+            self._objective = expr
+        elif self.solver == "scip":
             self.m.setObjective(expr, "minimize")
         else:
             self.m.setObjective(expr, self._gp.GRB.MINIMIZE)
@@ -101,6 +120,8 @@ class MipModel:
         try:
             if self.solver == "scip":
                 return self._solve_scip(time_limit)
+            if self.solver == "highs":
+                return self._solve_highs(time_limit)
             return self._solve_gurobi(time_limit)
         except MipSolverError:
             raise
@@ -139,7 +160,29 @@ class MipModel:
         status = "optimal" if m.Status == grb.OPTIMAL else "time_limit"
         return MipOutcome(status, m.ObjVal, m.ObjBound, m.MIPGap)
 
+    def _solve_highs(self, time_limit: float) -> MipOutcome:
+        import highspy
+
+        m = self.m
+        m.setOptionValue("time_limit", float(time_limit))
+        m.minimize(self._objective)
+        status = m.getModelStatus()
+        info = m.getInfo()
+        if status == highspy.HighsModelStatus.kInfeasible:
+            return MipOutcome("infeasible", math.inf, math.inf, math.inf)
+        if info.primal_solution_status != 2:  # no feasible solution
+            return MipOutcome("no_solution", math.inf, info.mip_dual_bound, math.inf)
+        opt = status == highspy.HighsModelStatus.kOptimal
+        return MipOutcome(
+            "optimal" if opt else "time_limit",
+            info.objective_function_value,
+            info.mip_dual_bound,
+            info.mip_gap,
+        )
+
     def value(self, var: Any) -> float:
+        if self.solver == "highs":
+            return float(self.m.val(var))
         if self.solver == "scip":
             return float(self.m.getVal(var))
         return float(var.X)

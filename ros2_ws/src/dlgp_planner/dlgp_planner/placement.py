@@ -132,7 +132,7 @@ def feasible_region(state: WorldState, margin: float = geo.PLANNER_MARGIN) -> np
     return poly
 
 
-def keepout_square(center: Sequence[float], yaw: float, half_side: float) -> np.ndarray:
+def keepout_square(center: Sequence[float] | np.ndarray, yaw: float, half_side: float) -> np.ndarray:
     """The keep-out square as a ccw polygon."""
     return geo.square_corners(center, yaw, 2.0 * half_side)
 

@@ -16,6 +16,7 @@ optimal for the full problem; an infeasible relaxation proves the full problem i
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -76,17 +77,24 @@ def _nearest_in_plane(
     return np.asarray(feas[int(np.argmin(d))])
 
 
-def _nearest_on_line(prob: PlacementProblem, u0: np.ndarray, tol: float) -> np.ndarray | None:
-    assert prob.line is not None
-    p, d, s_lo, s_hi = prob.line
-    # clip the segment to P
-    A, b = prob.region_halfplanes()
+def free_intervals(
+    p: np.ndarray,
+    d: np.ndarray,
+    s_lo: float,
+    s_hi: float,
+    A: np.ndarray,
+    b: np.ndarray,
+    forbidden: list[ForbiddenRegion],
+    tol: float = 1e-10,
+) -> list[tuple[float, float]]:
+    """The closed sub-intervals of s in [s_lo, s_hi] where p + s d is in P = {A u <= b} and outside
+    every forbidden (open) polygon."""
     lo, hi = s_lo, s_hi
     for n, o in zip(A, b, strict=True):
         nd, npv = float(n @ d), float(n @ p)
         if abs(nd) < _EPS:
             if npv > o + tol:
-                return None
+                return []
             continue
         bound = (o - npv) / nd
         if nd > 0:
@@ -94,17 +102,15 @@ def _nearest_on_line(prob: PlacementProblem, u0: np.ndarray, tol: float) -> np.n
         else:
             lo = max(lo, bound)
     if lo > hi + tol:
-        return None
-    # forbidden open intervals of s
-    intervals: list[tuple[float, float]] = []
-    for region in prob.forbidden:
+        return []
+    blocked: list[tuple[float, float]] = []
+    for region in forbidden:
         a_in, a_out = -np.inf, np.inf
-        empty = False
         for n, o in zip(region.normals, region.offsets, strict=True):
             nd, npv = float(n @ d), float(n @ p)
             if abs(nd) < _EPS:
-                if npv >= o:
-                    empty = True
+                if npv >= o - tol:
+                    a_in, a_out = 0.0, 0.0  # the line runs outside this edge: never inside
                     break
                 continue
             bound = (o - npv) / nd
@@ -112,24 +118,68 @@ def _nearest_on_line(prob: PlacementProblem, u0: np.ndarray, tol: float) -> np.n
                 a_out = min(a_out, bound)
             else:
                 a_in = max(a_in, bound)
-        if not empty and a_in < a_out:
-            intervals.append((a_in, a_out))
-    dd = float(d @ d)
-    s0 = float((u0 - p) @ d / dd)
-    cands = [lo, hi, min(max(s0, lo), hi)]
-    for a_in, a_out in intervals:
-        cands += [a_in, a_out]
-    best: float | None = None
-    for s in cands:
-        if not (lo - tol <= s <= hi + tol) or not np.isfinite(s):
+        if a_in + tol < a_out - tol:
+            blocked.append((a_in + tol, a_out - tol))
+    out = []
+    cursor = lo
+    for a_in, a_out in sorted(blocked):
+        if a_out <= cursor:
             continue
-        if any(a_in + tol < s < a_out - tol for a_in, a_out in intervals):
-            continue
-        if best is None or abs(s - s0) < abs(best - s0):
-            best = s
-    if best is None:
+        if a_in > cursor:
+            out.append((cursor, min(a_in, hi)))
+        cursor = max(cursor, a_out)
+        if cursor >= hi:
+            break
+    if cursor <= hi:
+        out.append((cursor, hi))
+    return [(a, c) for a, c in out if c >= a]
+
+
+def _nearest_on_line(prob: PlacementProblem, u0: np.ndarray, tol: float) -> np.ndarray | None:
+    assert prob.line is not None
+    p, d, s_lo, s_hi = prob.line
+    A, b = prob.region_halfplanes()
+    intervals = free_intervals(p, d, s_lo, s_hi, A, b, prob.forbidden, tol)
+    if not intervals:
         return None
-    return np.asarray(p + min(max(best, lo), hi) * d)
+    s0 = float((u0 - p) @ d / float(d @ d))
+    best = min((min(max(s0, a), c) for a, c in intervals), key=lambda s: abs(s - s0))
+    return np.asarray(p + best * d)
+
+
+def min_two_point_path(
+    region: np.ndarray, forbidden: list[ForbiddenRegion], a: np.ndarray, b: np.ndarray, iters: int = 60
+) -> float:
+    """min over feasible u of |u - a| + |u - b| (m): the shortest path a -> u -> b through a feasible u.
+
+    The function is convex; its minimisers without constraints are the segment [a, b]. If that segment
+    meets the feasible set the answer is |a - b|; otherwise the minimum lies on the boundary of the
+    feasible set, i.e. on a feasible piece of a polygon edge, where golden-section search finds it.
+    Returns inf if nothing is feasible.
+    """
+    A, bb = pg.outward_halfplanes(region)
+    ab = b - a
+    if float(np.linalg.norm(ab)) > _EPS and free_intervals(a, ab, 0.0, 1.0, A, bb, forbidden):
+        return float(np.linalg.norm(ab))
+
+    def f(u: np.ndarray) -> float:
+        return float(np.linalg.norm(u - a) + np.linalg.norm(u - b))
+
+    best = np.inf
+    starts, ends = _edges([region] + [r.polygon for r in forbidden])
+    for p, q in zip(starts, ends, strict=True):
+        d = q - p
+        for lo, hi in free_intervals(p, d, 0.0, 1.0, A, bb, forbidden, tol=1e-12):
+            x0, x1 = lo, hi
+            g = (math.sqrt(5.0) - 1.0) / 2.0
+            for _ in range(iters):
+                m1, m2 = x1 - g * (x1 - x0), x0 + g * (x1 - x0)
+                if f(p + m1 * d) <= f(p + m2 * d):
+                    x1 = m2
+                else:
+                    x0 = m1
+            best = min(best, f(p + lo * d), f(p + hi * d), f(p + 0.5 * (x0 + x1) * d))
+    return float(best)
 
 
 def solve_planar(prob: PlacementProblem, tol: float = 1e-10) -> PlacementResult:

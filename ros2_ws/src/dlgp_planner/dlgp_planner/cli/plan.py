@@ -18,7 +18,12 @@ def _main() -> int:
     parser.add_argument("problem", help="problem file (dlgp-problem/1)")
     parser.add_argument("-o", "--output", required=True, help="plan file to write (dlgp-plan/1)")
     parser.add_argument("--full-opt", action="store_true", help="run the full optimisation after DTS")
-    parser.add_argument("--solver", choices=("scip", "gurobi"), default="scip", help="MIQP/MILP solver")
+    parser.add_argument(
+        "--solver",
+        choices=("scip", "gurobi", "highs"),
+        default="scip",
+        help="MIQP/MILP solver (highs: full optimisation only, it has no MIQP)",
+    )
     parser.add_argument(
         "--placement",
         choices=("planar", "miqp"),
@@ -33,6 +38,8 @@ def _main() -> int:
     args = parser.parse_args()
     if args.timeout <= 0 or args.full_opt_timeout <= 0:
         raise ValueError("time limits must be positive")
+    if args.solver == "highs" and args.placement == "miqp":
+        raise ValueError("--placement miqp needs an MIQP solver (scip or gurobi); highs solves the MILP only")
     problem = load_problem(args.problem)
     try:
         result = dynamic_tree_search(
