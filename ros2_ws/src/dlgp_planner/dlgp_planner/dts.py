@@ -25,14 +25,19 @@ from dlgp_planner.task_graph import Expansion, TaskGraph
 def placement_solver(
     placement: str = "planar", solver: str = "scip"
 ) -> Callable[[PlacementProblem], PlacementResult]:
-    """The placement solver by name: ``planar`` (exact enumeration) or ``miqp`` (big-M MIQP with ``solver``)."""
+    """The placement solver by name: ``planar`` (exact enumeration), ``miqp`` (big-M MIQP with ``solver``),
+    or the NLP baselines ``slsqp`` and ``ipopt`` (``nlp_placement``: local, may fail without a proof)."""
     if placement == "planar":
         return solve_planar
+    if placement in ("slsqp", "ipopt"):
+        from dlgp_planner import nlp_placement
+
+        return nlp_placement.solve_slsqp if placement == "slsqp" else nlp_placement.solve_ipopt
     if placement == "miqp":
         from dlgp_planner.miqp_solver import solve_miqp
 
         return lambda prob: solve_miqp(prob, solver=solver)
-    raise ValueError(f"unknown placement solver {placement!r} (planar, miqp)")
+    raise ValueError(f"unknown placement solver {placement!r} (planar, miqp, slsqp, ipopt)")
 
 
 def _state_key(state: WorldState) -> tuple[object, ...]:

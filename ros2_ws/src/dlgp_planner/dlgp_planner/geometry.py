@@ -89,9 +89,13 @@ def polygon_distance(pa: np.ndarray, pb: np.ndarray) -> float:
         return 0.0
     best = math.inf
     for poly, other in ((pa, pb), (pb, pa)):
-        for p in poly:
-            for i in range(len(other)):
-                best = min(best, _segment_point_distance(p, other[i], other[(i + 1) % len(other)]))
+        a = other
+        e = np.roll(other, -1, axis=0) - a
+        denom = np.maximum(np.einsum("ij,ij->i", e, e), 1e-300)
+        rel = poly[:, None, :] - a[None, :, :]
+        t = np.clip(np.einsum("kij,ij->ki", rel, e) / denom, 0.0, 1.0)
+        d = rel - t[..., None] * e[None, :, :]
+        best = min(best, float(np.sqrt(np.min(np.einsum("kij,kij->ki", d, d)))))
     return best
 
 

@@ -26,6 +26,7 @@ plane) and ``miqp_solver`` (big-M MIQP through cvxpy, SCIP or Gurobi).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -61,6 +62,17 @@ class ForbiddenRegion:
         normals, offsets = pg.outward_halfplanes(polygon)
         return cls(name, polygon, normals, offsets)
 
+    @classmethod
+    def square(
+        cls, name: str, center: Sequence[float] | np.ndarray, yaw: float, half_side: float
+    ) -> ForbiddenRegion:
+        """The open square of half-side ``half_side`` centred at ``center``, rotated by ``yaw``."""
+        c = np.asarray(center[:2], dtype=float)
+        R = geo.rotation(yaw)
+        normals = np.array([R[:, 0], R[:, 1], -R[:, 0], -R[:, 1]])
+        offsets = normals @ c + half_side
+        return cls(name, keepout_square(c, yaw, half_side), normals, offsets)
+
     def depth(self, points: np.ndarray) -> np.ndarray:
         """max_j (n_j . u - o_j) for each point (k, 2): >= 0 means outside (feasible)."""
         return np.max(points @ self.normals.T - self.offsets, axis=1)
@@ -76,6 +88,7 @@ class PlacementProblem:
     forbidden: list[ForbiddenRegion]
     line: tuple[np.ndarray, np.ndarray, float, float] | None = None
     label: str = ""
+    _halfplanes: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def center(self) -> np.ndarray:
@@ -89,7 +102,9 @@ class PlacementProblem:
 
     def region_halfplanes(self) -> tuple[np.ndarray, np.ndarray]:
         """P as {A u <= b}."""
-        return pg.outward_halfplanes(self.region)
+        if self._halfplanes is None:
+            self._halfplanes = pg.outward_halfplanes(self.region)
+        return self._halfplanes
 
     def is_feasible(self, u: np.ndarray, tol: float = 1e-9) -> bool:
         """Exact check of u against this instance's constraints."""
@@ -124,9 +139,20 @@ class PlacementResult:
 def feasible_region(state: WorldState, margin: float = geo.PLANNER_MARGIN) -> np.ndarray:
     """P: the shrunk workspace intersected with the polygon inscribed in the r_max circle."""
     p = state.problem
-    bx, by = geo.shrunk_workspace(p.workspace_x, p.workspace_y, p.size)
+    return _region(p.workspace_x, p.workspace_y, p.size, p.r_max, margin).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _region(
+    workspace_x: tuple[float, float],
+    workspace_y: tuple[float, float],
+    size: float,
+    r_max: float,
+    margin: float,
+) -> np.ndarray:
+    bx, by = geo.shrunk_workspace(workspace_x, workspace_y, size)
     poly = pg.box_polygon((bx[0] + margin, bx[1] - margin), (by[0] + margin, by[1] - margin))
-    normals, offsets = pg.inscribed_disk_halfplanes(p.r_max, N_RMAX)
+    normals, offsets = pg.inscribed_disk_halfplanes(r_max, N_RMAX)
     for n, o in zip(normals, offsets, strict=True):
         poly = pg.clip(poly, n, o - margin)
     return poly
@@ -145,7 +171,7 @@ def static_regions(
     out = []
     if isinstance(p.goal, TowerGoal) and not to_base:
         a = geo.keepout_half_side(p.size, p.clearance) + margin
-        out.append(ForbiddenRegion.from_polygon("K(base)", keepout_square(p.goal.base, 0.0, a)))
+        out.append(ForbiddenRegion.square("K(base)", p.goal.base, 0.0, a))
     if p.r_min > 0.0:
         disk = pg.circumscribed_polygon(np.zeros(2), p.r_min + margin, N_RMIN)
         out.append(ForbiddenRegion.from_polygon("r_min", disk))
@@ -167,7 +193,7 @@ def forbidden_regions(
     p = state.problem
     a = geo.keepout_half_side(p.size, p.clearance) + margin
     out = [
-        ForbiddenRegion.from_polygon(f"K({c})", keepout_square(state.pose[c][:2], state.pose[c][2], a))
+        ForbiddenRegion.square(f"K({c})", state.pose[c][:2], state.pose[c][2], a)
         for c in state.columns()
         if c != obj
     ]

@@ -28,9 +28,7 @@ _EPS = 1e-12
 
 
 def _edges(polys: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    starts = [p for p in polys]
-    ends = [np.roll(p, -1, axis=0) for p in polys]
-    return np.concatenate(starts), np.concatenate(ends)
+    return np.concatenate(polys), np.concatenate([np.roll(p, -1, axis=0) for p in polys])
 
 
 def _feasible_mask(
@@ -45,29 +43,35 @@ def _feasible_mask(
 
 
 def _candidates(u0: np.ndarray, region: np.ndarray, active: list[ForbiddenRegion]) -> np.ndarray:
-    a, b = _edges([region] + [r.polygon for r in active])
+    polys = [region] + [r.polygon for r in active]
+    a, b = _edges(polys)
+    owner = np.concatenate([np.full(len(p), k) for k, p in enumerate(polys)])
     e = b - a
     # projections of u0 onto every edge segment
     denom = np.maximum(np.einsum("ij,ij->i", e, e), _EPS)
     t = np.clip(np.einsum("ij,ij->i", u0 - a, e) / denom, 0.0, 1.0)
     proj = a + t[:, None] * e
-    # crossings of every pair of edge segments (vertices are crossings of consecutive edges)
-    cross = e[:, None, 0] * e[None, :, 1] - e[:, None, 1] * e[None, :, 0]
-    da = a[None, :, :] - a[:, None, :]
+    # crossings of edges of different polygons (a convex polygon's own edges meet only at its vertices)
+    ii, jj = np.nonzero(np.triu(owner[:, None] != owner[None, :], 1))
+    ei, ej = e[ii], e[jj]
+    cross = ei[:, 0] * ej[:, 1] - ei[:, 1] * ej[:, 0]
+    da = a[jj] - a[ii]
     with np.errstate(divide="ignore", invalid="ignore"):
-        ti = (da[..., 0] * e[None, :, 1] - da[..., 1] * e[None, :, 0]) / cross
-        tj = (da[..., 0] * e[:, None, 1] - da[..., 1] * e[:, None, 0]) / cross
+        ti = (da[:, 0] * ej[:, 1] - da[:, 1] * ej[:, 0]) / cross
+        tj = (da[:, 0] * ei[:, 1] - da[:, 1] * ei[:, 0]) / cross
     valid = (np.abs(cross) > _EPS) & (ti >= -1e-9) & (ti <= 1 + 1e-9) & (tj >= -1e-9) & (tj <= 1 + 1e-9)
-    ii, _ = np.nonzero(np.triu(valid, 1))
-    jj = np.nonzero(np.triu(valid, 1))[1]
-    inter = a[ii] + ti[ii, jj][:, None] * e[ii]
+    inter = a[ii[valid]] + ti[valid][:, None] * ei[valid]
     return np.concatenate([u0[None, :], proj, a, inter])
+
+
+def _halfplanes(region: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return pg.outward_halfplanes(region)
 
 
 def _nearest_in_plane(
     u0: np.ndarray, region: np.ndarray, active: list[ForbiddenRegion], tol: float
 ) -> np.ndarray | None:
-    A, b = pg.outward_halfplanes(region)
+    A, b = _halfplanes(region)
     cand = _candidates(u0, region, active)
     ok = _feasible_mask(cand, A, b, active, tol)
     if not ok.any():
@@ -193,16 +197,20 @@ def solve_planar(prob: PlacementProblem, tol: float = 1e-10) -> PlacementResult:
         n_act = len(prob.forbidden)
     else:
         active: list[ForbiddenRegion] = []
-        remaining = list(prob.forbidden)
+        if prob.forbidden:
+            N = np.concatenate([r.normals for r in prob.forbidden])
+            O = np.concatenate([r.offsets for r in prob.forbidden])
+            starts = np.cumsum([0] + [len(r.offsets) for r in prob.forbidden[:-1]])
+        taken = np.zeros(len(prob.forbidden), dtype=bool)
         while True:
             u = _nearest_in_plane(u0, prob.region, active, tol)
-            if u is None:
+            if u is None or not prob.forbidden:
                 break
-            violated = [r for r in remaining if r.depth(u[None, :])[0] < -tol]
-            if not violated:
+            violated = (np.maximum.reduceat(N @ u - O, starts) < -tol) & ~taken
+            if not violated.any():
                 break
-            active += violated
-            remaining = [r for r in remaining if r.depth(u[None, :])[0] >= -tol]
+            taken |= violated
+            active += [prob.forbidden[k] for k in np.nonzero(violated)[0]]
         n_act = len(active)
     elapsed = time.perf_counter() - start
     if u is None:
