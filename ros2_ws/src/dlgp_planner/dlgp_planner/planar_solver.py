@@ -199,14 +199,14 @@ def solve_planar(prob: PlacementProblem, tol: float = 1e-10) -> PlacementResult:
         active: list[ForbiddenRegion] = []
         if prob.forbidden:
             N = np.concatenate([r.normals for r in prob.forbidden])
-            O = np.concatenate([r.offsets for r in prob.forbidden])
+            off = np.concatenate([r.offsets for r in prob.forbidden])
             starts = np.cumsum([0] + [len(r.offsets) for r in prob.forbidden[:-1]])
         taken = np.zeros(len(prob.forbidden), dtype=bool)
         while True:
             u = _nearest_in_plane(u0, prob.region, active, tol)
             if u is None or not prob.forbidden:
                 break
-            violated = (np.maximum.reduceat(N @ u - O, starts) < -tol) & ~taken
+            violated = (np.maximum.reduceat(N @ u - off, starts) < -tol) & ~taken
             if not violated.any():
                 break
             taken |= violated
