@@ -100,8 +100,8 @@ class SimNode(Node):
 
         self.pub_clock = self.create_publisher(Clock, "/clock", 10)
         self.pub_joints = self.create_publisher(JointState, "/joint_states", 10)
-        self.pub_image = self.create_publisher(Image, "/camera/image_raw", 2)
-        self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", 2)
+        self.pub_image = self.create_publisher(Image, "/camera/image_raw", 5)
+        self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", 5)
         self.pub_truth = self.create_publisher(MarkerArray, "/sim/ground_truth", 10)
         self.create_subscription(JointState, "/sim/effort_command", self._on_effort, 10)
         self.create_subscription(Float64, "/sim/gripper_command", self._on_gripper, 10)
