@@ -101,3 +101,12 @@ def test_a_pick_through_the_ros_graph(
     assert "rejected /dlgp/action" in latest_status(listener)["reason"]
     assert latest_status(listener)["hand"]["holds"] == "A"
     assert control.alive()
+
+    # the simulator goes away: no joint states, the node says so and keeps running
+    listener.action.publish(String(data=text))
+    sim.stop()
+    silent = listener.spin_until(
+        lambda: "/joint_states stale" in latest_status(listener).get("reason", ""), 20.0
+    )
+    assert silent, listener.statuses[-2:]
+    assert control.alive()

@@ -37,6 +37,17 @@ END = "<!-- control-bench:end -->"
 
 RADIUS = 0.1
 """Radius (m) of the tracked circle."""
+REACH_DIRECTIONS = (
+    (1.0, 0.0, 0.0),
+    (0.0, 1.0, 0.0),
+    (0.0, -1.0, 0.0),
+    (0.7, 0.7, -0.3),
+    (0.7, -0.7, 0.3),
+    (-0.5, 0.7, 0.4),
+    (-0.5, -0.7, -0.4),
+    (0.6, 0.0, -0.8),
+)
+"""0.3 m reaches from the start pose (0.4, 0, 0.3) m that stay in the workspace (r >= 0.25 m, z > 0.05 m)."""
 
 
 def _fixed(pose: Pose) -> Callable[[float], Pose]:
@@ -54,12 +65,10 @@ def osc_accuracy(panda: PandaModel) -> list[str]:
         _, rows = track_pose(Simulation(problem), panda, _fixed(target), 3.0)
         static.append((np.max(np.linalg.norm(rows[-200:, :3], axis=1)), np.degrees(np.max(rows[-200:, 3]))))
     reach = []
-    for k in range(8):
+    for direction in REACH_DIRECTIONS:
         sim = Simulation(problem)
         start, _ = sim.tcp_pose()
-        azimuth, elevation = 2 * math.pi * k / 8, (-0.6, 0.0, 0.5)[k % 3]
-        u = np.array([math.cos(azimuth) * math.cos(elevation), math.sin(azimuth) * math.cos(elevation)])
-        u = np.append(u, math.sin(elevation))
+        u = np.array(direction) / np.linalg.norm(direction)
         goal = Pose(start + 0.3 * u, top_down_hand(0.0))
         times, rows = track_pose(sim, panda, _fixed(goal), 2.5)
         error = np.linalg.norm(rows[:, :3], axis=1)
@@ -94,7 +103,7 @@ def osc_accuracy(panda: PandaModel) -> list[str]:
         "|---|---|",
         f"| static error, 8 random targets (last 0.2 s of 3 s) | position max {1e3 * s[:, 0].max():.3f} mm, "
         f"orientation max {s[:, 1].max():.3f} deg |",
-        f"| 0.3 m reach, 8 directions: settling into 2 mm | max {r[:, 0].max():.3f} s, mean {r[:, 0].mean():.3f} s |",
+        f"| 0.3 m reach, 8 directions in the workspace: settling into 2 mm | max {r[:, 0].max():.3f} s, mean {r[:, 0].mean():.3f} s |",
         f"| 0.3 m reach: overshoot along the reach | max {1e3 * r[:, 1].max():.2f} mm |",
         f"| 0.3 m reach: largest torque / limit, torque rate | {r[:, 2].max():.2f}, {r[:, 3].max():.0f} N·m/s |",
     ]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from typing import Any
 
@@ -28,7 +29,9 @@ from dlgp_planner.messages import WORLD_FRAME, from_marker_array, seconds_to_sta
 from dlgp_sim.problem_source import resolve_problem
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
@@ -47,7 +50,8 @@ class ControlNode(Node):
     """Parameters are declared at the top of ``__init__``; the work happens in :meth:`_on_joints`."""
 
     def __init__(self) -> None:
-        super().__init__("control_node")
+        # Parameters are read once at start-up; no parameter services (six more entities per wait).
+        super().__init__("control_node", start_parameter_services=False)
         self.declare_parameter("problem", "fig3")
         self.declare_parameter("position_frequency", OscGains.position_frequency)
         self.declare_parameter("orientation_frequency", OscGains.orientation_frequency)
@@ -77,16 +81,28 @@ class ControlNode(Node):
         self.stats_period = self._float("stats_period")
         self.stats_path = str(self._param("stats_path"))
 
-        self.pub_effort = self.create_publisher(JointState, "/sim/effort_command", 10)
-        self.pub_gripper = self.create_publisher(Float64, "/sim/gripper_command", 10)
-        self.pub_ee = self.create_publisher(PoseStamped, "/dlgp/ee_pose", 10)
-        self.pub_status = self.create_publisher(String, "/dlgp/action_status", 10)
+        # No QoS-event handlers: each would be one more entity in every executor wait (1 kHz).
+        pub_events = PublisherEventCallbacks(use_default_callbacks=False)
+        sub_events = SubscriptionEventCallbacks(use_default_callbacks=False)
+        self.pub_effort = self.create_publisher(
+            JointState, "/sim/effort_command", 10, event_callbacks=pub_events
+        )
+        self.pub_gripper = self.create_publisher(
+            Float64, "/sim/gripper_command", 10, event_callbacks=pub_events
+        )
+        self.pub_ee = self.create_publisher(PoseStamped, "/dlgp/ee_pose", 10, event_callbacks=pub_events)
+        self.pub_status = self.create_publisher(String, "/dlgp/action_status", 10, event_callbacks=pub_events)
         # Only the newest joint state matters: a cycle that falls behind skips, it does not queue.
-        self.create_subscription(JointState, "/joint_states", self._on_joints, QoSProfile(depth=1))
-        self.create_subscription(String, "/dlgp/action", self._on_action, 10)
-        self.create_subscription(MarkerArray, "/dlgp/block_poses", self._on_poses, 10)
+        self.create_subscription(
+            JointState, "/joint_states", self._on_joints, QoSProfile(depth=1), event_callbacks=sub_events
+        )
+        self.create_subscription(String, "/dlgp/action", self._on_action, 10, event_callbacks=sub_events)
+        self.create_subscription(
+            MarkerArray, "/dlgp/block_poses", self._on_poses, 10, event_callbacks=sub_events
+        )
         self.create_timer(0.1, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
+        self._effort_msg = JointState(name=list(ARM_JOINTS))
         self.stats = LoopStats()
         self._sim_time: float | None = None
         self._joint_index: dict[str, int] | None = None
@@ -194,7 +210,8 @@ class ControlNode(Node):
 
     # -- outputs -------------------------------------------------------------------------------------
     def _publish_commands(self, joints: JointState, out: ControlOutput) -> None:
-        effort = JointState(name=list(ARM_JOINTS), effort=[float(x) for x in out.tau])
+        effort = self._effort_msg
+        effort.effort = [float(x) for x in out.tau]
         effort.header.stamp = joints.header.stamp
         self.pub_effort.publish(effort)
         t = stamp_to_seconds(joints.header.stamp)
@@ -249,10 +266,17 @@ class ControlNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
+    # Fast DDS writes from its own thread: the effort publish then costs half as much in this loop
+    # (measured 0.8 vs 1.6 ms per cycle on the shared 2-core machine). Set before rclpy.init.
+    os.environ.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "ASYNCHRONOUS")
     rclpy.init(args=args)
     node = ControlNode()
+    # rclpy's C++ events executor: 0.17 instead of 0.42 ms of CPU per message (measured, docs/control.md).
+    executor = EventsExecutor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
