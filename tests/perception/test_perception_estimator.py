@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from dlgp_perception.estimator import BlockPoseEstimator
 from dlgp_perception.fusion import FlatPose
+from dlgp_perception.marker_layout import MarkerLayout
 from dlgp_perception.scene import BLOCK, MarkedObject, PerceptionScene
 from dlgp_perception.synthetic import render
 from perception_synth import (
@@ -85,3 +86,27 @@ def test_bad_frames_do_not_crash_and_keep_the_tracks() -> None:
     assert {t.name: t.pose for t in est.tracker.blocks} == before
     with pytest.raises(ValueError):
         est.process(np.zeros((240, 320), np.uint8), 1.0)
+
+
+def test_a_depth_bias_of_the_markers_is_learnt_from_supported_blocks() -> None:
+    """Markers printed 2 % smaller than the model look 2 % farther: ~23 mm at 1.15 m, beyond the snap
+    tolerance. The table-level blocks teach the estimator the scale; a block held in the air is then
+    measured right too."""
+    scene = scene_of([0.05, 0.04, 0.07, 0.03, 0.06, 0.08])
+    camera = top_down_camera()
+    printed = MarkerLayout(top_ratio=0.8 * 0.98, side_ratio=0.8)
+    est = BlockPoseEstimator(scene, camera)
+    rng = np.random.default_rng(9)
+    for k in range(3):
+        poses = scattered(scene, rng)
+        while abs(poses["B3"].y) > 0.35:  # 0.25 m up, the camera sees less of the table's width
+            poses = scattered(scene, rng)
+        poses["B3"] = FlatPose(poses["B3"].x, poses["B3"].y, 0.25, poses["B3"].yaw)  # in the gripper
+        image = render(camera, synthetic_blocks(scene, poses), printed, noise_sigma=2.0, seed=k)
+        result = est.process(image, k / 30)
+        assert set(result.fits) == set(poses), result.rejected
+        for name, fit in result.fits.items():
+            assert fit.support == (None if name == "B3" else "table")
+            if k > 0:
+                assert math.dist(fit.pose.as_array()[:3], poses[name].as_array()[:3]) < 0.002, name
+    assert abs(est.depth_scale - 0.98) < 0.003

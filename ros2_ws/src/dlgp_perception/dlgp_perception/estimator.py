@@ -10,7 +10,13 @@
    faces fitted together at that height (:func:`dlgp_perception.fusion.fit_flat_block`): the
    regularisation that turns ~1 cm of depth error along the viewing ray into a fraction of a mm in the
    table plane. An object resting on nothing known (in the gripper) is fitted with its height free if
-   its top marker is seen, and dropped if only side markers are;
+   its top marker is seen, and dropped if only side markers are. The depth of a marker read from its
+   apparent size carries the bias of the image's edges (0.13 px smaller markers on the simulator's
+   default texture: 1-2 cm deeper); every supported top marker tells how far along its ray it really
+   was, and the median ratio (:attr:`BlockPoseEstimator.depth_scale`, within
+   :data:`DEPTH_SCALE_LIMITS`) corrects the first poses of the next frames before they are snapped, and
+   the poses of objects resting on nothing; until it is learnt, the table is looked for within twice
+   the snap tolerance;
 5. fits with a large reprojection error are dropped; the rest go to the tracker
    (:mod:`dlgp_perception.tracker`).
 
@@ -21,13 +27,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from dlgp_perception.camera_model import CameraModel
 from dlgp_perception.detector import MarkerDetection, MarkerDetector
-from dlgp_perception.fusion import FaceCorners, FlatPose, fit_flat_block
+from dlgp_perception.fusion import BlockFit, FaceCorners, FlatPose, fit_flat_block
 from dlgp_perception.marker_layout import SIDE_AZIMUTH, TOP
 from dlgp_perception.pose_estimation import (
     MarkerSolution,
@@ -40,6 +47,10 @@ from dlgp_perception.scene import MarkedObject, PerceptionScene
 from dlgp_perception.stacking import StackedBlock, snap_to_support, support_candidates
 from dlgp_perception.tracker import Measurement, TrackedBlock, Tracker, TrackerConfig
 
+#: Supported top markers whose true range is remembered to learn the depth scale, and its bounds.
+DEPTH_SCALE_SAMPLES = 60
+DEPTH_SCALE_MIN_SAMPLES = 5
+DEPTH_SCALE_LIMITS = (0.97, 1.03)
 #: A face assignment without a top marker must explain the detections better than the best one with a
 #: top marker by this much (px RMS) to be chosen: top markers are what the camera sees most of the time.
 SIDE_PREFERENCE_PX = 0.1
@@ -113,6 +124,28 @@ class BlockPoseEstimator:
         )
         self.tracker = Tracker([_initial_track(o) for o in scene.objects], self.config.tracker)
         self._faces = {o.name: scene.layout.faces(o.size, o.height) for o in scene.objects}
+        self._depth_ratios: deque[float] = deque(maxlen=DEPTH_SCALE_SAMPLES)
+        self.depth_scale = 1.0
+
+    def _rescaled(self, pose: FlatPose, above: float) -> FlatPose:
+        """``pose`` with the point ``above`` m over its centre (the top marker) moved along its viewing
+        ray by the learnt :attr:`depth_scale`."""
+        if self.depth_scale == 1.0:
+            return pose
+        c = self.camera.center
+        p = c + self.depth_scale * (np.array([pose.x, pose.y, pose.z + above]) - c)
+        return FlatPose(float(p[0]), float(p[1]), float(p[2]) - above, pose.yaw)
+
+    def _learn_depth_scale(self, raw: FlatPose, fitted: FlatPose, above: float) -> None:
+        """Fold in how far along its ray a supported top marker really was, against its first pose."""
+        c = self.camera.center
+        d_raw = float(np.linalg.norm(np.array([raw.x, raw.y, raw.z + above]) - c))
+        d_fit = float(np.linalg.norm(np.array([fitted.x, fitted.y, fitted.z + above]) - c))
+        if d_raw > 0.0:
+            self._depth_ratios.append(d_fit / d_raw)
+        if len(self._depth_ratios) >= DEPTH_SCALE_MIN_SAMPLES:
+            lo, hi = DEPTH_SCALE_LIMITS
+            self.depth_scale = float(np.clip(np.median(self._depth_ratios), lo, hi))
 
     def set_camera(self, camera: CameraModel) -> None:
         """Use new intrinsics/extrinsics from the next frame on."""
@@ -142,22 +175,30 @@ class BlockPoseEstimator:
                 rejected[obj.name] = "no marker pose of a flat block (or side markers too small)"
                 continue
             seen.append((obj, faces, init))
-        seen.sort(key=lambda item: item[2].z)
+        seen.sort(key=lambda item: item[2].z)  # from the lowest up: supports before what rests on them
         believed = self.tracker.stacked()
         fits: dict[str, ObjectFit] = {}
-        for obj, faces, init in seen:
+        for obj, faces, raw in seen:
+            on_top = faces[0].face.name == TOP
+            init = self._rescaled(raw, obj.height / 2.0 if on_top else 0.0)
             others = {k: v for k, v in believed.items() if k != obj.name}
             cands = support_candidates(init.x, init.y, obj.size, others)
             snap = snap_to_support(init.z, obj.height, cands, self.config.snap_tolerance_m)
+            if snap is None and len(self._depth_ratios) < DEPTH_SCALE_MIN_SAMPLES:
+                # Depth scale not learnt yet: the table, the commonest support, is looked for twice as far.
+                snap = snap_to_support(init.z, obj.height, cands[:1], 2.0 * self.config.snap_tolerance_m)
             support: str | None = None
             if snap is not None:
                 fit = fit_flat_block(faces, self.camera, init, fixed_z=snap[1])
                 support = snap[0].name
+                if on_top:
+                    self._learn_depth_scale(raw, fit.pose, obj.height / 2.0)
             elif faces[0].face.name != TOP:
                 rejected[obj.name] = "side markers only, and resting on nothing known"
                 continue
             else:
                 fit = fit_flat_block(faces, self.camera, init)
+                fit = BlockFit(self._rescaled(fit.pose, obj.height / 2.0), fit.rms_px, fit.faces)
             if not math.isfinite(fit.rms_px) or fit.rms_px > self.config.max_rms_px:
                 rejected[obj.name] = f"reprojection error {fit.rms_px:.2f} px"
                 continue

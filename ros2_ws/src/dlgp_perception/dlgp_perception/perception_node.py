@@ -38,6 +38,8 @@ from dlgp_perception.tracker import TrackedBlock, TrackerConfig
 
 #: A frame stamped this much (s) before the previous one means the clock restarted: tracks are reset.
 CLOCK_RESET_S = 1.0
+#: Depth of the image subscription (frames).
+IMAGE_QUEUE = 3
 
 
 class PerceptionNode(Node):
@@ -82,8 +84,11 @@ class PerceptionNode(Node):
 
         self.pub = self.create_publisher(MarkerArray, str(self._param("output_topic")), 10)
         self.create_subscription(CameraInfo, str(self._param("camera_info_topic")), self._on_info, 10)
-        # Depth 1: when processing falls behind, the newest image is the one worth processing.
-        self.create_subscription(Image, str(self._param("image_topic")), self._on_image, QoSProfile(depth=1))
+        # A short queue: images that come in bursts are all processed, and a node that falls behind for
+        # good skips images rather than lagging more than IMAGE_QUEUE frames.
+        self.create_subscription(
+            Image, str(self._param("image_topic")), self._on_image, QoSProfile(depth=IMAGE_QUEUE)
+        )
         c = self.pose.t_world_cam
         self.get_logger().info(
             f"problem {self.problem.name}: {len(self.scene.objects)} marked objects, dictionary "
