@@ -9,7 +9,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from dlgp_perception.ros_graph import Listener, NodeProcess
+from dlgp_control.ros_harness import NodeProcess, params
+from dlgp_perception.ros_graph import Listener
 from dlgp_planner.generators.families import generate
 from dlgp_planner.messages import TOOL_ID, BlockPose, from_marker_array, stamp_to_seconds
 from dlgp_planner.problem import save_problem
@@ -30,8 +31,10 @@ def graph(tmp_path: Path) -> Iterator[tuple[Listener, NodeProcess, NodeProcess]]
     # Half real time, so that the measurement does not depend on how busy this machine's two cores are
     # (the bench measures the node at full speed).
     sim_params = {**common, "stats_period": 0.0, "real_time_factor": 0.5}
-    sim = NodeProcess("dlgp_sim.sim_node", domain, tmp_path / "sim.log", sim_params)
-    perception = NodeProcess("dlgp_perception.perception_node", domain, tmp_path / "perception.log", common)
+    sim = NodeProcess("dlgp_sim.sim_node", domain, tmp_path / "sim.log", params(**sim_params))
+    perception = NodeProcess(
+        "dlgp_perception.perception_node", domain, tmp_path / "perception.log", params(**common)
+    )
     listener = Listener(domain)
     listener.subscribe("/dlgp/block_poses", MarkerArray)
     listener.subscribe("/sim/ground_truth", MarkerArray)

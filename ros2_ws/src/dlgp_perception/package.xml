@@ -13,6 +13,7 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>dlgp_planner</exec_depend>
   <exec_depend>dlgp_sim</exec_depend>
+  <exec_depend>dlgp_control</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
 

@@ -210,24 +210,23 @@ def _frames_to_follow(ev: SimEvaluator, tally: Tally, name: str, xy: tuple[float
 
 def ros_case(seconds: float, rtf: float, domain: int, workdir: Path) -> str:
     """sim_node and perception_node as processes for ``seconds`` of wall time: one table row."""
-    import rclpy  # noqa: F401  (ROS only for this case)
+    from dlgp_control.ros_harness import NodeProcess, params
     from dlgp_planner.messages import from_marker_array, stamp_to_seconds
     from dlgp_planner.problem import save_problem
     from sensor_msgs.msg import CameraInfo
     from visualization_msgs.msg import MarkerArray
 
-    from dlgp_perception.ros_graph import Listener, NodeProcess
+    from dlgp_perception.ros_graph import Listener
 
     problem = workdir / "tower_tool-8-s1.json"
     save_problem(generate("tower_tool", 8, 1), problem)
     common = {"problem": str(problem), "use_sim_time": "true"}
-    sim = NodeProcess(
-        "dlgp_sim.sim_node",
-        domain,
-        workdir / f"sim_{rtf}.log",
-        {**common, "real_time_factor": rtf, "stats_period": 0.0},
+    sim_params = params(**common, real_time_factor=rtf, stats_period=0.0)
+    sim = NodeProcess("dlgp_sim.sim_node", domain, workdir / f"sim_{rtf}.log", sim_params)
+    node_params = params(**common)
+    node = NodeProcess(
+        "dlgp_perception.perception_node", domain, workdir / f"perception_{rtf}.log", node_params
     )
-    node = NodeProcess("dlgp_perception.perception_node", domain, workdir / f"perception_{rtf}.log", common)
     listener = Listener(domain)
     try:
         for topic, kind in (("/dlgp/block_poses", MarkerArray), ("/sim/ground_truth", MarkerArray)):
@@ -404,8 +403,8 @@ def main(argv: list[str] | None = None) -> None:
         "",
         f"Both nodes as processes (tower_tool-8 seed 1, `use_sim_time`), {args.ros_seconds:g} s of wall time "
         "each, measured from a third process: images = camera_info stamps in the window; answered = images "
-        "whose stamp a /dlgp/block_poses message carries (the node's image queue has depth 1: when it falls "
-        "behind it skips images rather than lagging); errors of the objects seen in each frame against "
+        "whose stamp a /dlgp/block_poses message carries (the node's image queue holds 3 images: when it "
+        "falls behind for good it skips images rather than lagging); errors of the objects seen in each frame against "
         "/sim/ground_truth of the same stamp. At real-time factor 1, sim_node (physics at 1 kHz and the "
         "renders) and perception_node share the two cores with each other and with the other work.",
         "",
