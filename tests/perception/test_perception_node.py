@@ -28,9 +28,9 @@ def graph(tmp_path: Path) -> Iterator[tuple[Listener, NodeProcess, NodeProcess]]
     problem = tmp_path / "tower_tool-4-s1.json"
     save_problem(generate("tower_tool", 4, seed=1), problem)
     common = {"problem": str(problem), "use_sim_time": "true"}
-    # Half real time, so that the measurement does not depend on how busy this machine's two cores are
+    # A third of real time, so that the measurement does not depend on how busy this machine's two cores are
     # (the bench measures the node at full speed).
-    sim_params = {**common, "stats_period": 0.0, "real_time_factor": 0.5}
+    sim_params = {**common, "stats_period": 0.0, "real_time_factor": 0.3}
     sim = NodeProcess("dlgp_sim.sim_node", domain, tmp_path / "sim.log", params(**sim_params))
     perception = NodeProcess(
         "dlgp_perception.perception_node", domain, tmp_path / "perception.log", params(**common)

@@ -42,7 +42,7 @@ def test_ippe_flip_is_resolved_by_the_upward_normal(camera: CameraModel) -> None
         assert obs is not None and obs.kind == "top"
         assert math.acos(min(1.0, obs.normal[2])) <= TOP_MAX_TILT
     # IPPE's own order puts the mirrored pose first often: the choice above is what makes it right.
-    assert flipped_first >= 3  # measured: 94 (top-down) and 8 (oblique) of 300
+    assert flipped_first >= 3  # measured: 58 (top-down) and 8 (oblique) of 300
 
 
 def test_a_side_marker_is_not_a_top_marker_from_above() -> None:
