@@ -249,6 +249,70 @@ def ros_loop(seconds: float, rtf: float) -> dict[str, Any]:
     return summary
 
 
+def executor_cost(seconds: float = 5.0) -> list[str]:
+    """CPU time per ``/joint_states`` message of a trivial callback under rclpy's executors, against a
+    running sim_node (1 kHz): the default SingleThreadedExecutor and the C++ EventsExecutor, without
+    and with ``use_sim_time`` (whose ``/clock`` also arrives at 1 kHz)."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from rclpy.qos import QoSProfile
+    from sensor_msgs.msg import JointState
+
+    from dlgp_control.ros_harness import NodeProcess, next_domain, params
+
+    folder = Path(tempfile.mkdtemp(prefix="dlgp-control-bench-"))
+    domain = next_domain()
+    sim = NodeProcess(
+        "dlgp_sim.sim_node",
+        domain,
+        folder / "sim.log",
+        params(problem="fig3", camera_enabled="false", stats_period=0.0),
+    )
+    context = Context()
+    rclpy.init(context=context, domain_id=domain)
+    lines = ["| executor | use_sim_time | messages/s | CPU per message |", "|---|---|---|---|"]
+    try:
+        for name in ("SingleThreadedExecutor", "EventsExecutor"):
+            for sim_time in (False, True):
+                node = Node(f"bench_{name.lower()}_{int(sim_time)}", context=context)
+                node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, sim_time)])
+                count = [0]
+
+                def on_joints(msg: JointState, c: list[int] = count) -> None:
+                    c[0] += 1
+
+                node.create_subscription(JointState, "/joint_states", on_joints, QoSProfile(depth=1))
+                executor: Any = (
+                    EventsExecutor(context=context)
+                    if name == "EventsExecutor"
+                    else (SingleThreadedExecutor(context=context))
+                )
+                executor.add_node(node)
+                end = time.monotonic() + 3.0  # discovery and warm-up
+                while time.monotonic() < end:
+                    executor.spin_once(timeout_sec=0.1)
+                count[0] = 0
+                cpu, end = time.process_time(), time.monotonic() + seconds
+                while time.monotonic() < end:
+                    executor.spin_once(timeout_sec=0.1)
+                cpu = time.process_time() - cpu
+                lines.append(
+                    f"| {name} | {sim_time} | {count[0] / seconds:.0f} | "
+                    f"{1e3 * cpu / max(count[0], 1):.3f} ms |"
+                )
+                executor.remove_node(node)
+                node.destroy_node()
+                executor.shutdown()
+    finally:
+        rclpy.shutdown(context=context)
+        sim.stop()
+    return lines
+
+
 def ros_lines(results: list[tuple[float, dict[str, Any]]], seconds: float) -> list[str]:
     lines = [
         "| sim real-time factor | cycles | rate, sim time | interval sim: mean / std / p99 / max (ms) | "
@@ -320,11 +384,16 @@ def main(argv: list[str] | None = None) -> None:
         "",
         *cycle_cost(),
         "",
+        "### rclpy executors: CPU per /joint_states message (trivial callback, sim_node at 1 kHz)",
+        "",
+        *executor_cost(),
+        "",
         "### control_node against sim_node (ROS 2, Fast DDS, localhost)",
         "",
         *ros_lines([(rtf, ros_loop(args.ros_seconds, rtf)) for rtf in args.rtf], args.ros_seconds),
         "",
-        f"Bench wall time: {time.perf_counter() - started:.0f} s.",
+        f"Bench wall time: {time.perf_counter() - started:.0f} s; load average at the end "
+        f"{os.getloadavg()[0]:.1f}.",
     ]
     body = "\n".join(sections)
     write_section(args.out, body)
