@@ -1,4 +1,5 @@
-"""Benchmark of the planner on the paper's rows (Tables I and III), beside the paper's figures.
+"""Benchmark of the planner on the paper's rows (Tables I and III), beside the paper's figures
+(``dlgp-bench --table 3``; the baselines of Tables I and II are in ``baseline_benchmark``).
 
 For each row (family, X) and seed: generate the problem, run DTS, validate the plan, and for the rows
 of the paper's Table III run the full optimisation on DTS's skeleton. Raw runs go to CSV; the summary
@@ -163,7 +164,14 @@ def machine() -> str:
     )
 
 
-def markdown(runs: list[Run], seeds: int, command: str, elapsed: float) -> str:
+def markdown(
+    runs: list[Run],
+    seeds: int,
+    command: str,
+    elapsed: float,
+    figure: str = "",
+    csv_link: str = "benchmarks/planner.csv",
+) -> str:
     p = paper_table()
     lines = [
         BEGIN,
@@ -220,20 +228,31 @@ def markdown(runs: list[Run], seeds: int, command: str, elapsed: float) -> str:
                 + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
                 + f"; EE above DTS's in {worse} runs; all valid: {all(r.full_valid for r in full)}"
             )
-    lines += ["", "Raw runs: `docs/benchmarks/planner.csv`.", END]
+    lines += ["", f"Raw runs: `{csv_link}`."]
+    if figure:
+        lines += [f"Figure: `{figure}`.", "", f"![Table III]({figure})"]
+    lines.append(END)
     return "\n".join(lines) + "\n"
 
 
-def write_section(path: Path, section: str) -> None:
-    """Replace the planner section of ``path`` (or append it), leaving the rest untouched."""
+def figure_runs(runs: Sequence[Run]) -> list[tuple[str, str, float, bool]]:
+    """Table III's runs for :func:`bench_plot.plot_table`: DTS and full-optimisation times."""
+    out = [(r.row, "DTS", r.dts_time_s, r.dts_status == "solved" and r.valid) for r in runs]
+    out += [(r.row, "full optimisation", r.full_time_s, r.full_valid) for r in runs if r.full_status]
+    return out
+
+
+def write_section(path: Path, section: str, begin: str = BEGIN, end: str = END) -> None:
+    """Replace the section between ``begin`` and ``end`` of ``path`` (or append it), leaving the rest
+    untouched."""
     text = (
         path.read_text()
         if path.exists()
         else "# Benchmarks\n\nEvery figure here was measured on the machine stated, with the command beside it.\n\n"
     )
-    if BEGIN in text and END in text:
-        head, rest = text.split(BEGIN, 1)
-        _, tail = rest.split(END, 1)
+    if begin in text and end in text:
+        head, rest = text.split(begin, 1)
+        _, tail = rest.split(end, 1)
         text = head + section.rstrip("\n") + tail
     else:
         text = text.rstrip("\n") + "\n\n" + section

@@ -188,7 +188,7 @@ def solve_ipopt(
         z = ca.SX.sym("u", 2)
         u = z
         lbx, ubx, x0 = [-ca.inf, -ca.inf], [ca.inf, ca.inf], list(initial_guess(prob))
-    f = 0
+    f: Any = 0
     for w, a in zip(prob.weights, prob.anchors, strict=True):
         f += float(w) * ca.sumsqr(u - ca.DM(a))
     g = [ca.mtimes(ca.DM(A), u) - ca.DM(b)]  # <= 0
@@ -201,8 +201,8 @@ def solve_ipopt(
         g.append(m + ca.log(ca.sum1(ca.exp(k * (x - m)))) / k - math.log(len(r.offsets)) / k)
         lbg.append(0.0)
         ubg.append(ca.inf)
-    nlp = {"x": z, "f": f, "g": ca.vertcat(*g)}
-    opts = {
+    nlp: dict[str, Any] = {"x": z, "f": f, "g": ca.vertcat(*g)}
+    opts: dict[str, Any] = {
         "print_time": False,
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",

@@ -25,12 +25,20 @@ def _main() -> int:
         help="MIQP/MILP solver (highs: full optimisation only, it has no MIQP)",
     )
     parser.add_argument(
-        "--placement",
-        choices=("planar", "miqp"),
-        default="planar",
-        help="DTS placement solver: exact planar enumeration (default) or the big-M MIQP with --solver",
+        "--planner",
+        choices=("dts", "mbts0", "mbts1", "mbts2"),
+        default="dts",
+        help="task planner: Dynamic Tree Search (default) or the MBTS baselines (greedy, medium, lazy)",
     )
-    parser.add_argument("--timeout", type=float, default=100.0, help="time limit of DTS (s)")
+    parser.add_argument(
+        "--placement",
+        choices=("planar", "miqp", "ipopt", "slsqp"),
+        default="planar",
+        help="placement solver: exact planar enumeration (default), the big-M MIQP with --solver, or the "
+        "NLP baselines IPOPT (casadi) and SLSQP (SciPy)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed of MBTS (action order, rollouts)")
+    parser.add_argument("--timeout", type=float, default=100.0, help="time limit of the task planner (s)")
     parser.add_argument(
         "--full-opt-timeout", type=float, default=30.0, help="time limit of full optimisation (s)"
     )
@@ -42,16 +50,28 @@ def _main() -> int:
         raise ValueError("--placement miqp needs an MIQP solver (scip or gurobi); highs solves the MILP only")
     problem = load_problem(args.problem)
     try:
-        result = dynamic_tree_search(
-            problem, placement=args.placement, solver=args.solver, timeout=args.timeout
-        )
+        if args.planner == "dts":
+            result = dynamic_tree_search(
+                problem, placement=args.placement, solver=args.solver, timeout=args.timeout
+            )
+        else:
+            from dlgp_planner.mbts import multi_bound_tree_search
+
+            result = multi_bound_tree_search(
+                problem,
+                args.planner,
+                placement=args.placement,
+                solver=args.solver,
+                timeout=args.timeout,
+                seed=args.seed,
+            )
         if result.solved and args.full_opt:
             from dlgp_planner.full_optimization import full_optimization
 
             full = full_optimization(
                 problem, result.actions, solver=args.solver, time_limit=args.full_opt_timeout
             )
-            result.extra["dts"] = {
+            result.extra[args.planner] = {
                 "time_s": round(result.time_s, 6),
                 "ee_displacement": round(result.ee_displacement or 0.0, 6),
             }
@@ -59,7 +79,7 @@ def _main() -> int:
             result.actions = full.actions
             result.ee_displacement = full.ee_displacement
             result.time_s += full.time_s
-            result.planner = "d-lgp"
+            result.planner = "d-lgp" if args.planner == "dts" else f"{result.planner}+full-opt"
     except (SolverUnavailableError, MipSolverError) as exc:
         print(f"error: solver: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

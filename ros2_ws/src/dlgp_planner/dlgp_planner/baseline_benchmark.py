@@ -1,0 +1,287 @@
+"""Benchmark of the baselines on the paper's rows: Table I (DTS vs MBTS-0/1/2) and Table II (DTS with
+the MIQP, IPOPT or SLSQP placement solver), beside the paper's figures.
+
+Every run: generate the problem (``dlgp-gen FAMILY X --seed S``), plan it, validate the plan with the
+spec's checker. Success = solved, valid, and (Table II) within the NLP time limit. Raw runs are written
+to CSV as they finish (a long run that is stopped keeps what it measured); the summary is a Markdown
+section of ``docs/benchmarks.md`` between ``<!-- baselines-tableN:begin -->`` and
+``<!-- baselines-tableN:end -->``.
+"""
+
+from __future__ import annotations
+
+import csv
+import statistics
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+from dlgp_planner.benchmark import _ms, machine, paper_table, row_label
+from dlgp_planner.dts import dynamic_tree_search, placement_solver
+from dlgp_planner.generators import generate
+from dlgp_planner.mbts import multi_bound_tree_search
+from dlgp_planner.plan import PlanResult
+from dlgp_planner.problem import Problem
+from dlgp_planner.validate import validate_plan
+
+TABLE1_ROWS: tuple[tuple[str, int], ...] = (
+    ("op", 6),
+    ("op", 9),
+    ("op", 12),
+    ("op", 15),
+    ("op", 50),
+    ("tower", 4),
+    ("tower", 8),
+    ("tower", 12),
+    ("tower", 50),
+    ("tower_tool", 4),
+    ("tower_tool", 8),
+)
+TABLE2_ROWS: tuple[tuple[str, int], ...] = (("op", 3), *TABLE1_ROWS)
+TABLE1_METHODS = ("DTS", "MBTS-0", "MBTS-1", "MBTS-2")
+#: Table II's methods: the paper's three, and our default exact planar solver for reference.
+TABLE2_METHODS = ("MIQP", "IPOPT", "SLSQP", "planar")
+PLACEMENT_OF = {"MIQP": "miqp", "IPOPT": "ipopt", "SLSQP": "slsqp", "planar": "planar"}
+#: Defaults: the paper's limits (s).
+TABLE1_TIME_LIMIT = 100.0
+TABLE2_TIME_LIMIT = 10.0
+
+
+@dataclass
+class BaselineRun:
+    """One planner run of Table I or II."""
+
+    table: str
+    row: str
+    seed: int
+    method: str
+    status: str
+    time_s: float
+    nodes: int
+    makespan: int
+    valid: bool
+    success: bool
+    time_limit_s: float
+    placements: int = 0
+    reason: str = ""
+
+
+def _plan(table: str, method: str, problem: Problem, seed: int, limit: float, solver: str) -> PlanResult:
+    if table == "1":
+        if method == "DTS":
+            return dynamic_tree_search(problem, timeout=limit)
+        variant = "mbts" + method[-1]
+        return multi_bound_tree_search(problem, variant, timeout=limit, seed=seed)
+    solve = placement_solver(PLACEMENT_OF[method], solver)
+    return dynamic_tree_search(problem, placement=solve, timeout=limit)
+
+
+def run_table(
+    table: str,
+    rows: Sequence[tuple[str, int]],
+    seeds: Sequence[int],
+    time_limit: float,
+    methods: Sequence[str] | None = None,
+    solver: str = "scip",
+    on_run: Callable[[BaselineRun], None] | None = None,
+    log: bool = True,
+) -> list[BaselineRun]:
+    """Run Table ``table`` ("1" or "2") over ``rows`` x ``seeds`` x methods, in that order."""
+    methods = list(methods or (TABLE1_METHODS if table == "1" else TABLE2_METHODS))
+    runs: list[BaselineRun] = []
+    for k, (family, x) in enumerate(rows):
+        label = row_label(family, x)
+        if log:
+            print(f"[table {table}: {k + 1}/{len(rows)}] {label}", file=sys.stderr, flush=True)
+        for seed in seeds:
+            problem = generate(family, x, seed)
+            for method in methods:
+                res = _plan(table, method, problem, seed, time_limit, solver)
+                valid = res.solved and validate_plan(problem, res.actions).ok
+                success = valid and (table == "1" or res.time_s <= time_limit)
+                run = BaselineRun(
+                    table,
+                    label,
+                    seed,
+                    method,
+                    res.status,
+                    res.time_s,
+                    res.nodes,
+                    res.makespan if res.solved else 0,
+                    valid,
+                    success,
+                    time_limit,
+                    int(res.extra.get("placements_solved", 0)),
+                    res.reason[:120],
+                )
+                runs.append(run)
+                if on_run is not None:
+                    on_run(run)
+                if log:
+                    print(
+                        f"  {label} seed {seed} {method}: {run.status}{'' if valid or not res.solved else ' INVALID'} "
+                        f"{run.time_s:.3f} s, {run.nodes} nodes",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+    return runs
+
+
+class CsvSink:
+    """Append runs to a CSV file as they finish (header written first)."""
+
+    def __init__(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.path = path
+        self.handle = path.open("w", newline="")
+        self.writer = csv.DictWriter(self.handle, fieldnames=[f.name for f in fields(BaselineRun)])
+        self.writer.writeheader()
+        self.handle.flush()
+
+    def __call__(self, run: BaselineRun) -> None:
+        self.writer.writerow(asdict(run))
+        self.handle.flush()
+
+    def close(self) -> None:
+        self.handle.close()
+
+
+def read_runs(path: Path) -> list[BaselineRun]:
+    """Runs back from a CSV written by :class:`CsvSink`."""
+    out = []
+    with path.open(newline="") as handle:
+        for r in csv.DictReader(handle):
+            out.append(
+                BaselineRun(
+                    r["table"],
+                    r["row"],
+                    int(r["seed"]),
+                    r["method"],
+                    r["status"],
+                    float(r["time_s"]),
+                    int(r["nodes"]),
+                    int(r["makespan"]),
+                    r["valid"] == "True",
+                    r["success"] == "True",
+                    float(r["time_limit_s"]),
+                    int(r["placements"]),
+                    r["reason"],
+                )
+            )
+    return out
+
+
+def _paper_cell(table: str, row: str, method: str, with_nodes: bool) -> str:
+    r = paper_table().get((table, row, method))
+    if r is None:
+        return "not in the paper"
+    succ = f"{float(r['success_pct']):g} %"
+    if not r["time_mean_s"]:
+        return f"- / {succ}"
+    t = f"{r['time_mean_s']} ± {r['time_std_s']}"
+    if with_nodes:
+        return f"{t} / {r['nodes_mean']} ± {r['nodes_std']} / {succ}"
+    return f"{t} / {succ}"
+
+
+def summary(runs: Sequence[BaselineRun], row: str, method: str) -> tuple[float, str, str, int]:
+    """Success %, time and nodes of the successful runs (mean ± std), number of runs."""
+    rr = [r for r in runs if r.row == row and r.method == method]
+    ok = [r for r in rr if r.success]
+    succ = 100.0 * len(ok) / len(rr) if rr else float("nan")
+    return succ, _ms([r.time_s for r in ok], 3), _ms([r.nodes for r in ok], 1), len(rr)
+
+
+def markdown(
+    table: str,
+    runs: Sequence[BaselineRun],
+    seeds: int,
+    command: str,
+    elapsed: float,
+    figure: str,
+    csv_link: str = "",
+) -> str:
+    """The Markdown section of Table ``table``, ours beside the paper's."""
+    begin, end = markers(table)
+    methods = list(dict.fromkeys(r.method for r in runs))
+    rows = list(dict.fromkeys(r.row for r in runs))
+    limit = runs[0].time_limit_s if runs else float("nan")
+    if table == "1":
+        title = "## Baselines: DTS vs MBTS-0/1/2 (Table I)"
+        what = (
+            f"MBTS (`dlgp_planner.mbts`, UCB1 c = 0, 0.707, 2; rollout depth 3) and DTS, both with the exact "
+            f"planar placement solver as pose bound; time limit {limit:g} s per run (the paper: 100 s). "
+            "Cells: time (s) / nodes / success; time and nodes are mean ± std over the *successful* runs, "
+            "as in the paper."
+        )
+    else:
+        title = "## Baselines: MIQP vs IPOPT vs SLSQP placement inside DTS (Table II)"
+        what = (
+            "DTS with each placement solver (`--placement miqp|ipopt|slsqp|planar`); MIQP = our big-M MIQP "
+            "through cvxpy + SCIP (the paper: Gurobi); IPOPT = casadi's bundled IPOPT, SLSQP = SciPy, both "
+            "from the documented initial guess (docs/baselines.md). Success = a plan that the checker "
+            f"accepts within {limit:g} s. Cells: time (s) of the successful runs (mean ± std) / success."
+        )
+    lines = [
+        begin,
+        title,
+        "",
+        f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine()} (shared with other work). "
+        f"{seeds} seeds per row, {elapsed:.0f} s in all. {what} Paper figures (their machine, not stated) "
+        "in brackets.",
+        "",
+        "| row | " + " | ".join(methods) + " |",
+        "|---|" + "---|" * len(methods),
+    ]
+    for row in rows:
+        cells = []
+        for m in methods:
+            succ, t, n, count = summary(runs, row, m)
+            if count == 0:
+                cells.append("not run")
+                continue
+            ours = f"{t} / {n} / {succ:.0f} %" if table == "1" else f"{t} / {succ:.0f} %"
+            cells.append(f"{ours} [{_paper_cell('I' if table == '1' else 'II', row, m, table == '1')}]")
+        lines.append(f"| {row} | " + " | ".join(cells) + " |")
+    failures: dict[tuple[str, str], dict[str, int]] = {}
+    for r in runs:
+        if not r.success:
+            key = "invalid plan" if r.status == "solved" and not r.valid else r.status
+            if r.status == "solved" and r.valid:
+                key = "over the time limit"
+            elif "dead end" in r.reason:
+                key = "dead end (a placement failed)"
+            failures.setdefault((r.row, r.method), {}).setdefault(key, 0)
+            failures[(r.row, r.method)][key] += 1
+    if failures:
+        lines += ["", "Failures by cause:", ""]
+        for (row, m), counts in failures.items():
+            lines.append(f"- {row} {m}: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    lines += [
+        "",
+        f"Raw runs: `{csv_link or f'benchmarks/table{table}.csv'}`; figure: `{figure}`.",
+        "",
+        f"![Table {'I' if table == '1' else 'II'}]({figure})",
+        end,
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def markers(table: str) -> tuple[str, str]:
+    return f"<!-- baselines-table{table}:begin -->", f"<!-- baselines-table{table}:end -->"
+
+
+def elapsed_of(runs: Sequence[BaselineRun]) -> float:
+    return sum(r.time_s for r in runs)
+
+
+def success_rate(runs: Sequence[BaselineRun], row: str, method: str) -> float:
+    rr = [r for r in runs if r.row == row and r.method == method]
+    return 100.0 * sum(r.success for r in rr) / len(rr) if rr else float("nan")
+
+
+def median_time(runs: Sequence[BaselineRun], row: str, method: str) -> float:
+    vals = [r.time_s for r in runs if r.row == row and r.method == method and r.success]
+    return statistics.median(vals) if vals else float("nan")

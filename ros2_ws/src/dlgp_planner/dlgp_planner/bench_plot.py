@@ -1,0 +1,59 @@
+"""Figures of the benchmark tables: time against problem size (log axis) and success rate per method.
+
+Only measured runs are drawn: a method/row without a successful run has no time marker (and 0 % in the
+success panel), a row that was not run is absent.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Sequence
+from pathlib import Path
+
+#: One measured run for a figure: (row label, method, time in s, success).
+FigureRun = tuple[str, str, float, bool]
+
+
+def plot_table(path: Path, title: str, runs: Sequence[FigureRun], note: str = "") -> None:
+    """Median time of the successful runs (log y, bars = min..max) and success rate, per row and method."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = list(dict.fromkeys(r[0] for r in runs))
+    methods = list(dict.fromkeys(r[1] for r in runs))
+    fig, (ax_t, ax_s) = plt.subplots(2, 1, figsize=(max(7.0, 0.8 * len(rows) + 3), 7.5), sharex=True)
+    width = 0.8 / max(1, len(methods))
+    for j, m in enumerate(methods):
+        xs, med, lo, hi, succ = [], [], [], [], []
+        for i, row in enumerate(rows):
+            rr = [r for r in runs if r[0] == row and r[1] == m]
+            if not rr:
+                continue
+            ok = [r[2] for r in rr if r[3]]
+            succ.append((i, 100.0 * len(ok) / len(rr)))
+            if ok:
+                xs.append(i)
+                med.append(statistics.median(ok))
+                lo.append(statistics.median(ok) - min(ok))
+                hi.append(max(ok) - statistics.median(ok))
+        offset = (j - (len(methods) - 1) / 2) * width
+        ax_t.errorbar([x + offset for x in xs], med, yerr=[lo, hi], fmt="o-", capsize=3, label=m)
+        ax_s.bar([i + offset for i, _ in succ], [s for _, s in succ], width=width, label=m)
+    ax_t.set_yscale("log")
+    ax_t.set_ylabel("time of successful runs (s), median, min..max")
+    ax_t.grid(True, which="both", alpha=0.3)
+    ax_t.legend(fontsize=8)
+    ax_t.set_title(title)
+    ax_s.set_ylabel("success (%)")
+    ax_s.set_ylim(0, 105)
+    ax_s.set_xticks(range(len(rows)))
+    ax_s.set_xticklabels(rows, rotation=30, ha="right")
+    ax_s.grid(True, axis="y", alpha=0.3)
+    if note:
+        fig.text(0.01, 0.005, note, fontsize=7)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
