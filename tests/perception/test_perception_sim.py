@@ -8,6 +8,7 @@ import os
 import mujoco
 import numpy as np
 import pytest
+from dlgp_control.scenarios import problem_doc
 from dlgp_perception.evaluation import SimEvaluator
 from dlgp_planner.generators.families import generate
 from dlgp_planner.problem import Problem, parse_problem
@@ -33,18 +34,7 @@ def _stack_of_three() -> Problem:
         {"name": "C", "marker_id": 2, "size": 0.05, "height": 0.06, "on": "B"},
         {"name": "D", "marker_id": 3, "size": 0.05, "height": 0.03, "pose": [0.6, -0.2, -0.3]},
     ]
-    doc = {
-        "format": "dlgp-problem/1",
-        "name": "stack3",
-        "family": "tower",
-        "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-        "reach": {"r_min": 0.25, "r_max": 0.75},
-        "clearance": 0.02,
-        "ee_home": [0.4, 0.0],
-        "blocks": blocks,
-        "goal": {"tower": {"base": [0.6, 0.0], "order": ["C", "B", "A", "D"]}},
-    }
-    return parse_problem(doc)
+    return parse_problem(problem_doc(blocks, name="stack3"))
 
 
 @pytest.fixture
