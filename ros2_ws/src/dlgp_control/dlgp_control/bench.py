@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 from dlgp_planner.actions import Action, HolderTarget, TableTarget
+from dlgp_planner.benchmark import write_section
 from dlgp_planner.problem import parse_problem
 from dlgp_sim.problem_source import resolve_problem
 from dlgp_sim.simulation import Simulation
@@ -191,23 +192,26 @@ def cycle_cost() -> list[str]:
     ]
 
 
+def _start_sim(rtf: float) -> tuple[Path, int, Any]:
+    """A sim_node (fig3, no camera) at ``rtf`` x real time in a fresh domain: its folder, domain, process."""
+    from dlgp_control.ros_harness import NodeProcess, next_domain, params
+
+    folder = Path(tempfile.mkdtemp(prefix="dlgp-control-bench-"))
+    domain = next_domain()
+    args = params(problem="fig3", camera_enabled="false", real_time_factor=rtf, stats_period=0.0)
+    return folder, domain, NodeProcess("dlgp_sim.sim_node", domain, folder / "sim.log", args)
+
+
 def ros_loop(seconds: float, rtf: float) -> dict[str, Any]:
     """sim_node + control_node (ground truth as block poses) running moves of fig3 for ``seconds`` of
     wall time at ``rtf`` x real time; returns the control node's loop statistics."""
     from std_msgs.msg import String
 
     from dlgp_control.action_format import make_action_command
-    from dlgp_control.ros_harness import Listener, NodeProcess, next_domain, params
+    from dlgp_control.ros_harness import Listener, NodeProcess, params
 
     problem = resolve_problem("fig3")
-    folder = Path(tempfile.mkdtemp(prefix="dlgp-control-bench-"))
-    domain = next_domain()
-    sim = NodeProcess(
-        "dlgp_sim.sim_node",
-        domain,
-        folder / "sim.log",
-        params(problem="fig3", camera_enabled="false", real_time_factor=rtf, stats_period=0.0),
-    )
+    folder, domain, sim = _start_sim(rtf)
     control = NodeProcess(
         "dlgp_control.control_node",
         domain,
@@ -262,16 +266,7 @@ def executor_cost(seconds: float = 5.0) -> list[str]:
     from rclpy.qos import QoSProfile
     from sensor_msgs.msg import JointState
 
-    from dlgp_control.ros_harness import NodeProcess, next_domain, params
-
-    folder = Path(tempfile.mkdtemp(prefix="dlgp-control-bench-"))
-    domain = next_domain()
-    sim = NodeProcess(
-        "dlgp_sim.sim_node",
-        domain,
-        folder / "sim.log",
-        params(problem="fig3", camera_enabled="false", stats_period=0.0),
-    )
+    _, domain, sim = _start_sim(1.0)
     context = Context()
     rclpy.init(context=context, domain_id=domain)
     lines = ["| executor | use_sim_time | messages/s | CPU per message |", "|---|---|---|---|"]
@@ -337,20 +332,6 @@ def ros_lines(results: list[tuple[float, dict[str, Any]]], seconds: float) -> li
     return lines
 
 
-def write_section(path: Path, body: str) -> None:
-    """Replace the text between the markers (or append the markers) in ``path``."""
-    text = path.read_text() if path.exists() else "# Benchmarks\n"
-    block = f"{BEGIN}\n{body.rstrip()}\n{END}"
-    if BEGIN in text and END in text:
-        head, rest = text.split(BEGIN, 1)
-        _, tail = rest.split(END, 1)
-        text = head + block + tail
-    else:
-        text = text.rstrip("\n") + "\n\n" + block + "\n"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
-
-
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10, help="pick-and-place scenes (4 moves each)")
@@ -396,7 +377,7 @@ def main(argv: list[str] | None = None) -> None:
         f"{os.getloadavg()[0]:.1f}.",
     ]
     body = "\n".join(sections)
-    write_section(args.out, body)
+    write_section(args.out, f"{BEGIN}\n{body.rstrip()}\n{END}\n", BEGIN, END)
     print(body)
 
 
