@@ -125,3 +125,20 @@ def test_hook_skeleton(fig3_doc: dict[str, Any]) -> None:
     assert isinstance(pull, TableTarget)
     assert math.hypot(pull.pose[0], pull.pose[1]) <= 0.75 - 0.02 + 1e-9
     assert validate_plan(p, r.actions).ok
+
+
+def test_blocks_stay_off_the_resting_hook() -> None:
+    """Generated blocks and planned table placements keep clear of the hook's resting footprint."""
+    from dlgp_planner import geometry as geo
+    from dlgp_planner.polygons import point_polygon_distance
+    from dlgp_planner.tool_geometry import resting_footprint
+
+    for seed in range(6):
+        p = generate("tower_tool", 8, seed)
+        assert p.tool is not None
+        foot = resting_footprint(p.tool, margin=p.size / geo.SQRT2 + p.clearance)
+        table = [b.pose[:2] for b in p.blocks if b.pose is not None]
+        r = dynamic_tree_search(p)
+        table += [a.to.pose[:2] for a in r.actions if isinstance(a.to, TableTarget)]
+        for xy in table:
+            assert point_polygon_distance(np.asarray(xy), foot) > 0.0

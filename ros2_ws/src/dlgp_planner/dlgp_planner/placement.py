@@ -37,6 +37,7 @@ from dlgp_planner import geometry as geo
 from dlgp_planner import polygons as pg
 from dlgp_planner.problem import TowerGoal
 from dlgp_planner.state import WorldState
+from dlgp_planner.tool_geometry import resting_footprint
 
 #: Edges of the polygon inscribed in the r_max circle (reach loss 0.75 m * (1 - cos(pi/64)) = 0.9 mm).
 N_RMAX = 64
@@ -179,6 +180,9 @@ def static_regions(
         holder = np.asarray(p.tool.holder[:2], dtype=float)
         disk = pg.circumscribed_polygon(holder, geo.HOLDER_CLEARANCE + margin, N_HOLDER)
         out.append(ForbiddenRegion.from_polygon("holder", disk))
+        # project rule beyond the spec: keep blocks off the resting hook (see tool_geometry)
+        grow = p.size / geo.SQRT2 + p.clearance + margin
+        out.append(ForbiddenRegion.from_polygon("hook", resting_footprint(p.tool, margin=grow)))
     return out
 
 

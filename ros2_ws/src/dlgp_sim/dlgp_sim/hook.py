@@ -11,34 +11,14 @@ The holder is a pair of low rails beside the handle, clear of the fingers at the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import mujoco
 from dlgp_planner.problem import ToolSpec
+from dlgp_planner.tool_geometry import HookGeometry
+
+__all__ = ["HOLDER_BODY", "HookGeometry", "add_holder", "add_hook", "tool_scale", "yaw_quat"]
 
 HOLDER_BODY = "tool_holder"
-
-
-@dataclass(frozen=True)
-class HookGeometry:
-    """Dimensions of the hook and its holder (m) and the hook's density (kg/m³)."""
-
-    width: float = 0.03
-    """Width of the handle across the grasp (between the finger pads)."""
-    height: float = 0.03
-    rear: float = 0.05
-    """Handle length behind the grasp point."""
-    pad: float = 0.05
-    """Side of the square elbow pad that carries the marker."""
-    foot: float = 0.12
-    """Length of the foot along +y, from the handle's axis."""
-    density: float = 500.0
-    rail_gap: float = 0.01
-    """Free gap between the handle and each rail of the holder."""
-    rail_width: float = 0.01
-    rail_height: float = 0.015
-    rail_start: float = 0.08
-    """Rails begin this far along x from the grasp point, clear of the fingers."""
 
 
 def tool_scale(tool: ToolSpec, geometry: HookGeometry) -> tuple[float, float, float]:

@@ -34,8 +34,9 @@ from dlgp_planner.generators.scene import (
     SceneSampler,
     block_names,
 )
-from dlgp_planner.problem import Problem, parse_problem
+from dlgp_planner.problem import Problem, ToolSpec, parse_problem
 from dlgp_planner.state import WorldState
+from dlgp_planner.tool_geometry import resting_footprint
 
 FAMILIES = ("op", "tower", "tower_tool")
 #: Smallest X of each family: at least one obstructed pick needs two blocks within reach.
@@ -165,10 +166,12 @@ def _sample_tower(x: int, rng: np.random.Generator, name: str, with_tool: bool) 
     ang = rng.uniform(-0.5, 0.5)
     r = rng.uniform(0.45, 0.6)
     base = np.array([r * math.cos(ang), r * math.sin(ang)])
-    holder = np.array(HOLDER[:2])
-    keep = [(holder, 0.16)] if with_tool else []
     workspace_x = TOOL_WORKSPACE_X if with_tool else WORKSPACE_X
-    s = SceneSampler(rng, workspace_x=workspace_x, keep_out=keep)
+    s = SceneSampler(rng, workspace_x=workspace_x)
+    if with_tool:
+        hook = ToolSpec("hook", HOOK_REACH, HOLDER)
+        s.forbidden.append(resting_footprint(hook, margin=SIZE / math.sqrt(2) + CLEARANCE + 0.01))
+        s.keep_out.append((np.array(HOLDER[:2]), 0.16))
     far = max(1, round(x / 4)) if with_tool else 0
     far_cols: list[Column] = []
     for _ in range(far):

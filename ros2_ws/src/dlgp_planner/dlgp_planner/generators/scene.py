@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dlgp_planner import geometry as geo
+from dlgp_planner import polygons as pg
 
 #: Defaults of the domain (shared/spec/domain.md, example problem).
 WORKSPACE_X = (0.15, 0.85)
@@ -71,6 +72,8 @@ class SceneSampler:
         self.clearance = clearance
         self.columns: list[Column] = []
         self.keep_out = keep_out or []
+        #: convex polygons (ccw) that no centre may fall in
+        self.forbidden: list[np.ndarray] = []
 
     def yaw(self) -> float:
         return float(self.rng.uniform(-0.6, 0.6))
@@ -88,6 +91,8 @@ class SceneSampler:
     def _inside(self, x: float, y: float, r_range: tuple[float, float]) -> bool:
         r = math.hypot(x, y)
         if not (r_range[0] <= r <= r_range[1] and geo.in_box((x, y), *self.box, tol=0.0)):
+            return False
+        if any(pg.point_polygon_distance(np.array([x, y]), poly) == 0.0 for poly in self.forbidden):
             return False
         return all(np.linalg.norm(np.array([x, y]) - c) >= d for c, d in self.keep_out)
 
