@@ -138,3 +138,14 @@ def test_pull_brings_a_block_from_085_m_to_within_reach(angle: float) -> None:
     assert math.hypot(px - gx, py - gy) < 0.02
     hx, hy, _, hyaw = loop.body_xyz_yaw("hook")
     assert math.hypot(hx - 0.30, hy + 0.55) < 0.01 and abs(hyaw) < 0.05  # back in its holder
+
+
+def test_a_block_that_does_not_end_at_its_goal_fails_the_move() -> None:
+    loop = ClosedLoop(one_block())
+    executor = loop.controller.executor
+    loop.command(Action("move", "A", TableTarget((0.55, -0.05, 0.3))))
+    assert loop.run(20.0, lambda: executor.phase == "retreat")
+    loop.sim.teleport("A", [0.6, 0.1, 0.025], [1.0, 0.0, 0.0, 0.0])  # knocked away as the hand leaves
+    loop.run(10.0, lambda: executor.state in ("done", "failed"))
+    assert executor.state == "failed"
+    assert executor.reason is not None and "from its goal" in executor.reason

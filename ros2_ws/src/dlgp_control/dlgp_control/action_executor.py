@@ -540,12 +540,14 @@ class ActionExecutor:
 
         retreat = Reach("retreat", up, opening, self._tol(False), cfg.phase_timeout)
         retreat.on_start = start_retreat
-        retreat.on_done = lambda o: self._check_goal(name, anchor["goal"], o)
+        retreat.on_done = lambda o: self._check_goal(name, anchor["goal"], o, anchor["t"])
         return [transit, place, release, retreat]
 
-    def _check_goal(self, name: str, goal: Pose, obs: Observation) -> str | None:
+    def _check_goal(self, name: str, goal: Pose, obs: Observation, since: float) -> str | None:
+        """Fail if ``name`` was seen since ``since`` (s) further than ``goal_check`` from ``goal``; an
+        object not seen since (under the hand, say) is not judged."""
         pose = obs.poses.get(name)
-        if pose is None:
+        if pose is None or obs.seen.get(name, -math.inf) < since:
             return None
         miss = float(np.linalg.norm(pose.position - goal.position))
         if miss > self.config.goal_check:
@@ -596,8 +598,11 @@ class ActionExecutor:
 
         def arrived(o: Observation) -> bool:
             pose = o.poses.get(name)
-            return pose is not None and bool(
-                np.linalg.norm(pose.position[:2] - np.array(goal.position[:2])) < cfg.pull_tolerance
+            fresh = o.seen.get(name, -math.inf) >= frozen.get("t", math.inf)
+            return (
+                pose is not None
+                and fresh
+                and bool(np.linalg.norm(pose.position[:2] - np.array(goal.position[:2])) < cfg.pull_tolerance)
             )
 
         holding = self._holding_check(tool)
@@ -615,7 +620,7 @@ class ActionExecutor:
             max_speed=cfg.drag_speed,
             done_when=arrived,
         )
-        drag.on_start = lambda o: frozen.update(u=radial(o))
+        drag.on_start = lambda o: frozen.update(u=radial(o), t=o.t)
         anchor: dict[str, Pose] = {}
 
         def up(o: Observation) -> Pose:
@@ -626,5 +631,5 @@ class ActionExecutor:
         retreat = Reach("retreat", up, 0.0, self._tol(False), cfg.phase_timeout, check=holding)
         retreat.on_start = lambda o: anchor.update(tcp=o.tcp)
         goal_pose = Pose.from_xyz_yaw(*goal.position, goal.yaw)
-        retreat.on_done = lambda o: self._check_goal(name, goal_pose, o)
+        retreat.on_done = lambda o: self._check_goal(name, goal_pose, o, frozen["t"])
         return [approach, lower, drag, retreat]

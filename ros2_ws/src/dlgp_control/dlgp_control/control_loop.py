@@ -57,6 +57,8 @@ class ArmController:
         self.limiter = TorqueLimiter()
         self.executor = ActionExecutor(problem, config)
         self.poses: dict[str, Pose] = {}
+        self.seen: dict[str, float] = {}
+        """Sim time (s) each object was last seen (the records' stamps)."""
         self.poses_time: float | None = None
         """Sim time (s) at which block poses last arrived."""
         self._last_t: float | None = None
@@ -69,6 +71,7 @@ class ArmController:
         for record in records:
             if record.name in self.executor.dims:
                 self.poses[record.name] = pose_of(record)
+                self.seen[record.name] = record.stamp
         self.poses_time = now
 
     def submit(self, command: ActionCommand) -> None:
@@ -87,7 +90,8 @@ class ArmController:
         self._last_t = t
         kin = self.model.compute(q, v)
         tcp = Pose(kin.position, kin.rotation)
-        obs = Observation(t, tcp, float(np.linalg.norm(kin.twist[:3])), float(finger_width), dict(self.poses))
+        speed = float(np.linalg.norm(kin.twist[:3]))
+        obs = Observation(t, tcp, speed, float(finger_width), dict(self.poses), dict(self.seen))
         self.last_observation = obs
         age = None if self.poses_time is None else t - self.poses_time
         setpoint = self.executor.step(obs, age)

@@ -9,7 +9,7 @@ Lengths in m, angles in rad, times in s (sim time), poses in the world frame.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -26,7 +26,8 @@ class Observation:
 
     ``t`` sim time (s); ``tcp`` TCP pose (world); ``tcp_speed`` its linear speed (m/s);
     ``finger_width`` opening between the pads (m); ``poses`` latest world pose of every block and of the
-    tool (centre of a block; the tool frame of :mod:`dlgp_sim.hook`), as last seen.
+    tool (centre of a block; the tool frame of :mod:`dlgp_sim.hook`), as last seen, and ``seen`` the sim
+    time (s) each was last seen (a block under the hand is not seen: its pose is older).
     """
 
     t: float
@@ -34,6 +35,7 @@ class Observation:
     tcp_speed: float
     finger_width: float
     poses: Mapping[str, Pose]
+    seen: Mapping[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
