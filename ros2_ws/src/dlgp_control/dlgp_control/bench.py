@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from dlgp_planner.actions import Action, HolderTarget, TableTarget
 from dlgp_planner.benchmark import write_section
+from dlgp_planner.messages import from_marker_array
 from dlgp_planner.problem import parse_problem
 from dlgp_sim.problem_source import resolve_problem
 from dlgp_sim.simulation import Simulation
@@ -308,6 +309,73 @@ def executor_cost(seconds: float = 5.0) -> list[str]:
     return lines
 
 
+def perception_move(rtf: float = 0.5) -> list[str]:
+    """fig3's move of A to the table through the whole graph: sim_node (camera on), perception_node
+    and control_node, with perception's poses (no ground truth in the loop)."""
+    from std_msgs.msg import String
+    from visualization_msgs.msg import MarkerArray
+
+    from dlgp_control.action_format import make_action_command
+    from dlgp_control.ros_harness import Listener, NodeProcess, next_domain, params
+
+    folder = Path(tempfile.mkdtemp(prefix="dlgp-control-bench-"))
+    domain = next_domain()
+    sim = NodeProcess(
+        "dlgp_sim.sim_node",
+        domain,
+        folder / "sim.log",
+        params(problem="fig3", real_time_factor=rtf, stats_period=0.0),
+    )
+    perception = NodeProcess(
+        "dlgp_perception.perception_node",
+        domain,
+        folder / "perception.log",
+        params(problem="fig3", use_sim_time="true"),
+    )
+    control = NodeProcess(
+        "dlgp_control.control_node",
+        domain,
+        folder / "control.log",
+        params(problem="fig3", use_sim_time="true", stats_period=0.0),
+    )
+    listener = Listener(domain)
+    listener.subscribe("/sim/ground_truth", MarkerArray)
+    goal = (0.55, 0.1, 0.0)
+    command = make_action_command(
+        "bench", 0, 0.0, Action("move", "A", TableTarget(goal)), resolve_problem("fig3")
+    )
+    text = json.dumps(command.to_dict())
+    try:
+        listener.spin_until(
+            lambda: bool(listener.statuses) and listener.statuses[-1]["state"] == "idle", 120.0
+        )
+        start = float(listener.statuses[-1]["stamp"]) if listener.statuses else 0.0
+        listener.spin_until(
+            lambda: bool(listener.statuses) and listener.statuses[-1]["state"] in ("done", "failed"),
+            240.0,
+            every=lambda: listener.action.publish(String(data=text)),
+        )
+        status: dict[str, Any] = (
+            listener.statuses[-1] if listener.statuses else {"state": "none", "stamp": start}
+        )
+        listener.spin_until(lambda: False, 0.5)
+        truth, _ = from_marker_array(listener.last["/sim/ground_truth"])
+    finally:
+        listener.close()
+        control.stop()
+        perception.stop()
+        sim.stop()
+    a = next(p for p in truth if p.name == "A")
+    miss = 1e3 * math.hypot(a.position[0] - goal[0], a.position[1] - goal[1])
+    return [
+        "| figure | value |",
+        "|---|---|",
+        f"| fig3 move A -> table (0.55, 0.1), sim_node (camera) + perception_node + control_node at "
+        f"{rtf:g} x real time, perception's poses | {status['state']} {status.get('reason') or ''} after "
+        f"{float(status['stamp']) - start:.2f} s of sim time; A ends {miss:.1f} mm from the goal |",
+    ]
+
+
 def ros_lines(results: list[tuple[float, dict[str, Any]]], seconds: float) -> list[str]:
     lines = [
         "| sim real-time factor | cycles | rate, sim time | interval sim: mean / std / p99 / max (ms) | "
@@ -364,6 +432,10 @@ def main(argv: list[str] | None = None) -> None:
         "### Cost of a control cycle",
         "",
         *cycle_cost(),
+        "",
+        "### The whole graph with perception instead of ground truth",
+        "",
+        *perception_move(),
         "",
         "### rclpy executors: CPU per /joint_states message (trivial callback, sim_node at 1 kHz)",
         "",
