@@ -85,7 +85,12 @@ def test_bench_smoke_of_each_table(tmp_path: Path) -> None:
 
 def test_bench_rejects_unknown_table_rows_and_methods(tmp_path: Path) -> None:
     out = str(tmp_path / "b.md")
-    for bad in (["--table", "4"], ["--rows", "OP-7"], ["--table", "1", "--methods", "MBTS-9"]):
+    for bad in (
+        ["--table", "4"],
+        ["--rows", "OP-7"],
+        ["--table", "1", "--methods", "MBTS-9"],
+        ["--tag", "a/b"],
+    ):
         r = _run("dlgp-bench", *bad, "--out", out)
         assert r.returncode == 2, bad
     assert not Path(out).exists()

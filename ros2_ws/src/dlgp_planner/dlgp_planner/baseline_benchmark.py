@@ -202,14 +202,15 @@ def markdown(
     elapsed: float,
     figure: str,
     csv_link: str = "",
+    tag: str = "",
 ) -> str:
     """The Markdown section of Table ``table``, ours beside the paper's."""
-    begin, end = markers(table)
+    begin, end = markers(table, tag)
     methods = list(dict.fromkeys(r.method for r in runs))
     rows = list(dict.fromkeys(r.row for r in runs))
     limit = runs[0].time_limit_s if runs else float("nan")
     if table == "1":
-        title = "## Baselines: DTS vs MBTS-0/1/2 (Table I)"
+        title = "## Baselines: DTS vs MBTS-0/1/2 (Table I" + (f", {tag})" if tag else ")")
         what = (
             f"MBTS (`dlgp_planner.mbts`, UCB1 c = 0, 0.707, 2; rollout depth 3) and DTS, both with the exact "
             f"planar placement solver as pose bound; time limit {limit:g} s per run (the paper: 100 s). "
@@ -217,7 +218,9 @@ def markdown(
             "as in the paper."
         )
     else:
-        title = "## Baselines: MIQP vs IPOPT vs SLSQP placement inside DTS (Table II)"
+        title = "## Baselines: MIQP vs IPOPT vs SLSQP placement inside DTS (Table II" + (
+            f", {tag})" if tag else ")"
+        )
         what = (
             "DTS with each placement solver (`--placement miqp|ipopt|slsqp|planar`); MIQP = our big-M MIQP "
             "through cvxpy + SCIP (the paper: Gurobi); IPOPT = casadi's bundled IPOPT, SLSQP = SciPy, both "
@@ -269,8 +272,10 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
-def markers(table: str) -> tuple[str, str]:
-    return f"<!-- baselines-table{table}:begin -->", f"<!-- baselines-table{table}:end -->"
+def markers(table: str, tag: str = "") -> tuple[str, str]:
+    """The section markers of Table ``table`` (``tag``: a run with other settings keeps its own section)."""
+    name = f"baselines-table{table}" + (f"-{tag}" if tag else "")
+    return f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
 
 
 def elapsed_of(runs: Sequence[BaselineRun]) -> float:

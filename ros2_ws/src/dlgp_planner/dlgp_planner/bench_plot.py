@@ -14,6 +14,10 @@ from pathlib import Path
 FigureRun = tuple[str, str, float, bool]
 
 
+def _family(row: str) -> str:
+    return row.rsplit("-", 1)[0]
+
+
 def plot_table(path: Path, title: str, runs: Sequence[FigureRun], note: str = "") -> None:
     """Median time of the successful runs (log y, bars = min..max) and success rate, per row and method."""
     import matplotlib
@@ -39,8 +43,13 @@ def plot_table(path: Path, title: str, runs: Sequence[FigureRun], note: str = ""
                 lo.append(statistics.median(ok) - min(ok))
                 hi.append(max(ok) - statistics.median(ok))
         offset = (j - (len(methods) - 1) / 2) * width
-        ax_t.errorbar([x + offset for x in xs], med, yerr=[lo, hi], fmt="o-", capsize=3, label=m)
-        ax_s.bar([i + offset for i, _ in succ], [s for _, s in succ], width=width, label=m)
+        colour = f"C{j}"
+        ax_t.errorbar([x + offset for x in xs], med, yerr=[lo, hi], fmt="o", capsize=3, color=colour, label=m)
+        # lines join the sizes of one family only (OP-50 and Tower-4 are not neighbours)
+        for fam in dict.fromkeys(_family(rows[x]) for x in xs):
+            seg = [(x + offset, t) for x, t in zip(xs, med, strict=True) if _family(rows[x]) == fam]
+            ax_t.plot([a for a, _ in seg], [t for _, t in seg], "-", color=colour, alpha=0.6)
+        ax_s.bar([i + offset for i, _ in succ], [s for _, s in succ], width=width, color=colour, label=m)
     ax_t.set_yscale("log")
     ax_t.set_ylabel("time of successful runs (s), median, min..max")
     ax_t.grid(True, which="both", alpha=0.3)

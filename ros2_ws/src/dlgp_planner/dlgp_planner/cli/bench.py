@@ -72,14 +72,15 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
     methods = [m.strip() for m in args.methods.split(",") if m.strip() in own] if args.methods else None
     if methods == []:
         return
-    csv_path = Path(args.figures) / f"table{table}.csv"
+    stem = f"table{table}" + (f"-{args.tag}" if args.tag else "")
+    csv_path = Path(args.figures) / f"{stem}.csv"
     sink = bb.CsvSink(csv_path)
     start = time.perf_counter()
     try:
         runs = bb.run_table(table, rows, range(args.seeds), limit, methods, args.solver, on_run=sink)
     finally:
         sink.close()
-    figure = Path(args.figures) / f"table{table}.png"
+    figure = Path(args.figures) / f"{stem}.png"
     name = "Table I: DTS vs MBTS" if table == "1" else "Table II: placement solvers inside DTS"
     plot_table(
         figure,
@@ -95,7 +96,7 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
         _link(figure, args),
         _link(csv_path, args),
     )
-    begin, end = bb.markers(table)
+    begin, end = bb.markers(table, args.tag)
     write_section(Path(args.out), section, begin, end)
     print(section)
 
@@ -109,6 +110,12 @@ def _main() -> int:
     parser.add_argument("--time-limit", type=float, help="per run (s); default 100 (Table I), 10 (Table II)")
     parser.add_argument("--solver", choices=("scip", "gurobi"), default="scip", help="Table II's MIQP solver")
     parser.add_argument(
+        "--tag",
+        default="",
+        help="Tables I/II: suffix of the CSV/PNG names and of the section markers, so that runs with other "
+        "limits or seeds keep their own section (e.g. --tag 100s)",
+    )
+    parser.add_argument(
         "--out", default="docs/benchmarks.md", help="Markdown file whose sections are rewritten"
     )
     parser.add_argument("--csv", default="docs/benchmarks/planner.csv", help="Table III's raw runs (CSV)")
@@ -116,6 +123,8 @@ def _main() -> int:
     args = parser.parse_args()
     if args.seeds < 1:
         raise ValueError("--seeds must be >= 1")
+    if args.tag and not args.tag.replace("-", "").replace("_", "").isalnum():
+        raise ValueError("--tag: letters, digits, - and _ only")
     if args.time_limit is not None and args.time_limit <= 0:
         raise ValueError("--time-limit must be positive")
     tables = ["1", "2", "3"] if args.table == "all" else [t.strip() for t in args.table.split(",")]
