@@ -18,7 +18,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from dlgp_planner.benchmark import _ms, machine, paper_table, row_label
+from dlgp_planner.benchmark import ROWS, _ms, machine, paper_table, row_label
 from dlgp_planner.dts import dynamic_tree_search, placement_solver
 from dlgp_planner.generators import generate
 from dlgp_planner.mbts import multi_bound_tree_search
@@ -26,19 +26,8 @@ from dlgp_planner.plan import PlanResult
 from dlgp_planner.problem import Problem
 from dlgp_planner.validate import validate_plan
 
-TABLE1_ROWS: tuple[tuple[str, int], ...] = (
-    ("op", 6),
-    ("op", 9),
-    ("op", 12),
-    ("op", 15),
-    ("op", 50),
-    ("tower", 4),
-    ("tower", 8),
-    ("tower", 12),
-    ("tower", 50),
-    ("tower_tool", 4),
-    ("tower_tool", 8),
-)
+#: The paper's Table I rows (the same as Table III's planner rows).
+TABLE1_ROWS: tuple[tuple[str, int], ...] = ROWS
 TABLE2_ROWS: tuple[tuple[str, int], ...] = (("op", 3), *TABLE1_ROWS)
 TABLE1_METHODS = ("DTS", "MBTS-0", "MBTS-1", "MBTS-2")
 #: Table II's methods: the paper's three, and our default exact planar solver for reference.
