@@ -14,7 +14,7 @@ from dlgp_control.action_format import (
 )
 from dlgp_planner.actions import Action, BlockTarget, HolderTarget, TableTarget
 from dlgp_planner.documents import DocumentError, check_schema
-from dlgp_sim.problem_source import resolve_problem
+from dlgp_planner.problem import resolve_problem
 
 PROBLEM = resolve_problem("fig3")
 

@@ -12,7 +12,7 @@ from dlgp_control.action_format import make_action_command
 from dlgp_control.ros_harness import Listener, NodeProcess, next_domain, params
 from dlgp_planner.actions import Action
 from dlgp_planner.messages import from_marker_array
-from dlgp_sim.problem_source import resolve_problem
+from dlgp_planner.problem import resolve_problem
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from dlgp_perception.camera_model import CameraIntrinsics, CameraModel, CameraModelError, CameraPose
 from dlgp_perception.scene import problem_camera
+from dlgp_planner.problem import resolve_problem
 from dlgp_sim.camera import camera_from_problem
-from dlgp_sim.problem_source import resolve_problem
 from perception_synth import oblique_camera, top_down_camera
 
 

@@ -11,9 +11,8 @@ import pytest
 from dlgp_control.scenarios import problem_doc
 from dlgp_perception.evaluation import SimEvaluator
 from dlgp_planner.generators.families import generate
-from dlgp_planner.problem import Problem, parse_problem
+from dlgp_planner.problem import Problem, parse_problem, resolve_problem
 from dlgp_sim.kinematics import solve_top_down_ik
-from dlgp_sim.problem_source import resolve_problem
 from dlgp_sim.simulation import Simulation
 
 os.environ.setdefault("MUJOCO_GL", "egl")

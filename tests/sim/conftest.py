@@ -15,8 +15,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from dlgp_planner.problem import Problem, load_problem
-from dlgp_sim.problem_source import resolve_problem
+from dlgp_planner.problem import Problem, load_problem, resolve_problem
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")

@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from dlgp_planner.problem import resolve_problem
 from dlgp_sim.panda_model import (
     ARM_JOINTS,
     ARMATURE,
@@ -14,7 +15,6 @@ from dlgp_sim.panda_model import (
     panda_urdf_for_mujoco,
     panda_urdf_path,
 )
-from dlgp_sim.problem_source import resolve_problem
 from dlgp_sim.scene_builder import build_scene
 
 TOLERANCE = 1e-9

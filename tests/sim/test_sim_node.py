@@ -13,10 +13,10 @@ import mujoco
 import numpy as np
 from conftest import DATA, SimProcess
 from dlgp_planner.messages import from_marker_array
+from dlgp_planner.problem import resolve_problem
 from dlgp_sim.camera import camera_from_problem
 from dlgp_sim.kinematics import tcp_pose
 from dlgp_sim.panda_model import ARM_JOINTS, JOINT_NAMES
-from dlgp_sim.problem_source import resolve_problem
 from dlgp_sim.scene_builder import build_scene
 from dlgp_sim.scene_index import SceneIndex
 from dlgp_sim.scripted_pick import BiasModel, JointTrajectory, pd_torque, pick_and_carry, relative_position

@@ -24,8 +24,7 @@ import numpy as np
 from dlgp_planner.actions import Action, HolderTarget, TableTarget
 from dlgp_planner.benchmark import write_section
 from dlgp_planner.messages import from_marker_array
-from dlgp_planner.problem import parse_problem
-from dlgp_sim.problem_source import resolve_problem
+from dlgp_planner.problem import parse_problem, resolve_problem
 from dlgp_sim.simulation import Simulation
 
 from dlgp_control.frames import Pose, top_down_hand

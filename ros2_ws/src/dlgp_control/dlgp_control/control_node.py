@@ -26,7 +26,7 @@ import numpy as np
 import rclpy
 from dlgp_planner.documents import DocumentError
 from dlgp_planner.messages import WORLD_FRAME, from_marker_array, seconds_to_stamp, stamp_to_seconds
-from dlgp_sim.problem_source import resolve_problem
+from dlgp_planner.problem import resolve_problem
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 import rclpy
 from dlgp_planner.messages import TOOL_ID, BlockPose, stamp_to_seconds, to_marker_array
+from dlgp_planner.problem import resolve_problem
 from dlgp_sim.camera import camera_from_problem, override_camera
-from dlgp_sim.problem_source import resolve_problem
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile

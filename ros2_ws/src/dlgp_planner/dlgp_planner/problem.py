@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
 from typing import Any, Literal
 
 from dlgp_planner.documents import DocumentError, check_schema, read_json, write_json_atomic
@@ -286,3 +288,32 @@ def load_problem(path: str | os.PathLike[str]) -> Problem:
 def save_problem(problem: Problem, path: str | os.PathLike[str]) -> None:
     """Write ``problem`` atomically as a ``dlgp-problem/1`` file."""
     write_json_atomic(path, problem.to_dict())
+
+
+def packaged_problem_names() -> list[str]:
+    """Names of the problems shipped in ``dlgp_planner/problems`` (e.g. ``fig3``)."""
+    folder = resources.files("dlgp_planner").joinpath("problems")
+    return sorted(
+        entry.name.removesuffix(".json") for entry in folder.iterdir() if entry.name.endswith(".json")
+    )
+
+
+def resolve_problem(value: str) -> Problem:
+    """The ``problem`` parameter of every node: a path to a problem file or a packaged problem's name.
+
+    A value naming an existing file is read as a path. FileNotFoundError lists the packaged names if
+    nothing matches; a bad file raises :class:`DocumentError`.
+    """
+    if not value:
+        raise FileNotFoundError("no problem given (parameter 'problem' is empty)")
+    path = Path(value)
+    if path.is_file():
+        return load_problem(path)
+    name = value.removesuffix(".json")
+    packaged = resources.files("dlgp_planner").joinpath("problems", f"{name}.json")
+    if packaged.is_file():
+        with resources.as_file(packaged) as file:
+            return load_problem(file)
+    raise FileNotFoundError(
+        f"problem {value!r} is neither a file nor a packaged problem {packaged_problem_names()}"
+    )

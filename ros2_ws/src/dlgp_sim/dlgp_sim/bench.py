@@ -23,10 +23,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import mujoco
-from dlgp_planner.problem import Problem, save_problem
+from dlgp_planner.problem import Problem, resolve_problem, save_problem
 
 from dlgp_sim.example_problems import grid_problem, single_block
-from dlgp_sim.problem_source import resolve_problem
 from dlgp_sim.scene_builder import SceneConfig
 from dlgp_sim.scripted_pick import CarryResult, run_pick_and_carry
 from dlgp_sim.simulation import SimConfig, Simulation

@@ -27,6 +27,7 @@ from typing import Any
 
 import rclpy
 from dlgp_planner.messages import WORLD_FRAME, seconds_to_stamp, stamp_to_seconds, to_marker_array
+from dlgp_planner.problem import resolve_problem
 from geometry_msgs.msg import TransformStamped, WrenchStamped
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -38,7 +39,6 @@ from visualization_msgs.msg import MarkerArray
 
 from dlgp_sim.camera import CameraConfig, camera_from_problem, override_camera
 from dlgp_sim.panda_model import ARM_JOINTS
-from dlgp_sim.problem_source import resolve_problem
 from dlgp_sim.scene_builder import SceneConfig
 from dlgp_sim.simulation import SimConfig, SimInputError, Simulation
 from dlgp_sim.video import VideoRecorder

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 from conftest import FAMILY_FILES
-from dlgp_sim.problem_source import packaged_problem_names, resolve_problem
+from dlgp_planner.problem import packaged_problem_names, resolve_problem
 
 
 def test_path_and_packaged_name() -> None:
