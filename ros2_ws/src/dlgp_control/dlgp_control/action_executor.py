@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from dlgp_planner.problem import Problem
 from dlgp_planner.tool_geometry import HookGeometry
-from dlgp_sim.gripper import MAX_OPENING
+from dlgp_sim.panda_model import MAX_OPENING
 
 from dlgp_control.action_format import (
     HOLDER,

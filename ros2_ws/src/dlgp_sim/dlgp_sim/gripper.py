@@ -16,12 +16,12 @@ from dataclasses import dataclass
 
 import mujoco
 
-from dlgp_sim.panda_model import FINGER_BODIES, FINGER_JOINTS
+from dlgp_sim.panda_model import FINGER_BODIES, FINGER_JOINTS, MAX_OPENING
+
+__all__ = ["GRIPPER", "MAX_OPENING", "GripperConfig", "add_gripper"]
 
 GRIPPER = "gripper"
 """Name of the tendon and of the actuator."""
-MAX_OPENING = 0.08
-"""Largest opening between the pads (m): twice a finger joint's upper limit."""
 _PAD_HALF_SIZE = (0.00875, 0.0076, 0.00925)
 """Half sizes of the URDF's rubber-tip collision box, the one the pads are made of."""
 

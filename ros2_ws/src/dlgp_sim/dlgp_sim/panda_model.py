@@ -12,8 +12,10 @@ import re
 import sys
 from functools import cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import mujoco
+if TYPE_CHECKING:
+    import mujoco
 
 ARM_JOINTS: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
 """The seven revolute arm joints, in kinematic order (also the names of their torque motors)."""
@@ -32,6 +34,8 @@ HAND_BODY = "panda_hand"
 TCP_BODY = "panda_hand_tcp"
 """Body of the tool centre point: between the finger pads, z along the approach direction."""
 FINGER_BODIES: tuple[str, str] = ("panda_leftfinger", "panda_rightfinger")
+MAX_OPENING = 0.08
+"""Largest opening between the pads (m): twice a finger joint's upper limit."""
 SELF_COLLISION_EXCLUDES: tuple[tuple[str, str], ...] = (
     ("panda_link5", "panda_link7"),
     ("panda_link5", "panda_hand"),
@@ -101,6 +105,8 @@ def panda_spec() -> mujoco.MjSpec:
     Actuators and the gripper coupling are added by the scene builder (``gripper.add_gripper`` and
     ``scene_builder``); the model has no actuators yet.
     """
+    import mujoco  # only here: the robot's facts above serve the controller without the simulator
+
     spec = mujoco.MjSpec.from_string(panda_urdf_for_mujoco())
     spec.compiler.discardvisual = False  # geoms added later (markers, pads) are visual-only on purpose
     for name, armature in zip(JOINT_NAMES, ARMATURE, strict=True):
