@@ -118,29 +118,40 @@ def _is_goal_fixed(problem: Problem, action: Action) -> bool:
     )
 
 
-#: Resolution (m) of the grids that bound each slot's detour.
+#: Resolution (m) of the grids that bound each slot's detour (coarse pass, then fine pass).
+COARSE_GRID_STEP = 0.02
 GRID_STEP = 0.004
 
 
-def _slot_grid(slot: _Slot, region: np.ndarray, own: list[tuple[np.ndarray, np.ndarray | None]]) -> None:
-    """Grid lower bound of sum_occ detour(u) over the slot's relaxed feasible set (sets slot.lb etc.)."""
+def _slot_grid(
+    slot: _Slot,
+    region: np.ndarray,
+    own: list[tuple[np.ndarray, np.ndarray | None]],
+    step: float,
+    box: tuple[np.ndarray, np.ndarray] | None = None,
+) -> None:
+    """Grid lower bound of sum_occ detour(u) over the slot's relaxed feasible set, inside ``box``.
+
+    Sets ``slot.grid`` (points kept: within step/sqrt(2) of the relaxed set), ``slot.grid_values``,
+    ``slot.grid_error`` (Lipschitz bound of the gap between a point's value and the set's) and ``slot.lb``.
+    """
     if not own:
         return
-    h = GRID_STEP
     if slot.line is None:
         lo, hi = region.min(axis=0), region.max(axis=0)
-        xs = np.arange(lo[0], hi[0] + h, h)
-        ys = np.arange(lo[1], hi[1] + h, h)
+        if box is not None:
+            lo, hi = np.maximum(lo, box[0]), np.minimum(hi, box[1])
+        xs = np.arange(lo[0], hi[0] + step, step)
+        ys = np.arange(lo[1], hi[1] + step, step)
         pts = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
     else:
         p0, d, s_lo, s_hi = slot.line
-        pts = p0 + np.arange(s_lo, s_hi + h, h)[:, None] * d
-    delta = h / math.sqrt(2.0)
+        pts = p0 + np.arange(s_lo, s_hi + step, step)[:, None] * d
+    delta = step / math.sqrt(2.0)
     A, b = pg.outward_halfplanes(region)
-    ok = np.all(pts @ A.T <= b + delta, axis=1)
+    pts = pts[np.all(pts @ A.T <= b + delta, axis=1)]
     for r in slot.relaxation:
-        ok &= r.depth(pts) >= -delta
-    pts = pts[ok]
+        pts = pts[r.depth(pts) >= -delta]
     if len(pts) == 0:
         return
     values = np.zeros(len(pts))
@@ -151,6 +162,17 @@ def _slot_grid(slot: _Slot, region: np.ndarray, own: list[tuple[np.ndarray, np.n
     slot.grid, slot.grid_values = pts, values
     slot.grid_error = 2.0 * len(own) * delta
     slot.lb = max(0.0, float(values.min()) - slot.grid_error)
+
+
+def _grid_box(slot: _Slot, budget: float, step: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """Bounding box (grown by ``step``) of the grid points whose detour fits in ``budget``."""
+    if slot.grid is None:
+        return None
+    keep = slot.grid_values <= budget + slot.grid_error
+    if not keep.any():
+        return None
+    pts = slot.grid[keep]
+    return pts.min(axis=0) - step, pts.max(axis=0) + step
 
 
 def _ellipse_box(f1: np.ndarray, f2: np.ndarray | None, budget: float) -> Box:
@@ -261,13 +283,8 @@ def _solve_phase(
     l_fixed, slot_of_action = ctx.l_fixed, ctx.slot_of_action
     init = states[0]
     for slot in slots:
-        budget = budget_total - l_fixed - (total_lower - slot.lb)
-        keep = slot.grid_values <= budget + slot.grid_error
-        if slot.grid is not None and keep.any():
-            pts = slot.grid[keep]
-            lo, hi = pts.min(axis=0) - GRID_STEP, pts.max(axis=0) + GRID_STEP
-        else:
-            lo, hi = np.full(2, -np.inf), np.full(2, np.inf)
+        found = _grid_box(slot, budget_total - l_fixed - (total_lower - slot.lb), GRID_STEP)
+        lo, hi = found if found is not None else (np.full(2, -np.inf), np.full(2, np.inf))
         region = feasible_region(states[slot.action])
         lo = np.maximum(lo, region.min(axis=0))
         hi = np.minimum(hi, region.max(axis=0))
@@ -485,9 +502,15 @@ def full_optimization(
                 else 0.0
             )
             lower[gap] = max(lower.get(gap, 0.0), lb)
+    # coarse grids bound every slot, then fine grids refine each inside its coarse domain
+    first_budget = dts_disp / (math.cos(math.pi / facets) if facets > 0 else 1.0) + 1e-6
+    own = {s.index: [(p, n) for f, gap, p, n in occurrences if f is s and per_gap[gap] == 1] for s in slots}
     for slot in slots:
-        own = [(p, n) for f, gap, p, n in occurrences if f is slot and per_gap[gap] == 1]
-        _slot_grid(slot, feasible_region(states[slot.action]), own)
+        _slot_grid(slot, feasible_region(states[slot.action]), own[slot.index], COARSE_GRID_STEP)
+    coarse_lower = sum(lower.values()) + sum(slot.lb for slot in slots)
+    for slot in slots:
+        box = _grid_box(slot, first_budget - l_fixed - (coarse_lower - slot.lb), COARSE_GRID_STEP)
+        _slot_grid(slot, feasible_region(states[slot.action]), own[slot.index], GRID_STEP, box)
     total_lower = sum(lower.values()) + sum(slot.lb for slot in slots)
     ctx = _Context(problem, actions, states, frames, slots, slot_of_action, l_fixed)
     total_time = time_limit
