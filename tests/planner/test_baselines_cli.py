@@ -58,29 +58,51 @@ def test_bench_smoke_of_each_table(tmp_path: Path) -> None:
         str(figs),
         "--csv",
         str(figs / "planner.csv"),
+        "--tag",
+        "smoke",
     )
     assert r.returncode == 0, r.stderr[-3000:]
     assert "[table 1: 1/2] OP-6" in r.stderr and "seed 1 MBTS-2" in r.stderr  # progress
     text = md.read_text()
     assert "kept" in text
     for table in ("1", "2"):
-        assert (
-            f"<!-- baselines-table{table}:begin -->" in text
-            and f"<!-- baselines-table{table}:end -->" in text
-        )
-        assert (figs / f"table{table}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-        assert f"](benchmarks/table{table}.png)" in text
+        stem = f"table{table}-smoke"
+        assert f"<!-- baselines-{stem}:begin -->" in text and f"<!-- baselines-{stem}:end -->" in text
+        assert text.count(f"<!-- baselines-{stem}:begin -->") == 1
+        assert (figs / f"{stem}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f"](benchmarks/{stem}.png)" in text
     assert "<!-- planner-bench:begin -->" in text and (figs / "table3.png").exists()
-    t1 = list(csv.DictReader((figs / "table1.csv").open()))
+    t1 = list(csv.DictReader((figs / "table1-smoke.csv").open()))
     assert len(t1) == 2 * 2 * 4  # rows x seeds x methods (OP-3 is not a Table I row)
     assert all(r["success"] == "True" for r in t1 if r["method"] == "DTS")
-    t2 = list(csv.DictReader((figs / "table2.csv").open()))
+    t2 = list(csv.DictReader((figs / "table2-smoke.csv").open()))
     assert len(t2) == 3 * 2 * 4
     assert {r["method"] for r in t2} == {"MIQP", "IPOPT", "SLSQP", "planar"}
     assert all(r["success"] == "True" for r in t2 if r["method"] == "planar")
     # the paper's figures stand beside ours
     assert "[0.84 ± 0.93 / 48.2 ± 49.0 / 100 %]" in text  # Table I, OP-6, MBTS-0
     assert "[0.01 ± 0.00 / 100 %]" in text  # Table II, OP-3, SLSQP
+    # the sections and figures can be rebuilt from the CSVs without running anything again
+    (figs / "table1-smoke.png").unlink()
+    again = _run(
+        "dlgp-bench",
+        "--table",
+        "1",
+        "--report-only",
+        "--tag",
+        "smoke",
+        "--out",
+        str(md),
+        "--figures",
+        str(figs),
+    )
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert (figs / "table1-smoke.png").exists() and "seed" not in again.stderr  # no progress: nothing ran
+    rebuilt = md.read_text()
+    assert (
+        rebuilt.count("<!-- baselines-table1-smoke:begin -->") == 1 and "Rebuilt from the raw runs" in rebuilt
+    )
+    assert "[0.84 ± 0.93 / 48.2 ± 49.0 / 100 %]" in rebuilt
 
 
 def test_bench_rejects_unknown_table_rows_and_methods(tmp_path: Path) -> None:

@@ -18,7 +18,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from dlgp_planner.benchmark import ROWS, _ms, machine, paper_table, row_label
+from dlgp_planner.benchmark import ROWS, _ms, _verb, machine, paper_table, read_dataclass_csv, row_label
 from dlgp_planner.dts import dynamic_tree_search, placement_solver
 from dlgp_planner.generators import generate
 from dlgp_planner.mbts import multi_bound_tree_search
@@ -139,27 +139,7 @@ class CsvSink:
 
 def read_runs(path: Path) -> list[BaselineRun]:
     """Runs back from a CSV written by :class:`CsvSink`."""
-    out = []
-    with path.open(newline="") as handle:
-        for r in csv.DictReader(handle):
-            out.append(
-                BaselineRun(
-                    r["table"],
-                    r["row"],
-                    int(r["seed"]),
-                    r["method"],
-                    r["status"],
-                    float(r["time_s"]),
-                    int(r["nodes"]),
-                    int(r["makespan"]),
-                    r["valid"] == "True",
-                    r["success"] == "True",
-                    float(r["time_limit_s"]),
-                    int(r["placements"]),
-                    r["reason"],
-                )
-            )
-    return out
+    return read_dataclass_csv(path, BaselineRun)
 
 
 def _paper_cell(table: str, row: str, method: str, with_nodes: bool) -> str:
@@ -220,7 +200,7 @@ def markdown(
         begin,
         title,
         "",
-        f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine()} (shared with other work). "
+        f"{_verb(command)} `{command}` on {time.strftime('%Y-%m-%d')}: {machine()} (shared with other work). "
         f"{seeds} seeds per row, {elapsed:.0f} s in all. {what} Paper figures (their machine, not stated) "
         "in brackets.",
         "",

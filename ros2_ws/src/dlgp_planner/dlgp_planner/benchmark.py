@@ -16,10 +16,11 @@ import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, fields
 from importlib import resources
 from pathlib import Path
+from typing import Any, TypeVar
 
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.full_optimization import full_optimization
@@ -147,6 +148,15 @@ _PAPER_COLUMNS = {
 }
 
 
+def _verb(command: str) -> str:
+    """How a section says where its figures come from (a measuring run, or a report of its CSV)."""
+    return (
+        "Rebuilt from the raw runs of an earlier measurement with"
+        if "--report-only" in command
+        else "Measured with"
+    )
+
+
 def machine() -> str:
     cpu = platform.processor() or "unknown CPU"
     try:
@@ -177,7 +187,7 @@ def markdown(
         BEGIN,
         "## Planner: Dynamic Tree Search and full optimisation (Tables I and III)",
         "",
-        f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine()}. "
+        f"{_verb(command)} `{command}` on {time.strftime('%Y-%m-%d')}: {machine()}. "
         f"{seeds} seeds per row (problems from `dlgp-gen FAMILY X --seed S`), {elapsed:.0f} s in all. "
         "DTS uses the exact planar placement solver; the full optimisation is one MILP over all keyframes "
         "(SCIP, 32-facet norm, 30 s limit). Paper figures (mean ± std, Gurobi, machine not stated) in brackets.",
@@ -259,6 +269,25 @@ def write_section(path: Path, section: str, begin: str = BEGIN, end: str = END) 
     tmp = path.with_suffix(".md.tmp")
     tmp.write_text(text)
     os.replace(tmp, path)
+
+
+_PARSE: dict[str, Callable[[str], Any]] = {
+    "str": str,
+    "int": int,
+    "float": float,
+    "bool": lambda v: v == "True",
+}
+
+T = TypeVar("T")
+
+
+def read_dataclass_csv(path: Path, cls: type[T]) -> list[T]:
+    """Rows of a CSV written from dataclass ``cls`` (fields of type str, int, float, bool) back as ``cls``."""
+    with path.open(newline="") as handle:
+        return [
+            cls(**{f.name: _PARSE[str(f.type)](r[f.name]) for f in fields(cls)})  # type: ignore[arg-type]
+            for r in csv.DictReader(handle)
+        ]
 
 
 def write_csv(path: Path, runs: list[Run]) -> None:

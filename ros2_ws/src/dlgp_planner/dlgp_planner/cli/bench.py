@@ -21,8 +21,10 @@ from dlgp_planner.bench_plot import plot_table
 from dlgp_planner.benchmark import (
     FULL_OPT_ROWS,
     ROWS,
+    Run,
     figure_runs,
     markdown,
+    read_dataclass_csv,
     row_label,
     run_row,
     write_csv,
@@ -47,8 +49,14 @@ def _link(path: Path, args: argparse.Namespace) -> str:
 
 def _table3(rows: list[tuple[str, int]], args: argparse.Namespace, command: str) -> None:
     start = time.perf_counter()
-    runs = []
-    for k, (family, x) in enumerate(rows):
+    runs: list[Run] = []
+    if args.report_only:
+        labels = {row_label(*x) for x in rows}
+        runs = [r for r in read_dataclass_csv(Path(args.csv), Run) if r.row in labels]
+        if not runs:
+            raise ValueError(f"--report-only: no runs of these rows in {args.csv}")
+        args.seeds = len({r.seed for r in runs})
+    for k, (family, x) in enumerate([] if args.report_only else rows):
         print(f"[table 3: {k + 1}/{len(rows)}] {row_label(family, x)}", file=sys.stderr, flush=True)
         runs += run_row(family, x, range(args.seeds), (family, x) in FULL_OPT_ROWS)
     figure = Path(args.figures) / "table3.png"
@@ -57,11 +65,14 @@ def _table3(rows: list[tuple[str, int]], args: argparse.Namespace, command: str)
         runs,
         args.seeds,
         command,
-        time.perf_counter() - start,
+        sum(r.dts_time_s + (r.full_time_s if r.full_status else 0.0) for r in runs)
+        if args.report_only
+        else time.perf_counter() - start,
         _link(figure, args),
         _link(Path(args.csv), args),
     )
-    write_csv(Path(args.csv), runs)
+    if not args.report_only:
+        write_csv(Path(args.csv), runs)
     write_section(Path(args.out), section)
     print(section)
 
@@ -74,12 +85,21 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
         return
     stem = f"table{table}" + (f"-{args.tag}" if args.tag else "")
     csv_path = Path(args.figures) / f"{stem}.csv"
-    sink = bb.CsvSink(csv_path)
     start = time.perf_counter()
-    try:
-        runs = bb.run_table(table, rows, range(args.seeds), limit, methods, args.solver, on_run=sink)
-    finally:
-        sink.close()
+    if args.report_only:
+        runs = [
+            r for r in read_dataclass_csv(csv_path, bb.BaselineRun) if r.row in {row_label(*x) for x in rows}
+        ]
+        if not runs:
+            raise ValueError(f"--report-only: no runs of these rows in {csv_path}")
+        limit = runs[0].time_limit_s
+        args.seeds = len({r.seed for r in runs})
+    else:
+        sink = bb.CsvSink(csv_path)
+        try:
+            runs = bb.run_table(table, rows, range(args.seeds), limit, methods, args.solver, on_run=sink)
+        finally:
+            sink.close()
     figure = Path(args.figures) / f"{stem}.png"
     name = "Table I: DTS vs MBTS" if table == "1" else "Table II: placement solvers inside DTS"
     plot_table(
@@ -92,9 +112,10 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
         runs,
         args.seeds,
         command,
-        time.perf_counter() - start,
+        bb.elapsed_of(runs) if args.report_only else time.perf_counter() - start,
         _link(figure, args),
         _link(csv_path, args),
+        args.tag,
     )
     begin, end = bb.markers(table, args.tag)
     write_section(Path(args.out), section, begin, end)
@@ -109,6 +130,11 @@ def _main() -> int:
     parser.add_argument("--methods", help="Tables I/II: subset of methods, e.g. DTS,MBTS-0 or MIQP,SLSQP")
     parser.add_argument("--time-limit", type=float, help="per run (s); default 100 (Table I), 10 (Table II)")
     parser.add_argument("--solver", choices=("scip", "gurobi"), default="scip", help="Table II's MIQP solver")
+    parser.add_argument(
+        "--report-only",
+        action="store_true",
+        help="run nothing: rebuild the figures and sections from the CSVs of an earlier run",
+    )
     parser.add_argument(
         "--tag",
         default="",
