@@ -76,19 +76,43 @@ def _grid_incumbent(prob: PlacementProblem, step: float = 0.01) -> np.ndarray | 
     return np.asarray(feas[int(np.argmin(np.linalg.norm(feas - u0, axis=1)))])
 
 
-def reduce(prob: PlacementProblem, incumbent: np.ndarray | None) -> list[tuple[ForbiddenRegion, np.ndarray]]:
-    """Disjunctions that can be active at an optimum, each with the mask of its edges that can hold."""
+def domain_box(prob: PlacementProblem, incumbent: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Box that contains every optimum: P's bounding box, cut to |u - u0|_inf <= |u_inc - u0|."""
+    lo, hi = prob.region.min(axis=0), prob.region.max(axis=0)
+    if incumbent is not None:
+        u0 = prob.center
+        rho = float(np.linalg.norm(incumbent - u0)) + 1e-9
+        lo, hi = np.maximum(lo, u0 - rho), np.minimum(hi, u0 + rho)
+    return lo, hi
+
+
+def _box_min(normals: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    lo, hi = box
+    return np.minimum(normals * lo, normals * hi).sum(axis=1)
+
+
+def reduce(
+    prob: PlacementProblem, incumbent: np.ndarray | None
+) -> list[tuple[ForbiddenRegion, np.ndarray, np.ndarray]]:
+    """Disjunctions that can be active at an optimum: (region, mask of the edges that can hold, big-M).
+
+    The optimum lies in P and in the disk |u - u0| <= |u_inc - u0| (hence in ``domain_box``). A polygon
+    that misses the disk, or whose one half-plane contains the whole domain, is left out; an edge whose
+    half-plane misses P or the box is fixed off; big-Ms are the smallest over P and the box.
+    """
     u0 = prob.center
     radius = np.inf if incumbent is None else float(np.linalg.norm(incumbent - u0)) + 1e-9
+    box = domain_box(prob, incumbent)
     out = []
     for r in prob.forbidden:
         if pg.point_polygon_distance(u0, r.polygon) > radius:
             continue
-        m = big_m(prob.region, r.normals, r.offsets)
-        if np.any(m <= 0.0):
-            continue  # P lies entirely on the outer side of one edge: the disjunction always holds
-        can_hold = np.max(prob.region @ r.normals.T, axis=0) >= r.offsets
-        out.append((r, can_hold))
+        lower = np.maximum(np.min(prob.region @ r.normals.T, axis=0), _box_min(r.normals, box))
+        if np.any(lower >= r.offsets):
+            continue  # one half-plane holds on the whole domain: the disjunction always holds
+        upper = np.minimum(np.max(prob.region @ r.normals.T, axis=0), -_box_min(-r.normals, box))
+        can_hold = upper >= r.offsets
+        out.append((r, can_hold, (r.offsets - lower)[can_hold]))
     return out
 
 
@@ -100,8 +124,10 @@ def _model(n_region: int, sizes: tuple[int, ...], with_line: bool, solver: str) 
     u0 = cp.Parameter(2)
     A = cp.Parameter((n_region, 2))
     b = cp.Parameter(n_region)
-    cons = [A @ u <= b]
-    params: dict[str, Any] = {"u0": u0, "A": A, "b": b}
+    box_lo = cp.Parameter(2)
+    box_hi = cp.Parameter(2)
+    cons = [A @ u <= b, u >= box_lo, u <= box_hi]
+    params: dict[str, Any] = {"u0": u0, "A": A, "b": b, "box_lo": box_lo, "box_hi": box_hi}
     s = None
     if with_line:
         s = cp.Variable()
@@ -141,23 +167,24 @@ def solve_miqp(
     incumbent = _grid_incumbent(prob) if prune else None
     kept = reduce(prob, incumbent)
     A, b = prob.region_halfplanes()
-    sizes = tuple(int(mask.sum()) for _, mask in kept)
+    sizes = tuple(int(mask.sum()) for _, mask, _ in kept)
     if any(s == 0 for s in sizes):
         return PlacementResult("infeasible", None, float("inf"), name, time.perf_counter() - start, 0, 0)
     model = _model(len(A), sizes, prob.line is not None, solver)
     model.params["u0"].value = prob.center
     model.params["A"].value = A
     model.params["b"].value = b
+    model.params["box_lo"].value, model.params["box_hi"].value = domain_box(prob, incumbent)
     if prob.line is not None:
         p, d, lo, hi = prob.line
         if hi < lo:
             return PlacementResult("infeasible", None, float("inf"), name, time.perf_counter() - start, 0, 0)
         model.params["p"].value, model.params["d"].value = p, d
         model.params["lo"].value, model.params["hi"].value = lo, hi
-    for k, (region, mask) in enumerate(kept):
+    for k, (region, mask, m_values) in enumerate(kept):
         model.params[f"N{k}"].value = region.normals[mask]
         model.params[f"o{k}"].value = region.offsets[mask]
-        model.params[f"M{k}"].value = big_m(prob.region, region.normals[mask], region.offsets[mask])
+        model.params[f"M{k}"].value = m_values
     opts: dict[str, Any] = {}
     if solver == "scip":
         opts["scip_params"] = {"limits/time": time_limit, "numerics/feastol": 1e-9}
