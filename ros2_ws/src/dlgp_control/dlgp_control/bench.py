@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 from dlgp_planner.actions import Action, HolderTarget, TableTarget
-from dlgp_planner.benchmark import write_section
+from dlgp_planner.documents import replace_marked_section
 from dlgp_planner.messages import from_marker_array
 from dlgp_planner.problem import parse_problem, resolve_problem
 from dlgp_sim.simulation import Simulation
@@ -448,7 +448,7 @@ def main(argv: list[str] | None = None) -> None:
         f"{os.getloadavg()[0]:.1f}.",
     ]
     body = "\n".join(sections)
-    write_section(args.out, f"{BEGIN}\n{body.rstrip()}\n{END}\n", BEGIN, END)
+    replace_marked_section(args.out, BEGIN, END, body)
     print(body)
 
 

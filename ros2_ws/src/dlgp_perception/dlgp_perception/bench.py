@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from dlgp_planner.actions import Action, TableTarget
+from dlgp_planner.documents import replace_marked_section
 from dlgp_planner.generators.families import generate
 from dlgp_planner.problem import Problem
 from dlgp_sim.camera import camera_from_problem
@@ -309,20 +310,6 @@ def corner_rows(seeds: int, cells: tuple[int, ...] = (128, 160)) -> list[str]:
     return rows
 
 
-def write_section(path: Path, body: str) -> None:
-    """Put ``body`` between this bench's markers in ``path`` (appended if missing); the rest is kept."""
-    text = path.read_text() if path.exists() else "# Benchmarks\n"
-    block = f"{BEGIN}\n{body.rstrip()}\n{END}"
-    if BEGIN in text and END in text:
-        before, rest = text.split(BEGIN, 1)
-        text = before + block + rest.split(END, 1)[1]
-    else:
-        text = f"{text.rstrip()}\n\n{block}\n"
-    tmp = path.with_name(path.name + ".perception.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def _timed(label: str, run: Callable[[], Tally]) -> Tally:
     t0 = time.perf_counter()
     tally = run()
@@ -416,7 +403,7 @@ def main(argv: list[str] | None = None) -> None:
         f"Bench wall time: {time.perf_counter() - started:.0f} s.",
     ]
     body = "\n".join(lines)
-    write_section(args.out, body)
+    replace_marked_section(args.out, BEGIN, END, body)
     print(body)
 
 

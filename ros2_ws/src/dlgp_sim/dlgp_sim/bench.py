@@ -23,6 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import mujoco
+from dlgp_planner.documents import replace_marked_section
 from dlgp_planner.problem import Problem, resolve_problem, save_problem
 
 from dlgp_sim.example_problems import grid_problem, single_block
@@ -209,27 +210,13 @@ def measure(node_seconds: float) -> str:
     return "\n".join(lines)
 
 
-def rewrite_section(path: Path, body: str) -> None:
-    """Replace the text between the sim-bench markers of ``path`` (created or appended if missing)."""
-    text = path.read_text() if path.exists() else "# Benchmarks\n"
-    block = f"{BEGIN}\n{body}\n{END}"
-    if BEGIN in text and END in text:
-        head, rest = text.split(BEGIN, 1)
-        _, tail = rest.split(END, 1)
-        text = head + block + tail
-    else:
-        text = text.rstrip("\n") + "\n\n" + block + "\n"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
-
-
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--out", type=Path, default=Path("docs/benchmarks.md"), help="file to update")
     parser.add_argument("--node-seconds", type=float, default=25.0, help="wall time of each sim_node run")
     args = parser.parse_args(argv)
     body = measure(args.node_seconds)
-    rewrite_section(args.out, body)
+    replace_marked_section(args.out, BEGIN, END, body)
     print(body)
 
 
