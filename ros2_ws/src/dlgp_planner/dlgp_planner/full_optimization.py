@@ -150,8 +150,12 @@ def _slot_grid(
     delta = step / math.sqrt(2.0)
     A, b = pg.outward_halfplanes(region)
     pts = pts[np.all(pts @ A.T <= b + delta, axis=1)]
-    for r in slot.relaxation:
-        pts = pts[r.depth(pts) >= -delta]
+    if slot.relaxation and len(pts):
+        normals = np.concatenate([r.normals for r in slot.relaxation])
+        offsets = np.concatenate([r.offsets for r in slot.relaxation])
+        starts = np.cumsum([0] + [len(r.offsets) for r in slot.relaxation[:-1]])
+        depth = np.maximum.reduceat(pts @ normals.T - offsets, starts, axis=1)
+        pts = pts[np.all(depth >= -delta, axis=1)]
     if len(pts) == 0:
         return
     values = np.zeros(len(pts))
@@ -399,7 +403,7 @@ def _solve_phase(
 def full_optimization(
     problem: Problem,
     actions: list[Action],
-    solver: str = "scip",
+    solver: str = "highs",
     time_limit: float = 30.0,
     facets: int = 32,
 ) -> FullOptResult:

@@ -173,11 +173,11 @@ class MipModel:
         if info.primal_solution_status != 2:  # no feasible solution
             return MipOutcome("no_solution", math.inf, info.mip_dual_bound, math.inf)
         opt = status == highspy.HighsModelStatus.kOptimal
+        gap = info.mip_gap
+        if opt and not math.isfinite(gap):
+            gap = 0.0  # a model without binaries is an LP: HiGHS reports no MIP gap for it
         return MipOutcome(
-            "optimal" if opt else "time_limit",
-            info.objective_function_value,
-            info.mip_dual_bound,
-            info.mip_gap,
+            "optimal" if opt else "time_limit", info.objective_function_value, info.mip_dual_bound, gap
         )
 
     def value(self, var: Any) -> float:

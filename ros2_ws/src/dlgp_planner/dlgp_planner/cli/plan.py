@@ -19,10 +19,13 @@ def _main() -> int:
     parser.add_argument("-o", "--output", required=True, help="plan file to write (dlgp-plan/1)")
     parser.add_argument("--full-opt", action="store_true", help="run the full optimisation after DTS")
     parser.add_argument(
-        "--solver",
-        choices=("scip", "gurobi", "highs"),
-        default="scip",
-        help="MIQP/MILP solver (highs: full optimisation only, it has no MIQP)",
+        "--solver", choices=("scip", "gurobi"), default="scip", help="MIQP solver of --placement miqp"
+    )
+    parser.add_argument(
+        "--full-opt-solver",
+        choices=("highs", "scip", "gurobi"),
+        default="highs",
+        help="MILP solver of the full optimisation (HiGHS by default: the fastest here on these MILPs)",
     )
     parser.add_argument(
         "--planner",
@@ -46,8 +49,6 @@ def _main() -> int:
     args = parser.parse_args()
     if args.timeout <= 0 or args.full_opt_timeout <= 0:
         raise ValueError("time limits must be positive")
-    if args.solver == "highs" and args.placement == "miqp":
-        raise ValueError("--placement miqp needs an MIQP solver (scip or gurobi); highs solves the MILP only")
     problem = load_problem(args.problem)
     try:
         if args.planner == "dts":
@@ -69,7 +70,7 @@ def _main() -> int:
             from dlgp_planner.full_optimization import full_optimization
 
             full = full_optimization(
-                problem, result.actions, solver=args.solver, time_limit=args.full_opt_timeout
+                problem, result.actions, solver=args.full_opt_solver, time_limit=args.full_opt_timeout
             )
             result.extra[args.planner] = {
                 "time_s": round(result.time_s, 6),
