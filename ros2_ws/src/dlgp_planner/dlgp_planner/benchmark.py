@@ -190,7 +190,7 @@ def markdown(
         f"{_verb(command)} `{command}` on {time.strftime('%Y-%m-%d')}: {machine()}. "
         f"{seeds} seeds per row (problems from `dlgp-gen FAMILY X --seed S`), {elapsed:.0f} s in all. "
         "DTS uses the exact planar placement solver; the full optimisation is one MILP over all keyframes "
-        "(SCIP, 32-facet norm, 30 s limit). Paper figures (mean ± std, Gurobi, machine not stated) in brackets.",
+        "(HiGHS, the default of `--full-opt-solver`; 32-facet norms; 30 s limit). Paper figures (mean ± std, Gurobi, machine not stated) in brackets.",
         "",
         "| row | DTS success | DTS time median (s) | DTS time mean ± std (s) [paper] | nodes [paper] | DTS EE (m) [paper] "
         "| full-opt time median (s) | full-opt time (s) [paper] | full-opt EE (m) [paper] | EE gain | makespan [paper] |",
