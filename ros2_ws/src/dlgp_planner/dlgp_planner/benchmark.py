@@ -22,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
+from dlgp_planner.documents import replace_marked_section
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.full_optimization import full_optimization
 from dlgp_planner.generators import generate
@@ -254,21 +255,9 @@ def figure_runs(runs: Sequence[Run]) -> list[tuple[str, str, float, bool]]:
 
 def write_section(path: Path, section: str, begin: str = BEGIN, end: str = END) -> None:
     """Replace the section between ``begin`` and ``end`` of ``path`` (or append it), leaving the rest
-    untouched."""
-    text = (
-        path.read_text()
-        if path.exists()
-        else "# Benchmarks\n\nEvery figure here was measured on the machine stated, with the command beside it.\n\n"
-    )
-    if begin in text and end in text:
-        head, rest = text.split(begin, 1)
-        _, tail = rest.split(end, 1)
-        text = head + section.rstrip("\n") + tail
-    else:
-        text = text.rstrip("\n") + "\n\n" + section
-    tmp = path.with_suffix(".md.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    untouched; ``section`` includes its markers."""
+    body = section.split(begin, 1)[1].rsplit(end, 1)[0] if begin in section else section
+    replace_marked_section(path, begin, end, body)
 
 
 _PARSE: dict[str, Callable[[str], Any]] = {
