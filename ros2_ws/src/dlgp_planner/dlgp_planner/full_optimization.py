@@ -102,6 +102,8 @@ class _Slot:
     grid_values: np.ndarray = field(default_factory=lambda: np.zeros(0))
     grid_error: float = 0.0
     lb: float = 0.0
+    own: list[tuple[np.ndarray, np.ndarray | None]] = field(default_factory=list)
+    region: np.ndarray | None = None
 
 
 _Pos = np.ndarray | _Slot
@@ -123,24 +125,28 @@ COARSE_GRID_STEP = 0.02
 GRID_STEP = 0.004
 
 
-def _slot_grid(
+def _detour_grid(
     slot: _Slot,
     region: np.ndarray,
     own: list[tuple[np.ndarray, np.ndarray | None]],
     step: float,
-    box: tuple[np.ndarray, np.ndarray] | None = None,
-) -> None:
-    """Grid lower bound of sum_occ detour(u) over the slot's relaxed feasible set, inside ``box``.
+    cells: tuple[np.ndarray, float] | None = None,
+) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """sum_occ detour(u) on a grid of the slot's relaxed feasible set: (points, values, error).
 
-    Sets ``slot.grid`` (points kept: within step/sqrt(2) of the relaxed set), ``slot.grid_values``,
-    ``slot.grid_error`` (Lipschitz bound of the gap between a point's value and the set's) and ``slot.lb``.
+    The grid covers P, or only the squares ``cells`` = (centres, side) of a coarser pass. Points kept
+    are within step/sqrt(2) of the relaxed set; ``error`` bounds (Lipschitz) how far a point's value
+    can exceed the smallest value in the relaxed set within that distance.
     """
     if not own:
-        return
-    if slot.line is None:
+        return None
+    if slot.line is None and cells is not None:
+        centres, side = cells
+        k = np.arange(-side / 2.0, side / 2.0 + 1e-12, step)
+        offsets = np.stack(np.meshgrid(k, k), axis=-1).reshape(-1, 2)
+        pts = (centres[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
+    elif slot.line is None:
         lo, hi = region.min(axis=0), region.max(axis=0)
-        if box is not None:
-            lo, hi = np.maximum(lo, box[0]), np.minimum(hi, box[1])
         xs = np.arange(lo[0], hi[0] + step, step)
         ys = np.arange(lo[1], hi[1] + step, step)
         pts = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
@@ -152,31 +158,59 @@ def _slot_grid(
     pts = pts[np.all(pts @ A.T <= b + delta, axis=1)]
     if slot.relaxation and len(pts):
         normals = np.concatenate([r.normals for r in slot.relaxation])
-        offsets = np.concatenate([r.offsets for r in slot.relaxation])
+        offsets_r = np.concatenate([r.offsets for r in slot.relaxation])
         starts = np.cumsum([0] + [len(r.offsets) for r in slot.relaxation[:-1]])
-        depth = np.maximum.reduceat(pts @ normals.T - offsets, starts, axis=1)
+        depth = np.maximum.reduceat(pts @ normals.T - offsets_r, starts, axis=1)
         pts = pts[np.all(depth >= -delta, axis=1)]
     if len(pts) == 0:
-        return
+        return None
     values = np.zeros(len(pts))
     for prev, nxt in own:
         values += np.linalg.norm(pts - prev, axis=1)
         if nxt is not None:
             values += np.linalg.norm(pts - nxt, axis=1) - float(np.linalg.norm(nxt - prev))
-    slot.grid, slot.grid_values = pts, values
-    slot.grid_error = 2.0 * len(own) * delta
-    slot.lb = max(0.0, float(values.min()) - slot.grid_error)
+    return pts, values, 2.0 * len(own) * delta
 
 
-def _grid_box(slot: _Slot, budget: float, step: float) -> tuple[np.ndarray, np.ndarray] | None:
-    """Bounding box (grown by ``step``) of the grid points whose detour fits in ``budget``."""
-    if slot.grid is None:
+def _bound_slot(slot: _Slot, region: np.ndarray, own: list[tuple[np.ndarray, np.ndarray | None]]) -> None:
+    """Lower bound ``slot.lb`` of the slot's own detour and the coarse grid its domains come from.
+
+    A coarse grid bounds the detour everywhere; its minimiser lies in the cells of the coarse points
+    within twice the coarse error of the coarse minimum, where a fine grid sharpens the bound.
+    """
+    slot.own, slot.region = own, region
+    coarse = _detour_grid(slot, region, own, COARSE_GRID_STEP)
+    if coarse is None:
+        return
+    pts, values, err = coarse
+    slot.grid, slot.grid_values, slot.grid_error = pts, values, err
+    slot.lb = max(0.0, float(values.min()) - err)
+    if slot.line is None:
+        near = pts[values <= values.min() + 2.0 * err]
+        fine = _detour_grid(slot, region, own, GRID_STEP, (near, COARSE_GRID_STEP))
+        if fine is not None:
+            slot.lb = max(slot.lb, float(fine[1].min()) - fine[2])
+
+
+def _grid_box(slot: _Slot, budget: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """Bounding box of every point whose detour fits in ``budget``: coarse cells that can hold such a
+    point, refined by a fine grid in them (each grid grown by its Lipschitz error and its step)."""
+    if slot.grid is None or slot.region is None:
         return None
     keep = slot.grid_values <= budget + slot.grid_error
     if not keep.any():
         return None
-    pts = slot.grid[keep]
-    return pts.min(axis=0) - step, pts.max(axis=0) + step
+    if slot.line is not None:
+        pts = slot.grid[keep]
+        return pts.min(axis=0) - COARSE_GRID_STEP, pts.max(axis=0) + COARSE_GRID_STEP
+    fine = _detour_grid(slot, slot.region, slot.own, GRID_STEP, (slot.grid[keep], COARSE_GRID_STEP))
+    if fine is None:
+        return None
+    pts, values, err = fine
+    inside = values <= budget + err
+    if not inside.any():
+        return None
+    return pts[inside].min(axis=0) - GRID_STEP, pts[inside].max(axis=0) + GRID_STEP
 
 
 def _ellipse_box(f1: np.ndarray, f2: np.ndarray | None, budget: float) -> Box:
@@ -287,7 +321,7 @@ def _solve_phase(
     l_fixed, slot_of_action = ctx.l_fixed, ctx.slot_of_action
     init = states[0]
     for slot in slots:
-        found = _grid_box(slot, budget_total - l_fixed - (total_lower - slot.lb), GRID_STEP)
+        found = _grid_box(slot, budget_total - l_fixed - (total_lower - slot.lb))
         lo, hi = found if found is not None else (np.full(2, -np.inf), np.full(2, np.inf))
         region = feasible_region(states[slot.action])
         lo = np.maximum(lo, region.min(axis=0))
@@ -506,15 +540,9 @@ def full_optimization(
                 else 0.0
             )
             lower[gap] = max(lower.get(gap, 0.0), lb)
-    # coarse grids bound every slot, then fine grids refine each inside its coarse domain
-    first_budget = dts_disp / (math.cos(math.pi / facets) if facets > 0 else 1.0) + 1e-6
     own = {s.index: [(p, n) for f, gap, p, n in occurrences if f is s and per_gap[gap] == 1] for s in slots}
     for slot in slots:
-        _slot_grid(slot, feasible_region(states[slot.action]), own[slot.index], COARSE_GRID_STEP)
-    coarse_lower = sum(lower.values()) + sum(slot.lb for slot in slots)
-    for slot in slots:
-        box = _grid_box(slot, first_budget - l_fixed - (coarse_lower - slot.lb), COARSE_GRID_STEP)
-        _slot_grid(slot, feasible_region(states[slot.action]), own[slot.index], GRID_STEP, box)
+        _bound_slot(slot, feasible_region(states[slot.action]), own[slot.index])
     total_lower = sum(lower.values()) + sum(slot.lb for slot in slots)
     ctx = _Context(problem, actions, states, frames, slots, slot_of_action, l_fixed)
     total_time = time_limit
