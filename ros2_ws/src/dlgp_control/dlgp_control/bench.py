@@ -192,26 +192,35 @@ def cycle_cost() -> list[str]:
     ]
 
 
-def _start_sim(rtf: float) -> tuple[Path, int, Any]:
-    """A sim_node (fig3, no camera) at ``rtf`` x real time in a fresh domain: its folder, domain, process."""
+def _start_sim(rtf: float, lockstep: float = 0.0) -> tuple[Path, int, Any]:
+    """A sim_node (fig3, no camera) at ``rtf`` x real time in a fresh domain: its folder, domain, process.
+
+    ``lockstep`` > 0: the sim waits up to that long (s) for the answer to each joint state."""
     from dlgp_control.ros_harness import NodeProcess, next_domain, params
 
     folder = Path(tempfile.mkdtemp(prefix="dlgp-control-bench-"))
     domain = next_domain()
-    args = params(problem="fig3", camera_enabled="false", real_time_factor=rtf, stats_period=0.0)
+    args = params(
+        problem="fig3",
+        camera_enabled="false",
+        real_time_factor=rtf,
+        stats_period=0.0,
+        lockstep_timeout=lockstep,
+    )
     return folder, domain, NodeProcess("dlgp_sim.sim_node", domain, folder / "sim.log", args)
 
 
-def ros_loop(seconds: float, rtf: float) -> dict[str, Any]:
+def ros_loop(seconds: float, rtf: float, lockstep: float = 0.0) -> dict[str, Any]:
     """sim_node + control_node (ground truth as block poses) running moves of fig3 for ``seconds`` of
-    wall time at ``rtf`` x real time; returns the control node's loop statistics."""
+    wall time at ``rtf`` x real time (``lockstep`` > 0: sim_node in lock-step with the controller);
+    returns the control node's loop statistics."""
     from std_msgs.msg import String
 
     from dlgp_control.action_format import make_action_command
     from dlgp_control.ros_harness import Listener, NodeProcess, params
 
     problem = resolve_problem("fig3")
-    folder, domain, sim = _start_sim(rtf)
+    folder, domain, sim = _start_sim(rtf, lockstep)
     control = NodeProcess(
         "dlgp_control.control_node",
         domain,
@@ -375,7 +384,7 @@ def perception_move(rtf: float = 0.5) -> list[str]:
     ]
 
 
-def ros_lines(results: list[tuple[float, dict[str, Any]]], seconds: float) -> list[str]:
+def ros_lines(results: list[tuple[str, dict[str, Any]]], seconds: float) -> list[str]:
     lines = [
         "| sim real-time factor | cycles | rate, sim time | interval sim: mean / std / p99 / max (ms) | "
         "rate, wall | interval wall: mean / std / p99 / max (ms) | cycle compute mean / p99 (ms) | moves done |",
@@ -384,7 +393,7 @@ def ros_lines(results: list[tuple[float, dict[str, Any]]], seconds: float) -> li
     for rtf, s in results:
         sim, wall, compute = s["sim"], s["wall"], s.get("compute_ms", {})
         lines.append(
-            f"| {rtf:g} | {s['cycles']} | {sim['rate_hz']:.0f} Hz | {sim['interval_mean_ms']:.2f} / "
+            f"| {rtf} | {s['cycles']} | {sim['rate_hz']:.0f} Hz | {sim['interval_mean_ms']:.2f} / "
             f"{sim['interval_std_ms']:.2f} / {sim['interval_p99_ms']:.2f} / {sim['interval_max_ms']:.2f} | "
             f"{wall['rate_hz']:.0f} Hz | {wall['interval_mean_ms']:.2f} / {wall['interval_std_ms']:.2f} / "
             f"{wall['interval_p99_ms']:.2f} / {wall['interval_max_ms']:.2f} | {compute.get('mean', 0):.3f} / "
@@ -442,7 +451,14 @@ def main(argv: list[str] | None = None) -> None:
         "",
         "### control_node against sim_node (ROS 2, Fast DDS, localhost)",
         "",
-        *ros_lines([(rtf, ros_loop(args.ros_seconds, rtf)) for rtf in args.rtf], args.ros_seconds),
+        *ros_lines(
+            [(f"{rtf:g}", ros_loop(args.ros_seconds, rtf)) for rtf in args.rtf]
+            + [
+                (f"{rtf:g}, lock-step (timeout 20 ms)", ros_loop(args.ros_seconds, rtf, 0.02))
+                for rtf in args.rtf[:1]
+            ],
+            args.ros_seconds,
+        ),
         "",
         f"Bench wall time: {time.perf_counter() - started:.0f} s; load average at the end "
         f"{os.getloadavg()[0]:.1f}.",

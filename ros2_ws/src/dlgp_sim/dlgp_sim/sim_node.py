@@ -69,6 +69,10 @@ class SimNode(Node):
         self.declare_parameter("wrench_duration", 0.2)
         self.declare_parameter("video_path", "")
         self.declare_parameter("stats_period", 10.0)
+        # > 0: lock-step with the controller: after publishing a joint state, wait up to this long (s,
+        # wall time) for an effort command stamped at or after it before stepping on (sim time only
+        # advances as fast as the controller answers; 0 = free-running)
+        self.declare_parameter("lockstep_timeout", 0.0)
 
         if self._param("use_sim_time"):
             # The sim is the clock: following its own /clock would only cost a callback per step.
@@ -91,6 +95,8 @@ class SimNode(Node):
         self.camera_enabled = bool(self._param("camera_enabled"))
         self.camera_period = 1.0 / self._float("camera_rate")
         self.stats_period = self._float("stats_period")
+        self.lockstep_timeout = max(0.0, self._float("lockstep_timeout"))
+        self._effort_stamp = -1.0
         video_path = self._str("video_path")
         self.video = (
             VideoRecorder(video_path, self.camera.width, self.camera.height, 1.0 / self.camera_period)
@@ -181,6 +187,7 @@ class SimNode(Node):
         effort = [float(given[name]) for name in ARM_JOINTS]
         stamp = stamp_to_seconds(msg.header.stamp)
         self._inbox.append(("/sim/effort_command", lambda: self.sim.set_effort(effort, stamp)))
+        self._effort_stamp = max(self._effort_stamp, stamp)
 
     def _on_gripper(self, msg: Float64) -> None:
         opening = float(msg.data)
@@ -277,6 +284,8 @@ class SimNode(Node):
                 self._publish_clock()
             if steps % self.js_every == 0:
                 self._publish_joints()
+                if self.lockstep_timeout > 0.0:
+                    self._wait_for_effort(sim.time - eps)
             if sim.time >= next_truth - eps:
                 self._publish_truth()
                 next_truth += self.gt_period
@@ -299,6 +308,12 @@ class SimNode(Node):
                     f"steps {steps} frames {frames} sim_time {sim.time:.3f}"
                 )
                 stats_wall, stats_sim, steps, render_s, frames, step_s = now, sim.time, 0, 0.0, 0, 0.0
+
+    def _wait_for_effort(self, stamp: float) -> None:
+        """Lock-step: block until an effort command stamped >= ``stamp`` arrived, or the timeout."""
+        deadline = time.monotonic() + self.lockstep_timeout
+        while self._effort_stamp < stamp and time.monotonic() < deadline and rclpy.ok():
+            time.sleep(5e-5)
 
     def close(self) -> None:
         """Finish the video and release the renderer."""
