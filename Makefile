@@ -11,7 +11,7 @@ export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 export MUJOCO_GL := egl
 export PYOPENGL_PLATFORM := egl
 
-.PHONY: setup test lint typecheck run bench clean
+.PHONY: setup test lint typecheck run bench bench-tables clean
 
 setup: $(STAMP)
 
@@ -43,8 +43,16 @@ run: setup
 	@echo "plan:    out/tower_tool-4-s0.plan.json"
 	@echo "picture: out/tower_tool-4-s0.png"
 
+# The committed figures of docs/benchmarks.md (each bench rewrites only its own marked section).
 bench: setup
-	$(BIN)/dlgp-bench --seeds 15 --out docs/benchmarks.md
+	$(BIN)/dlgp-bench --table 3 --seeds 15 --out docs/benchmarks.md
+	$(BIN)/dlgp-sim-bench --out docs/benchmarks.md
+	$(BIN)/dlgp-perception-bench --out docs/benchmarks.md
+	$(BIN)/dlgp-control-bench --seeds 10 --ros-seconds 30 --rtf 1 0.5 --out docs/benchmarks.md
+
+# The paper's three tables in full, with its 100 s MBTS limit: many hours on a 2-core machine.
+bench-tables: setup
+	$(BIN)/dlgp-bench --table all --seeds 15 --out docs/benchmarks.md
 
 clean:
 	rm -rf out build install log .pytest_cache .mypy_cache .ruff_cache
