@@ -8,13 +8,11 @@ from __future__ import annotations
 
 import itertools
 import os
-import signal
-import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from dlgp_planner.node_process import NodeProcess, params
 from dlgp_planner.problem import Problem, load_problem, resolve_problem
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -49,38 +47,12 @@ def ros_domain() -> int:
     return domain
 
 
-class SimProcess:
-    """A ``sim_node`` subprocess; :meth:`stop` sends SIGINT and returns its exit code."""
+class SimProcess(NodeProcess):
+    """A ``sim_node`` subprocess in ``domain`` on ``problem`` with extra ``-p`` parameters."""
 
-    def __init__(self, problem: str, domain: int, log: Path, **params: object) -> None:
-        args = [sys.executable, "-m", "dlgp_sim.sim_node", "--ros-args", "-p", f"problem:={problem}"]
-        args += ["-p", "use_sim_time:=true"]
-        for key, value in params.items():
-            args += ["-p", f"{key}:={value}"]
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
-        self.log = log
-        self._file = log.open("w")
-        self.process = subprocess.Popen(args, env=env, stdout=self._file, stderr=subprocess.STDOUT)
-
-    def alive(self) -> bool:
-        return self.process.poll() is None
-
-    def output(self) -> str:
-        if not self._file.closed:
-            self._file.flush()
-        return self.log.read_text()
-
-    def stop(self, timeout: float = 20.0) -> int:
-        if self.alive():
-            self.process.send_signal(signal.SIGINT)
-            try:
-                self.process.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
-        if not self._file.closed:
-            self._file.close()
-        return int(self.process.returncode)
+    def __init__(self, problem: str, domain: int, log: Path, **values: object) -> None:
+        args = params(problem=problem, use_sim_time="true", **values)
+        super().__init__("dlgp_sim.sim_node", domain, log, args)
 
 
 @pytest.fixture

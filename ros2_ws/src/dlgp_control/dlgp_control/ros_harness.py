@@ -9,15 +9,12 @@ from __future__ import annotations
 import itertools
 import json
 import os
-import signal
-import subprocess
-import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import rclpy
+from dlgp_planner.node_process import NodeProcess, params
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -26,6 +23,8 @@ from std_msgs.msg import String
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["RMW_IMPLEMENTATION"] = "rmw_fastrtps_cpp"
 os.environ.setdefault("MUJOCO_GL", "egl")
+__all__ = ["Listener", "NodeProcess", "next_domain", "params"]
+
 _DOMAINS = itertools.count(70 + (os.getpid() % 3) * 10)
 
 
@@ -34,43 +33,6 @@ def next_domain() -> int:
     domain = next(_DOMAINS)
     assert 70 <= domain <= 99, "too many ROS graphs in one test run"
     return domain
-
-
-class NodeProcess:
-    """``python -m MODULE --ros-args ...`` in ``domain``; :meth:`stop` sends SIGINT."""
-
-    def __init__(self, module: str, domain: int, log: Path, args: list[str]) -> None:
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
-        self.log = log
-        self._file = log.open("w")
-        command = [sys.executable, "-m", module, "--ros-args", *args]
-        self.process = subprocess.Popen(command, env=env, stdout=self._file, stderr=subprocess.STDOUT)
-
-    def alive(self) -> bool:
-        return self.process.poll() is None
-
-    def output(self) -> str:
-        self._file.flush()
-        return self.log.read_text()
-
-    def stop(self, timeout: float = 20.0) -> int:
-        if self.alive():
-            self.process.send_signal(signal.SIGINT)
-            try:
-                self.process.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
-        self._file.close()
-        return int(self.process.returncode)
-
-
-def params(**values: object) -> list[str]:
-    """``-p key:=value`` arguments."""
-    out: list[str] = []
-    for key, value in values.items():
-        out += ["-p", f"{key}:={value}"]
-    return out
 
 
 class Listener:
