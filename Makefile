@@ -9,7 +9,6 @@ PACKAGES := $(wildcard ros2_ws/src/*/setup.py)
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 export MUJOCO_GL := egl
-export PYOPENGL_PLATFORM := egl
 
 .PHONY: setup test lint typecheck run bench bench-tables clean
 
