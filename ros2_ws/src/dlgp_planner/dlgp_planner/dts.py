@@ -19,7 +19,7 @@ from dlgp_planner.plan import PlanResult
 from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.problem import Problem
 from dlgp_planner.state import WorldState
-from dlgp_planner.task_graph import Expansion, TaskGraph
+from dlgp_planner.task_graph import TaskGraph
 
 
 def placement_solver(
@@ -66,7 +66,7 @@ def dynamic_tree_search(
     limit = max_steps if max_steps is not None else 6 * len(problem.blocks) + 20
     planner = "dts" if placement == "planar" else f"dts-{placement}"
 
-    def result(status: str, reason: str = "", exp: Expansion | None = None) -> PlanResult:
+    def result(status: str, reason: str = "") -> PlanResult:
         disp = ee_displacement(first, actions) if status == "solved" else None
         return PlanResult(
             status=status,
@@ -86,7 +86,7 @@ def dynamic_tree_search(
         nodes += exp.nodes
         placements += len(exp.placements)
         if not exp.feasible:
-            return result("infeasible" if exp.proved_infeasible else "timeout", exp.reason, exp)
+            return result("infeasible" if exp.proved_infeasible else "timeout", exp.reason)
         action = exp.action
         state = state.apply(action)
         actions.append(action)

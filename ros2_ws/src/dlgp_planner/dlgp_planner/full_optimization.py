@@ -47,6 +47,7 @@ from dlgp_planner.placement import (
     feasible_region,
     keepout_square,
     pull_placement_problem,
+    region_depths,
     static_regions,
 )
 from dlgp_planner.planar_solver import min_two_point_path
@@ -157,11 +158,7 @@ def _detour_grid(
     A, b = pg.outward_halfplanes(region)
     pts = pts[np.all(pts @ A.T <= b + delta, axis=1)]
     if slot.relaxation and len(pts):
-        normals = np.concatenate([r.normals for r in slot.relaxation])
-        offsets_r = np.concatenate([r.offsets for r in slot.relaxation])
-        starts = np.cumsum([0] + [len(r.offsets) for r in slot.relaxation[:-1]])
-        depth = np.maximum.reduceat(pts @ normals.T - offsets_r, starts, axis=1)
-        pts = pts[np.all(depth >= -delta, axis=1)]
+        pts = pts[np.all(region_depths(slot.relaxation, pts) >= -delta, axis=1)]
     if len(pts) == 0:
         return None
     values = np.zeros(len(pts))
@@ -211,20 +208,6 @@ def _grid_box(slot: _Slot, budget: float) -> tuple[np.ndarray, np.ndarray] | Non
     if not inside.any():
         return None
     return pts[inside].min(axis=0) - GRID_STEP, pts[inside].max(axis=0) + GRID_STEP
-
-
-def _ellipse_box(f1: np.ndarray, f2: np.ndarray | None, budget: float) -> Box:
-    if f2 is None:
-        r = max(budget, 0.0)
-        return f1 - r, f1 + r
-    a = max(budget, float(np.linalg.norm(f2 - f1))) / 2.0
-    c = float(np.linalg.norm(f2 - f1)) / 2.0
-    b = math.sqrt(max(a * a - c * c, 0.0))
-    theta = math.atan2(float(f2[1] - f1[1]), float(f2[0] - f1[0]))
-    hx = math.sqrt((a * math.cos(theta)) ** 2 + (b * math.sin(theta)) ** 2)
-    hy = math.sqrt((a * math.sin(theta)) ** 2 + (b * math.cos(theta)) ** 2)
-    centre = (f1 + f2) / 2.0
-    return centre - np.array([hx, hy]), centre + np.array([hx, hy])
 
 
 def _box_of(pos: _Pos) -> Box:

@@ -107,7 +107,7 @@ def reduce(
     for r in prob.forbidden:
         if pg.point_polygon_distance(u0, r.polygon) > radius:
             continue
-        lower = np.maximum(np.min(prob.region @ r.normals.T, axis=0), _box_min(r.normals, box))
+        lower = np.maximum(r.offsets - big_m(prob.region, r.normals, r.offsets), _box_min(r.normals, box))
         if np.any(lower >= r.offsets):
             continue  # one half-plane holds on the whole domain: the disjunction always holds
         upper = np.minimum(np.max(prob.region @ r.normals.T, axis=0), -_box_min(-r.normals, box))

@@ -79,6 +79,15 @@ class ForbiddenRegion:
         return np.max(points @ self.normals.T - self.offsets, axis=1)
 
 
+def region_depths(regions: Sequence[ForbiddenRegion], points: np.ndarray) -> np.ndarray:
+    """Depths (k points x n regions) of ``points`` against every region in one matrix product:
+    entry (i, j) >= 0 iff point i is outside region j."""
+    normals = np.concatenate([r.normals for r in regions])
+    offsets = np.concatenate([r.offsets for r in regions])
+    starts = np.cumsum([0] + [len(r.offsets) for r in regions[:-1]])
+    return np.asarray(np.maximum.reduceat(points @ normals.T - offsets, starts, axis=1))
+
+
 @dataclass
 class PlacementProblem:
     """A placement MIQP instance (see module docstring). ``line`` = (p, d, s_lo, s_hi): u = p + s d."""

@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from dlgp_planner import polygons as pg
-from dlgp_planner.placement import ForbiddenRegion, PlacementProblem, PlacementResult
+from dlgp_planner.placement import ForbiddenRegion, PlacementProblem, PlacementResult, region_depths
 
 _EPS = 1e-12
 
@@ -35,11 +35,9 @@ def _feasible_mask(
     pts: np.ndarray, A: np.ndarray, b: np.ndarray, active: list[ForbiddenRegion], tol: float
 ) -> np.ndarray:
     ok = np.all(pts @ A.T <= b + tol, axis=1)
-    for region in active:
-        if not ok.any():
-            break
-        ok &= region.depth(pts) >= -tol
-    return ok
+    if active and ok.any():
+        ok &= np.all(region_depths(active, pts) >= -tol, axis=1)
+    return np.asarray(ok)
 
 
 def _candidates(u0: np.ndarray, region: np.ndarray, active: list[ForbiddenRegion]) -> np.ndarray:
@@ -81,6 +79,26 @@ def _nearest_in_plane(
     return np.asarray(feas[int(np.argmin(d))])
 
 
+def _line_span(
+    p: np.ndarray, d: np.ndarray, normals: np.ndarray, offsets: np.ndarray, lo: float, hi: float, slack: float
+) -> tuple[float, float]:
+    """The interval of s in [lo, hi] where p + s d satisfies every n . u <= o (empty: lo > hi).
+
+    A half-plane parallel to the line excludes it whole when n . p > o + slack."""
+    for n, o in zip(normals, offsets, strict=True):
+        nd, npv = float(n @ d), float(n @ p)
+        if abs(nd) < _EPS:
+            if npv > o + slack:
+                return np.inf, -np.inf
+            continue
+        bound = (o - npv) / nd
+        if nd > 0:
+            hi = min(hi, bound)
+        else:
+            lo = max(lo, bound)
+    return lo, hi
+
+
 def free_intervals(
     p: np.ndarray,
     d: np.ndarray,
@@ -93,35 +111,12 @@ def free_intervals(
 ) -> list[tuple[float, float]]:
     """The closed sub-intervals of s in [s_lo, s_hi] where p + s d is in P = {A u <= b} and outside
     every forbidden (open) polygon."""
-    lo, hi = s_lo, s_hi
-    for n, o in zip(A, b, strict=True):
-        nd, npv = float(n @ d), float(n @ p)
-        if abs(nd) < _EPS:
-            if npv > o + tol:
-                return []
-            continue
-        bound = (o - npv) / nd
-        if nd > 0:
-            hi = min(hi, bound)
-        else:
-            lo = max(lo, bound)
+    lo, hi = _line_span(p, d, A, b, s_lo, s_hi, tol)
     if lo > hi + tol:
         return []
     blocked: list[tuple[float, float]] = []
     for region in forbidden:
-        a_in, a_out = -np.inf, np.inf
-        for n, o in zip(region.normals, region.offsets, strict=True):
-            nd, npv = float(n @ d), float(n @ p)
-            if abs(nd) < _EPS:
-                if npv >= o - tol:
-                    a_in, a_out = 0.0, 0.0  # the line runs outside this edge: never inside
-                    break
-                continue
-            bound = (o - npv) / nd
-            if nd > 0:
-                a_out = min(a_out, bound)
-            else:
-                a_in = max(a_in, bound)
+        a_in, a_out = _line_span(p, d, region.normals, region.offsets, -np.inf, np.inf, -tol)
         if a_in + tol < a_out - tol:
             blocked.append((a_in + tol, a_out - tol))
     out = []
@@ -197,16 +192,12 @@ def solve_planar(prob: PlacementProblem, tol: float = 1e-10) -> PlacementResult:
         n_act = len(prob.forbidden)
     else:
         active: list[ForbiddenRegion] = []
-        if prob.forbidden:
-            N = np.concatenate([r.normals for r in prob.forbidden])
-            off = np.concatenate([r.offsets for r in prob.forbidden])
-            starts = np.cumsum([0] + [len(r.offsets) for r in prob.forbidden[:-1]])
         taken = np.zeros(len(prob.forbidden), dtype=bool)
         while True:
             u = _nearest_in_plane(u0, prob.region, active, tol)
             if u is None or not prob.forbidden:
                 break
-            violated = (np.maximum.reduceat(N @ u - off, starts) < -tol) & ~taken
+            violated = (region_depths(prob.forbidden, u[None, :])[0] < -tol) & ~taken
             if not violated.any():
                 break
             taken |= violated
