@@ -17,13 +17,14 @@ Constraints, at the time of each action (the skeleton fixes which columns stand 
 Since K-clearance guarantees gap >= clearance, no placement can create an obstruction, so every pick of
 the skeleton stays feasible.
 
-Exact domain reduction: the DTS plan is a feasible point of this program, so the optimum is at most its
-displacement f_DTS. By the triangle inequality each variable keyframe u then lies in the ellipse
-|u - F_prev| + |u - F_next| <= f_DTS - (L_fixed - |F_prev - F_next|), with F_prev, F_next the nearest
-fixed keyframes around it and L_fixed the length of the path through the fixed keyframes alone. The
-ellipse's bounding box becomes the variable's bounds, disjunctions that cannot be violated inside the
-boxes are left out, and big-Ms are computed from the boxes. The DTS plan is the start solution. The
-result is replayed by the validator; if it were invalid or not better, the DTS plan is kept.
+Exact domain reduction: an incumbent of exact length f (DTS's plan, then the trust-region solve's)
+bounds the program's optimum by f / cos(pi / facets). The path is the chain through the fixed keyframes
+(length L_fixed) plus the detours through the variable ones (triangle inequality); each variable's own
+detour is bounded below on grids of its relaxed feasible set, so each variable lies where its detour
+fits in what f leaves over the others' lower bounds. Those regions' bounding boxes become the
+variables' bounds, disjunctions that cannot be violated inside the boxes are left out, and big-Ms are
+computed from the boxes. The incumbent is the start solution. The result is replayed by the validator;
+if it were invalid or not better, the DTS plan is kept.
 """
 
 from __future__ import annotations
