@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import signal
 import threading
 import time
 from collections import deque
@@ -96,6 +97,7 @@ class SimNode(Node):
         self.camera_period = 1.0 / self._float("camera_rate")
         self.stats_period = self._float("stats_period")
         self.lockstep_timeout = max(0.0, self._float("lockstep_timeout"))
+        self.stop_requested = threading.Event()
         self._effort_stamp = -1.0
         video_path = self._str("video_path")
         self.video = (
@@ -264,7 +266,7 @@ class SimNode(Node):
         stats_wall, stats_sim, steps, render_s, frames = wall0, sim.time, 0, 0.0, 0
         step_s = 0.0
         holding = sim.holding
-        while rclpy.ok():
+        while rclpy.ok() and not self.stop_requested.is_set():
             self._apply_inbox()
             start = time.perf_counter()
             sim.step()
@@ -312,7 +314,7 @@ class SimNode(Node):
     def _wait_for_effort(self, stamp: float) -> None:
         """Lock-step: block until an effort command stamped >= ``stamp`` arrived, or the timeout."""
         deadline = time.monotonic() + self.lockstep_timeout
-        while self._effort_stamp < stamp and time.monotonic() < deadline and rclpy.ok():
+        while self._effort_stamp < stamp and time.monotonic() < deadline and not self.stop_requested.is_set():
             time.sleep(5e-5)
 
     def close(self) -> None:
@@ -328,6 +330,10 @@ def main(args: list[str] | None = None) -> None:
     node = SimNode()
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    # SIGINT/SIGTERM end the physics loop between steps: a KeyboardInterrupt raised anywhere (e.g. inside
+    # imageio-ffmpeg's writer, which then kills ffmpeg) could leave the mp4 without its index.
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: node.stop_requested.set())
     spinner = threading.Thread(target=_spin, args=(executor,), daemon=True)
     spinner.start()
     try:
