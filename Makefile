@@ -51,7 +51,7 @@ bench: setup
 
 # The paper's three tables in full, with its 100 s MBTS limit: many hours on a 2-core machine.
 bench-tables: setup
-	$(BIN)/dlgp-bench --table all --seeds 15 --out docs/benchmarks.md
+	$(BIN)/dlgp-bench --table all --seeds 15 --jobs 2 --clock cpu --resume --out docs/benchmarks.md
 
 clean:
 	rm -rf out build install log .pytest_cache .mypy_cache .ruff_cache

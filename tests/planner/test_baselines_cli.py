@@ -62,7 +62,8 @@ def test_bench_smoke_of_each_table(tmp_path: Path) -> None:
         "smoke",
     )
     assert r.returncode == 0, r.stderr[-3000:]
-    assert "[table 1: 1/2] OP-6" in r.stderr and "seed 1 MBTS-2" in r.stderr  # progress
+    assert "[table 1] 16 runs to do" in r.stderr and "[16/16, " in r.stderr  # progress
+    assert "OP-6 seed 1 MBTS-2: " in r.stderr
     text = md.read_text()
     assert "kept" in text
     for table in ("1", "2"):

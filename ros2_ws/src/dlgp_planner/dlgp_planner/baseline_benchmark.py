@@ -11,10 +11,14 @@ section of ``docs/benchmarks.md`` between ``<!-- baselines-tableN:begin -->`` an
 from __future__ import annotations
 
 import csv
+import functools
+import hashlib
+import multiprocessing
 import statistics
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -40,7 +44,13 @@ TABLE2_TIME_LIMIT = 10.0
 
 @dataclass
 class BaselineRun:
-    """One planner run of Table I or II."""
+    """One planner run of Table I or II.
+
+    ``time_s`` is read from the clock named by ``clock`` (``wall``: elapsed time; ``cpu``: the run's
+    process CPU time), the clock the time limit was applied to; ``wall_s`` is always the elapsed time.
+    ``code`` fingerprints the planner's source (:func:`code_fingerprint`) so that ``--resume`` only
+    keeps runs of the same code.
+    """
 
     table: str
     row: str
@@ -55,16 +65,87 @@ class BaselineRun:
     time_limit_s: float
     placements: int = 0
     reason: str = ""
+    wall_s: float = 0.0
+    clock: str = "wall"
+    code: str = ""
 
 
-def _plan(table: str, method: str, problem: Problem, seed: int, limit: float, solver: str) -> PlanResult:
+#: Clocks a run's time limit can be read from.
+CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
+#: Sources a run's outcome does not depend on: the benchmark harness, the CLIs and the plotting.
+HARNESS = frozenset({"baseline_benchmark.py", "benchmark.py", "bench_plot.py", "plot.py"})
+
+
+def code_fingerprint() -> str:
+    """Short SHA-256 of the planner's Python sources (names and contents), without :data:`HARNESS`
+    and ``cli/``, so that editing a report does not invalidate the runs kept by ``--resume``."""
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        if path.name in HARNESS or path.relative_to(root).parts[0] == "cli":
+            continue
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
+def _plan(
+    table: str, method: str, problem: Problem, seed: int, limit: float, solver: str, clock: str
+) -> PlanResult:
+    tick = CLOCKS[clock]
     if table == "1":
         if method == "DTS":
-            return dynamic_tree_search(problem, timeout=limit)
+            return dynamic_tree_search(problem, timeout=limit, clock=tick)
         variant = "mbts" + method[-1]
-        return multi_bound_tree_search(problem, variant, timeout=limit, seed=seed)
+        return multi_bound_tree_search(problem, variant, timeout=limit, seed=seed, clock=tick)
     solve = placement_solver(PLACEMENT_OF[method], solver)
-    return dynamic_tree_search(problem, placement=solve, timeout=limit)
+    return dynamic_tree_search(problem, placement=solve, timeout=limit, clock=tick)
+
+
+@functools.lru_cache(maxsize=8)
+def _problem(family: str, x: int, seed: int) -> Problem:
+    return generate(family, x, seed)
+
+
+@dataclass(frozen=True)
+class RunKey:
+    """What identifies one run of a table: row, seed and method."""
+
+    row: str
+    seed: int
+    method: str
+
+
+def run_one(
+    table: str, family: str, x: int, seed: int, method: str, limit: float, solver: str, clock: str, code: str
+) -> BaselineRun:
+    """Generate problem ``family``-``x`` of ``seed``, plan it with ``method``, validate the plan."""
+    problem = _problem(family, x, seed)
+    wall = time.perf_counter()
+    res = _plan(table, method, problem, seed, limit, solver, clock)
+    wall = time.perf_counter() - wall
+    valid = res.solved and validate_plan(problem, res.actions).ok
+    success = valid and (table == "1" or res.time_s <= limit)
+    return BaselineRun(
+        table,
+        row_label(family, x),
+        seed,
+        method,
+        res.status,
+        res.time_s,
+        res.nodes,
+        res.makespan if res.solved else 0,
+        valid,
+        success,
+        limit,
+        int(res.extra.get("placements_solved", 0)),
+        res.reason[:120],
+        wall,
+        clock,
+        code,
+    )
 
 
 def run_table(
@@ -76,57 +157,82 @@ def run_table(
     solver: str = "scip",
     on_run: Callable[[BaselineRun], None] | None = None,
     log: bool = True,
+    jobs: int = 1,
+    clock: str = "wall",
+    skip: Collection[RunKey] = (),
 ) -> list[BaselineRun]:
-    """Run Table ``table`` ("1" or "2") over ``rows`` x ``seeds`` x methods, in that order."""
+    """Run Table ``table`` ("1" or "2") over ``rows`` x ``seeds`` x methods, in that order.
+
+    ``jobs`` > 1 runs that many runs at once, each in its own worker process (one per core: with
+    ``clock="cpu"`` the limits and times do not depend on what else the machine runs). Runs in
+    ``skip`` are not run (``--resume``). ``on_run`` sees each run as it finishes.
+    """
+    if clock not in CLOCKS:
+        raise ValueError(f"unknown clock {clock!r} ({', '.join(CLOCKS)})")
+    if jobs < 1:
+        raise ValueError("jobs must be >= 1")
     methods = list(methods or (TABLE1_METHODS if table == "1" else TABLE2_METHODS))
+    code = code_fingerprint()
+    todo = [
+        (family, x, seed, method)
+        for family, x in rows
+        for seed in seeds
+        for method in methods
+        if RunKey(row_label(family, x), seed, method) not in skip
+    ]
     runs: list[BaselineRun] = []
-    for k, (family, x) in enumerate(rows):
-        label = row_label(family, x)
+    start = time.perf_counter()
+
+    def finished(run: BaselineRun) -> None:
+        runs.append(run)
+        if on_run is not None:
+            on_run(run)
         if log:
-            print(f"[table {table}: {k + 1}/{len(rows)}] {label}", file=sys.stderr, flush=True)
-        for seed in seeds:
-            problem = generate(family, x, seed)
-            for method in methods:
-                res = _plan(table, method, problem, seed, time_limit, solver)
-                valid = res.solved and validate_plan(problem, res.actions).ok
-                success = valid and (table == "1" or res.time_s <= time_limit)
-                run = BaselineRun(
-                    table,
-                    label,
-                    seed,
-                    method,
-                    res.status,
-                    res.time_s,
-                    res.nodes,
-                    res.makespan if res.solved else 0,
-                    valid,
-                    success,
-                    time_limit,
-                    int(res.extra.get("placements_solved", 0)),
-                    res.reason[:120],
-                )
-                runs.append(run)
-                if on_run is not None:
-                    on_run(run)
-                if log:
-                    print(
-                        f"  {label} seed {seed} {method}: {run.status}{'' if valid or not res.solved else ' INVALID'} "
-                        f"{run.time_s:.3f} s, {run.nodes} nodes",
-                        file=sys.stderr,
-                        flush=True,
-                    )
+            flag = " INVALID" if run.status == "solved" and not run.valid else ""
+            print(
+                f"  [{len(runs)}/{len(todo)}, {time.perf_counter() - start:.0f} s] {run.row} seed "
+                f"{run.seed} {run.method}: {run.status}{flag} {run.time_s:.3f} s ({clock}), {run.nodes} nodes",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    if log:
+        print(
+            f"[table {table}] {len(todo)} runs to do ({len(skip)} kept from earlier), {jobs} at once, "
+            f"{clock} clock, limit {time_limit:g} s",
+            file=sys.stderr,
+            flush=True,
+        )
+    args = [(table, f, x, s, m, time_limit, solver, clock, code) for f, x, s, m in todo]
+    if jobs == 1:
+        for a in args:
+            finished(run_one(*a))
+        return runs
+    # fork: the workers inherit the imported planner; each run is one task, submitted in table order.
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork")) as pool:
+        futures = [pool.submit(run_one, *a) for a in args]
+        try:
+            for future in as_completed(futures):
+                finished(future.result())
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
     return runs
 
 
 class CsvSink:
-    """Append runs to a CSV file as they finish (header written first)."""
+    """Write runs to a CSV file as they finish (header first, then the runs ``kept`` from earlier)."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, kept: Sequence[BaselineRun] = ()) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
+        names = [f.name for f in fields(BaselineRun)]
         self.handle = path.open("w", newline="")
-        self.writer = csv.DictWriter(self.handle, fieldnames=[f.name for f in fields(BaselineRun)])
+        self.writer = csv.DictWriter(self.handle, fieldnames=names)
         self.writer.writeheader()
+        for run in kept:
+            self.writer.writerow(asdict(run))
         self.handle.flush()
 
     def __call__(self, run: BaselineRun) -> None:
@@ -140,6 +246,11 @@ class CsvSink:
 def read_runs(path: Path) -> list[BaselineRun]:
     """Runs back from a CSV written by :class:`CsvSink`."""
     return read_dataclass_csv(path, BaselineRun)
+
+
+def resumable(runs: Sequence[BaselineRun], time_limit: float, clock: str, code: str) -> list[BaselineRun]:
+    """The runs of ``runs`` that a resumed run keeps: same limit, clock and planner code."""
+    return [r for r in runs if r.time_limit_s == time_limit and r.clock == clock and r.code == code]
 
 
 def _paper_cell(table: str, row: str, method: str, with_nodes: bool) -> str:
@@ -178,11 +289,17 @@ def markdown(
     methods = list(dict.fromkeys(r.method for r in runs))
     rows = list(dict.fromkeys(r.row for r in runs))
     limit = runs[0].time_limit_s if runs else float("nan")
+    clock = (
+        "wall-clock time"
+        if not runs or runs[0].clock == "wall"
+        else "each run's process CPU time (limit and times), so that they do not depend on the machine's load"
+    )
     if table == "1":
         title = "## Baselines: DTS vs MBTS-0/1/2 (Table I" + (f", {tag})" if tag else ")")
         what = (
             f"MBTS (`dlgp_planner.mbts`, UCB1 c = 0, 0.707, 2; rollout depth 3) and DTS, both with the exact "
-            f"planar placement solver as pose bound; time limit {limit:g} s per run (the paper: 100 s). "
+            f"planar placement solver as pose bound; time limit {limit:g} s per run (the paper: 100 s), read "
+            f"from {clock}. "
             "Cells: time (s) / nodes / success; time and nodes are mean ± std over the *successful* runs, "
             "as in the paper."
         )
@@ -194,21 +311,22 @@ def markdown(
             "DTS with each placement solver (`--placement miqp|ipopt|slsqp|planar`); MIQP = our big-M MIQP "
             "through cvxpy + SCIP (the paper: Gurobi); IPOPT = casadi's bundled IPOPT, SLSQP = SciPy, both "
             "from the documented initial guess (docs/baselines.md). Success = a plan that the checker "
-            f"accepts within {limit:g} s. Cells: time (s) of the successful runs (mean ± std) / success."
+            f"accepts within {limit:g} s of {clock}. Cells: time (s) of the successful runs (mean ± std) / "
+            "success."
         )
     lines = [
         begin,
         title,
         "",
         f"{_verb(command)} `{command}` on {time.strftime('%Y-%m-%d')}: {machine()} (shared with other work). "
-        f"{seeds} seeds per row, {elapsed:.0f} s in all. {what} Paper figures (their machine, not stated) "
-        "in brackets.",
+        f"{seeds} seeds per row (fewer where the seeds column says so), {elapsed:.0f} s of runs in all. "
+        f"{what} Paper figures (their machine, not stated) in brackets.",
         "",
-        "| row | " + " | ".join(methods) + " |",
-        "|---|" + "---|" * len(methods),
+        "| row | seeds | " + " | ".join(methods) + " |",
+        "|---|---|" + "---|" * len(methods),
     ]
     for row in rows:
-        cells = []
+        cells = [str(len({r.seed for r in runs if r.row == row}))]
         for m in methods:
             succ, t, n, count = summary(runs, row, m)
             if count == 0:
@@ -248,7 +366,8 @@ def markers(table: str, tag: str = "") -> tuple[str, str]:
 
 
 def elapsed_of(runs: Sequence[BaselineRun]) -> float:
-    return sum(r.time_s for r in runs)
+    """Sum of the runs' elapsed times (s; ``time_s`` for CSVs written before ``wall_s`` existed)."""
+    return sum(r.wall_s or r.time_s for r in runs)
 
 
 def success_rate(runs: Sequence[BaselineRun], row: str, method: str) -> float:

@@ -271,10 +271,19 @@ T = TypeVar("T")
 
 
 def read_dataclass_csv(path: Path, cls: type[T]) -> list[T]:
-    """Rows of a CSV written from dataclass ``cls`` (fields of type str, int, float, bool) back as ``cls``."""
+    """Rows of a CSV written from dataclass ``cls`` (fields of type str, int, float, bool) back as ``cls``.
+
+    A column missing from the file (a CSV written before the field existed) takes the field's default.
+    """
     with path.open(newline="") as handle:
         return [
-            cls(**{f.name: _PARSE[str(f.type)](r[f.name]) for f in fields(cls)})  # type: ignore[arg-type]
+            cls(
+                **{
+                    f.name: _PARSE[str(f.type)](r[f.name])
+                    for f in fields(cls)  # type: ignore[arg-type]
+                    if r.get(f.name) is not None
+                }
+            )
             for r in csv.DictReader(handle)
         ]
 

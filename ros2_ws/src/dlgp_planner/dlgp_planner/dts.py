@@ -52,9 +52,14 @@ def dynamic_tree_search(
     timeout: float = 100.0,
     initial: WorldState | None = None,
     max_steps: int | None = None,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> PlanResult:
-    """Plan ``problem`` with DTS. Returns a solved plan, a proof of infeasibility, or a timeout."""
-    start = time.perf_counter()
+    """Plan ``problem`` with DTS. Returns a solved plan, a proof of infeasibility, or a timeout.
+
+    ``timeout`` (s) and the reported ``time_s`` are read from ``clock``: wall time by default;
+    ``time.process_time`` makes both this process's CPU time (benchmarks on a shared machine).
+    """
+    start = clock()
     solve = placement_solver(placement, solver) if isinstance(placement, str) else placement
     graph = TaskGraph(solve)
     state = initial if initial is not None else WorldState.initial(problem)
@@ -72,7 +77,7 @@ def dynamic_tree_search(
             status=status,
             actions=actions,
             planner=planner,
-            time_s=time.perf_counter() - start,
+            time_s=clock() - start,
             nodes=nodes,
             ee_displacement=disp,
             reason=reason,
@@ -80,7 +85,7 @@ def dynamic_tree_search(
         )
 
     while goal_conflicts(state):
-        if time.perf_counter() - start > timeout:
+        if clock() - start > timeout:
             return result("timeout", f"time limit {timeout} s reached after {len(actions)} actions")
         exp = graph.expand(state)
         nodes += exp.nodes

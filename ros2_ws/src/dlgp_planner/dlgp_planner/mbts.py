@@ -199,8 +199,14 @@ class MBTS:
             node.value += reward
             node = node.parent
 
-    def search(self, timeout: float = 100.0, max_nodes: int | None = None) -> PlanResult:
-        start = time.perf_counter()
+    def search(
+        self,
+        timeout: float = 100.0,
+        max_nodes: int | None = None,
+        clock: Callable[[], float] = time.perf_counter,
+    ) -> PlanResult:
+        """Search until the goal, ``timeout`` (s, read from ``clock``) or ``max_nodes``."""
+        start = clock()
         first = WorldState.initial(self.problem)
         root = self._new_node(first, None, None)
         self.seen.add(_state_key(first))
@@ -211,7 +217,7 @@ class MBTS:
                 status=status,
                 actions=actions,
                 planner=name,
-                time_s=time.perf_counter() - start,
+                time_s=clock() - start,
                 nodes=self.nodes,
                 ee_displacement=ee_displacement(first, actions) if status == "solved" else None,
                 reason=reason,
@@ -229,7 +235,7 @@ class MBTS:
         if not goal_conflicts(first):
             return result("solved", [])
         while True:
-            if time.perf_counter() - start > timeout:
+            if clock() - start > timeout:
                 return result("timeout", [], f"time limit {timeout} s reached after {self.nodes} nodes")
             if max_nodes is not None and self.nodes >= max_nodes:
                 return result("timeout", [], f"node budget {max_nodes} reached")
@@ -266,13 +272,17 @@ def multi_bound_tree_search(
     max_nodes: int | None = None,
     exploration: float | None = None,
     rollout_depth: int = ROLLOUT_DEPTH,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> PlanResult:
-    """Plan ``problem`` with MBTS-0/1/2 (``variant`` mbts0|mbts1|mbts2, or an explicit ``exploration``)."""
+    """Plan ``problem`` with MBTS-0/1/2 (``variant`` mbts0|mbts1|mbts2, or an explicit ``exploration``).
+
+    ``timeout`` (s) is read from ``clock`` (wall time by default), as in :func:`dynamic_tree_search`.
+    """
     if variant not in VARIANTS:
         raise ValueError(f"unknown MBTS variant {variant!r} ({', '.join(VARIANTS)})")
     c = VARIANTS[variant] if exploration is None else exploration
     solve = placement_solver(placement, solver) if isinstance(placement, str) else placement
     run = MBTS(problem, c, solve, seed=seed, rollout_depth=rollout_depth)
-    res = run.search(timeout=timeout, max_nodes=max_nodes)
+    res = run.search(timeout=timeout, max_nodes=max_nodes, clock=clock)
     res.planner = variant if exploration is None else res.planner
     return res

@@ -95,11 +95,39 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
         limit = runs[0].time_limit_s
         args.seeds = len({r.seed for r in runs})
     else:
-        sink = bb.CsvSink(csv_path)
+        kept: list[bb.BaselineRun] = []
+        if args.resume and csv_path.exists():
+            earlier = bb.read_runs(csv_path)
+            kept = bb.resumable(earlier, limit, args.clock, bb.code_fingerprint())
+            print(
+                f"--resume: keeping {len(kept)} of the {len(earlier)} runs in {csv_path} "
+                f"(the others ran another limit, clock or planner code)",
+                file=sys.stderr,
+                flush=True,
+            )
+        sink = bb.CsvSink(csv_path, kept)
+        skip = {bb.RunKey(r.row, r.seed, r.method) for r in kept}
         try:
-            runs = bb.run_table(table, rows, range(args.seeds), limit, methods, args.solver, on_run=sink)
+            new = bb.run_table(
+                table,
+                rows,
+                range(args.seeds),
+                limit,
+                methods,
+                args.solver,
+                on_run=sink,
+                jobs=args.jobs,
+                clock=args.clock,
+                skip=skip,
+            )
         finally:
             sink.close()
+        order = {row_label(*x): k for k, x in enumerate(ROWS_OF[table])}
+        method_order = {m: k for k, m in enumerate(own)}
+        runs = sorted(
+            kept + new, key=lambda r: (order.get(r.row, 99), method_order.get(r.method, 99), r.seed)
+        )
+        args.seeds = max((r.seed for r in runs), default=-1) + 1
     figure = Path(args.figures) / f"{stem}.png"
     name = "Table I: DTS vs MBTS" if table == "1" else "Table II: placement solvers inside DTS"
     plot_table(
@@ -112,7 +140,7 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
         runs,
         args.seeds,
         command,
-        bb.elapsed_of(runs) if args.report_only else time.perf_counter() - start,
+        bb.elapsed_of(runs) if args.report_only or args.resume else time.perf_counter() - start,
         _link(figure, args),
         _link(csv_path, args),
         args.tag,
@@ -130,6 +158,22 @@ def _main() -> int:
     parser.add_argument("--methods", help="Tables I/II: subset of methods, e.g. DTS,MBTS-0 or MIQP,SLSQP")
     parser.add_argument("--time-limit", type=float, help="per run (s); default 100 (Table I), 10 (Table II)")
     parser.add_argument("--solver", choices=("scip", "gurobi"), default="scip", help="Table II's MIQP solver")
+    parser.add_argument(
+        "--jobs", type=int, default=1, help="Tables I/II: runs at once, one worker process each (default 1)"
+    )
+    parser.add_argument(
+        "--clock",
+        choices=tuple(bb.CLOCKS),
+        default="wall",
+        help="Tables I/II: the clock of the time limit and of the times: wall (default) or cpu (each run's "
+        "process CPU time, which does not depend on the machine's load)",
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="Tables I/II: keep the runs already in the table's CSV that ran the same limit, clock and "
+        "planner code, and run only the missing ones",
+    )
     parser.add_argument(
         "--report-only",
         action="store_true",
@@ -151,6 +195,8 @@ def _main() -> int:
         raise ValueError("--seeds must be >= 1")
     if args.tag and not args.tag.replace("-", "").replace("_", "").isalnum():
         raise ValueError("--tag: letters, digits, - and _ only")
+    if args.jobs < 1:
+        raise ValueError("--jobs must be >= 1")
     if args.time_limit is not None and args.time_limit <= 0:
         raise ValueError("--time-limit must be positive")
     tables = ["1", "2", "3"] if args.table == "all" else [t.strip() for t in args.table.split(",")]
