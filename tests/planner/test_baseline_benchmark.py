@@ -1,0 +1,117 @@
+"""The table runner of ``dlgp_planner.baseline_benchmark``: parallel workers, clocks, resume."""
+
+from __future__ import annotations
+
+import csv
+import time
+from dataclasses import asdict, fields
+from pathlib import Path
+
+import pytest
+from dlgp_planner import baseline_benchmark as bb
+from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.generators import generate
+from dlgp_planner.mbts import multi_bound_tree_search
+from dlgp_planner.placement import PlacementProblem, PlacementResult
+from dlgp_planner.planar_solver import solve_planar
+
+ROWS = (("op", 6), ("tower", 4))
+
+
+def _keys(runs: list[bb.BaselineRun]) -> set[bb.RunKey]:
+    return {bb.RunKey(r.row, r.seed, r.method) for r in runs}
+
+
+def test_parallel_runs_are_the_serial_runs() -> None:
+    """Two worker processes run the same runs, with the same outcomes, as one process."""
+    serial = bb.run_table("1", ROWS, range(2), 5.0, ("DTS", "MBTS-0"), log=False)
+    parallel = bb.run_table("1", ROWS, range(2), 5.0, ("DTS", "MBTS-0"), log=False, jobs=2)
+    assert len(serial) == len(parallel) == 2 * 2 * 2
+    assert _keys(serial) == _keys(parallel)
+    outcome = {bb.RunKey(r.row, r.seed, r.method): (r.status, r.nodes, r.makespan) for r in serial}
+    for r in parallel:
+        # Same seed, same search: the node counts agree exactly, whichever process ran it.
+        assert outcome[bb.RunKey(r.row, r.seed, r.method)] == (r.status, r.nodes, r.makespan)
+        assert r.success and r.code == bb.code_fingerprint() and r.wall_s > 0
+
+
+def test_skip_runs_only_the_missing_runs() -> None:
+    first = bb.run_table("1", ROWS[:1], range(1), 5.0, ("DTS",), log=False)
+    more = bb.run_table("1", ROWS[:1], range(3), 5.0, ("DTS",), log=False, skip=_keys(first))
+    assert sorted(r.seed for r in more) == [1, 2]
+
+
+def test_cpu_clock_does_not_count_time_off_the_cpu() -> None:
+    """With the CPU clock, time the process spends waiting (here: sleeping in each placement) is not
+    counted, so that a loaded machine does not eat into a run's limit."""
+    pause = 0.02
+    calls = 0
+
+    def slow_placement(problem: PlacementProblem) -> PlacementResult:
+        nonlocal calls
+        calls += 1
+        time.sleep(pause)
+        return solve_planar(problem)
+
+    problem = generate("op", 6, 0)
+    wall = time.perf_counter()
+    res = dynamic_tree_search(problem, placement=slow_placement, clock=time.process_time)
+    wall = time.perf_counter() - wall
+    assert res.solved and calls > 0
+    assert wall >= calls * pause
+    assert res.time_s < wall - 0.5 * calls * pause
+    # A limit is applied on either clock.
+    for clock in (time.process_time, time.perf_counter):
+        res = multi_bound_tree_search(generate("tower", 8, 0), "mbts1", timeout=0.2, clock=clock)
+        assert res.status == "timeout" and 0.2 <= res.time_s < 1.0
+
+
+def test_cpu_runs_record_both_clocks() -> None:
+    (run,) = bb.run_table("1", ROWS[:1], range(1), 5.0, ("MBTS-1",), log=False, clock="cpu")
+    assert run.clock == "cpu" and run.success
+    assert run.time_s <= run.wall_s * 1.05 + 0.01  # one thread: CPU time cannot exceed elapsed time much
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(ValueError, match="unknown clock"):
+        bb.run_table("1", ROWS, range(1), 1.0, clock="sundial", log=False)
+    with pytest.raises(ValueError, match="jobs"):
+        bb.run_table("1", ROWS, range(1), 1.0, jobs=0, log=False)
+
+
+def test_csv_round_trip_and_old_csvs(tmp_path: Path) -> None:
+    runs = bb.run_table("1", ROWS[:1], range(1), 5.0, ("DTS",), log=False, clock="cpu")
+    path = tmp_path / "t.csv"
+    sink = bb.CsvSink(path)
+    for r in runs:
+        sink(r)
+    sink.close()
+    assert bb.read_runs(path) == runs
+    # A CSV from before wall_s/clock/code existed reads back with their defaults ...
+    old = tmp_path / "old.csv"
+    names = [f.name for f in fields(bb.BaselineRun)][:-3]
+    with old.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=names)
+        writer.writeheader()
+        writer.writerow({k: v for k, v in asdict(runs[0]).items() if k in names})
+    (back,) = bb.read_runs(old)
+    assert (back.clock, back.code, back.wall_s) == ("wall", "", 0.0)
+    # ... and is not resumed: it ran another clock and unknown code.
+    assert bb.resumable([back], 5.0, "cpu", bb.code_fingerprint()) == []
+    assert bb.resumable(runs, 5.0, "cpu", bb.code_fingerprint()) == runs
+    assert bb.resumable(runs, 10.0, "cpu", bb.code_fingerprint()) == []
+    # Kept runs are written back first when the sink reopens the file.
+    sink = bb.CsvSink(path, kept=runs)
+    sink.close()
+    assert bb.read_runs(path) == runs
+
+
+def test_fingerprint_ignores_the_harness_only() -> None:
+    root = Path(bb.__file__).resolve().parent
+    counted = [
+        p.name
+        for p in root.rglob("*.py")
+        if p.name not in bb.HARNESS and p.relative_to(root).parts[0] != "cli"
+    ]
+    assert {"dts.py", "mbts.py", "planar_solver.py", "task_graph.py", "placement.py"} <= set(counted)
+    assert len(bb.code_fingerprint()) == 12
