@@ -1,25 +1,51 @@
 """Figures of the benchmark tables: time against problem size (log axis) and success rate per method.
 
 Only measured runs are drawn: a method/row without a successful run has no time marker (and 0 % in the
-success panel), a row that was not run is absent.
+success panel), a row that was not run is absent. The paper's figures, when given, are drawn beside
+ours as hollow diamonds (mean time) and black ticks (success).
 """
 
 from __future__ import annotations
 
 import statistics
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 #: One measured run for a figure: (row label, method, time in s, success).
 FigureRun = tuple[str, str, float, bool]
+#: The paper's figures of one (row, method): mean time of its successful runs (s; None: not given)
+#: and success (%; None: not given).
+PaperCell = tuple[float | None, float | None]
+
+
+def paper_cells(
+    table: dict[tuple[str, str, str], dict[str, str]], name: str
+) -> dict[tuple[str, str], PaperCell]:
+    """(row, method) -> :data:`PaperCell` of the paper's table ``name`` ("I", "II", "III") from
+    :func:`dlgp_planner.benchmark.paper_table`; Table III's "FullOpt" is our "full optimisation"."""
+    out: dict[tuple[str, str], PaperCell] = {}
+    for (t, row, method), r in table.items():
+        if t != name:
+            continue
+        time = float(r["time_mean_s"]) if r["time_mean_s"] else None
+        succ = float(r["success_pct"]) if r["success_pct"] else None
+        out[(row, "full optimisation" if method == "FullOpt" else method)] = (time, succ)
+    return out
 
 
 def _family(row: str) -> str:
     return row.rsplit("-", 1)[0]
 
 
-def plot_table(path: Path, title: str, runs: Sequence[FigureRun], note: str = "") -> None:
-    """Median time of the successful runs (log y, bars = min..max) and success rate, per row and method."""
+def plot_table(
+    path: Path,
+    title: str,
+    runs: Sequence[FigureRun],
+    note: str = "",
+    paper: Mapping[tuple[str, str], PaperCell] | None = None,
+) -> None:
+    """Mean time of the successful runs (log y, bars = min..max) and success rate, per row and method,
+    with the paper's mean time and success beside them when ``paper`` is given."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -39,23 +65,37 @@ def plot_table(path: Path, title: str, runs: Sequence[FigureRun], note: str = ""
             succ.append((i, 100.0 * len(ok) / len(rr)))
             if ok:
                 xs.append(i)
-                med.append(statistics.median(ok))
-                lo.append(statistics.median(ok) - min(ok))
-                hi.append(max(ok) - statistics.median(ok))
+                med.append(statistics.fmean(ok))
+                lo.append(statistics.fmean(ok) - min(ok))
+                hi.append(max(ok) - statistics.fmean(ok))
         offset = (j - (len(methods) - 1) / 2) * width
         colour = f"C{j}"
         ax_t.errorbar([x + offset for x in xs], med, yerr=[lo, hi], fmt="o", capsize=3, color=colour, label=m)
+        if paper:
+            cells = [(i, paper.get((row, m), (None, None))) for i, row in enumerate(rows)]
+            pt = [(i + offset, c[0]) for i, c in cells if c[0] is not None]
+            ax_t.plot(
+                [a for a, _ in pt],
+                [t for _, t in pt],
+                "D",
+                mfc="none",
+                color=colour,
+                ms=7,
+                label=f"{m} (paper)",
+            )
+            ps = [(i + offset, c[1]) for i, c in cells if c[1] is not None]
+            ax_s.plot([a for a, _ in ps], [v for _, v in ps], "_", color="black", ms=14, mew=2.5)
         # lines join the sizes of one family only (OP-50 and Tower-4 are not neighbours)
         for fam in dict.fromkeys(_family(rows[x]) for x in xs):
             seg = [(x + offset, t) for x, t in zip(xs, med, strict=True) if _family(rows[x]) == fam]
             ax_t.plot([a for a, _ in seg], [t for _, t in seg], "-", color=colour, alpha=0.6)
         ax_s.bar([i + offset for i, _ in succ], [s for _, s in succ], width=width, color=colour, label=m)
     ax_t.set_yscale("log")
-    ax_t.set_ylabel("time of successful runs (s), median, min..max")
+    ax_t.set_ylabel("time of successful runs (s): mean, min..max")
     ax_t.grid(True, which="both", alpha=0.3)
-    ax_t.legend(fontsize=8)
+    ax_t.legend(fontsize=8, ncol=2 if paper else 1)
     ax_t.set_title(title)
-    ax_s.set_ylabel("success (%)")
+    ax_s.set_ylabel("success (%)" + (": bars ours, black ticks the paper's" if paper else ""))
     ax_s.set_ylim(0, 105)
     ax_s.set_xticks(range(len(rows)))
     ax_s.set_xticklabels(rows, rotation=30, ha="right")

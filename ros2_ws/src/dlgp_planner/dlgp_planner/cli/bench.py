@@ -17,13 +17,14 @@ import time
 from pathlib import Path
 
 from dlgp_planner import baseline_benchmark as bb
-from dlgp_planner.bench_plot import plot_table
+from dlgp_planner.bench_plot import paper_cells, plot_table
 from dlgp_planner.benchmark import (
     FULL_OPT_ROWS,
     ROWS,
     Run,
     figure_runs,
     markdown,
+    paper_table,
     read_dataclass_csv,
     row_label,
     run_row,
@@ -60,7 +61,12 @@ def _table3(rows: list[tuple[str, int]], args: argparse.Namespace, command: str)
         print(f"[table 3: {k + 1}/{len(rows)}] {row_label(family, x)}", file=sys.stderr, flush=True)
         runs += run_row(family, x, range(args.seeds), (family, x) in FULL_OPT_ROWS)
     figure = Path(args.figures) / "table3.png"
-    plot_table(figure, "Table III: DTS and full optimisation (this machine)", figure_runs(runs))
+    plot_table(
+        figure,
+        "Table III: DTS and full optimisation (this machine)",
+        figure_runs(runs),
+        paper=paper_cells(paper_table(), "III"),
+    )
     section = markdown(
         runs,
         args.seeds,
@@ -134,6 +140,7 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
         figure,
         f"{name} ({args.seeds} seeds, {limit:g} s limit, this machine)",
         [(r.row, r.method, r.time_s, r.success) for r in runs],
+        paper=paper_cells(paper_table(), "I" if table == "1" else "II"),
     )
     section = bb.markdown(
         table,
