@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 from dlgp_planner import baseline_benchmark as bb
+from dlgp_planner.bench_plot import paper_cells
+from dlgp_planner.benchmark import paper_table
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.generators import generate
 from dlgp_planner.mbts import multi_bound_tree_search
@@ -115,3 +117,13 @@ def test_fingerprint_ignores_the_harness_only() -> None:
     ]
     assert {"dts.py", "mbts.py", "planar_solver.py", "task_graph.py", "placement.py"} <= set(counted)
     assert len(bb.code_fingerprint()) == 12
+
+
+def test_paper_cells_of_the_figures() -> None:
+    table = paper_table()
+    one = paper_cells(table, "I")
+    assert one[("OP-6", "MBTS-0")] == (0.84, 100.0)
+    assert one[("OP-15", "MBTS-1")] == (None, 0.0)  # the paper: no successful run, no time
+    three = paper_cells(table, "III")
+    assert three[("OP-6", "full optimisation")] == (0.22, None)
+    assert ("OP-6", "MBTS-0") not in three
