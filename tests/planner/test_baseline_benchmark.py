@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import csv
 import time
-from dataclasses import asdict, fields
+from dataclasses import asdict, fields, replace
 from pathlib import Path
 
 import pytest
 from dlgp_planner import baseline_benchmark as bb
 from dlgp_planner.bench_plot import paper_cells
-from dlgp_planner.benchmark import paper_table
+from dlgp_planner.benchmark import paper_table, write_section
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.generators import generate
 from dlgp_planner.mbts import multi_bound_tree_search
@@ -89,9 +89,9 @@ def test_csv_round_trip_and_old_csvs(tmp_path: Path) -> None:
         sink(r)
     sink.close()
     assert bb.read_runs(path) == runs
-    # A CSV from before wall_s/clock/code existed reads back with their defaults ...
+    # A CSV from before wall_s/clock/code/command/date existed reads back with their defaults ...
     old = tmp_path / "old.csv"
-    names = [f.name for f in fields(bb.BaselineRun)][:-3]
+    names = [f.name for f in fields(bb.BaselineRun)][:-5]
     with old.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=names)
         writer.writeheader()
@@ -127,3 +127,32 @@ def test_paper_cells_of_the_figures() -> None:
     three = paper_cells(table, "III")
     assert three[("OP-6", "full optimisation")] == (0.22, None)
     assert ("OP-6", "MBTS-0") not in three
+
+
+def test_rebuilt_section_keeps_the_measuring_command(tmp_path: Path) -> None:
+    md = tmp_path / "b.md"
+    begin, end = bb.markers("1", "x")
+    measured = "## T\n\nMeasured with `dlgp-bench --table 1 --seeds 15` on 2026-01-02: machine. 15 seeds.\n"
+    write_section(md, begin + "\n" + measured + end, begin, end)
+    rebuilt = "## T\n\nRebuilt from the raw runs of an earlier measurement with `dlgp-bench --report-only` on 2026-03-04: m.\n"
+    write_section(md, begin + "\n" + rebuilt + end, begin, end)
+    text = md.read_text()
+    assert "Measured with `dlgp-bench --table 1 --seeds 15` on 2026-01-02 (figure and section rebuilt" in text
+    assert "with `dlgp-bench --report-only` on 2026-03-04): m." in text
+    # A new measurement replaces the old one's provenance.
+    write_section(md, begin + "\n" + measured.replace("01-02", "05-06") + end, begin, end)
+    assert "2026-05-06:" in md.read_text() and "2026-01-02" not in md.read_text()
+
+
+def test_provenance_names_every_measuring_invocation() -> None:
+    (a,) = bb.run_table("1", ROWS[:1], range(1), 5.0, ("DTS",), log=False)
+    b = replace(a, seed=1, command="dlgp-bench --table 1 --resume", date="2026-02-01")
+    a.command, a.date = "dlgp-bench --table 1", "2026-01-01"
+    text = bb.provenance([a, b], "dlgp-bench --table 1 --report-only")
+    assert text.startswith("Measured with `dlgp-bench --table 1` on 2026-01-01 (1 runs) and ")
+    assert "`dlgp-bench --table 1 --resume` on 2026-02-01 (1 runs)" in text
+    assert "(section rebuilt with `dlgp-bench --table 1 --report-only` on " in text
+    # Runs of an old CSV carry no command: the writing command is credited, as before.
+    old = replace(a, command="", date="")
+    assert bb.provenance([old], "dlgp-bench --table 1").startswith("Measured with `dlgp-bench --table 1` on ")
+    assert "not recorded" in bb.provenance([a, old], "x")

@@ -49,7 +49,8 @@ class BaselineRun:
     ``time_s`` is read from the clock named by ``clock`` (``wall``: elapsed time; ``cpu``: the run's
     process CPU time), the clock the time limit was applied to; ``wall_s`` is always the elapsed time.
     ``code`` fingerprints the planner's source (:func:`code_fingerprint`) so that ``--resume`` only
-    keeps runs of the same code.
+    keeps runs of the same code; ``command`` and ``date`` (YYYY-MM-DD) say which invocation measured it,
+    so that a table measured over several sittings, or redrawn, still names its measurements.
     """
 
     table: str
@@ -68,6 +69,8 @@ class BaselineRun:
     wall_s: float = 0.0
     clock: str = "wall"
     code: str = ""
+    command: str = ""
+    date: str = ""
 
 
 #: Clocks a run's time limit can be read from.
@@ -318,7 +321,7 @@ def markdown(
         begin,
         title,
         "",
-        f"{_verb(command)} `{command}` on {time.strftime('%Y-%m-%d')}: {machine()} (shared with other work). "
+        f"{provenance(runs, command)}: {machine()} (shared with other work). "
         f"{seeds} seeds per row (fewer where the seeds column says so), {elapsed:.0f} s of runs in all. "
         f"{what} Paper figures (their machine, not stated) in brackets.",
         "",
@@ -357,6 +360,25 @@ def markdown(
         end,
     ]
     return "\n".join(lines) + "\n"
+
+
+def provenance(runs: Sequence[BaselineRun], command: str) -> str:
+    """Which invocations measured ``runs`` (their ``command`` and ``date``), and ``command``, the one
+    writing the section, when it only rebuilt it; runs from CSVs older than the ``command`` field are
+    credited to ``command`` as before."""
+    today = time.strftime("%Y-%m-%d")
+    sources = list(dict.fromkeys((r.command, r.date) for r in runs if r.command))
+    if not sources:
+        return f"{_verb(command)} `{command}` on {today}"
+    counts = {src: sum(1 for r in runs if (r.command, r.date) == src) for src in sources}
+    said = " and ".join(
+        f"`{c}` on {d}" + (f" ({counts[(c, d)]} runs)" if len(sources) > 1 else "") for c, d in sources
+    )
+    untold = sum(1 for r in runs if not r.command)
+    if untold:
+        said += f", {untold} runs by an invocation not recorded"
+    rebuilt = "" if (command, today) in counts else f" (section rebuilt with `{command}` on {today})"
+    return f"Measured with {said}{rebuilt}"
 
 
 def markers(table: str, tag: str = "") -> tuple[str, str]:

@@ -74,15 +74,16 @@ def plot_table(
         if paper:
             cells = [(i, paper.get((row, m), (None, None))) for i, row in enumerate(rows)]
             pt = [(i + offset, c[0]) for i, c in cells if c[0] is not None]
-            ax_t.plot(
-                [a for a, _ in pt],
-                [t for _, t in pt],
-                "D",
-                mfc="none",
-                color=colour,
-                ms=7,
-                label=f"{m} (paper)",
-            )
+            if pt:
+                ax_t.plot(
+                    [a for a, _ in pt],
+                    [t for _, t in pt],
+                    "D",
+                    mfc="none",
+                    color=colour,
+                    ms=7,
+                    label=f"{m} (paper)",
+                )
             ps = [(i + offset, c[1]) for i, c in cells if c[1] is not None]
             ax_s.plot([a for a, _ in ps], [v for _, v in ps], "_", color="black", ms=14, mew=2.5)
         # lines join the sizes of one family only (OP-50 and Tower-4 are not neighbours)
@@ -91,11 +92,11 @@ def plot_table(
             ax_t.plot([a for a, _ in seg], [t for _, t in seg], "-", color=colour, alpha=0.6)
         ax_s.bar([i + offset for i, _ in succ], [s for _, s in succ], width=width, color=colour, label=m)
     ax_t.set_yscale("log")
-    ax_t.set_ylabel("time of successful runs (s): mean, min..max")
+    ax_t.set_ylabel("time of successful runs (s)\nmean, min..max")
     ax_t.grid(True, which="both", alpha=0.3)
     ax_t.legend(fontsize=8, ncol=2 if paper else 1)
     ax_t.set_title(title)
-    ax_s.set_ylabel("success (%)" + (": bars ours, black ticks the paper's" if paper else ""))
+    ax_s.set_ylabel("success (%)" + ("\nbars: ours; black ticks: the paper's" if paper else ""))
     ax_s.set_ylim(0, 105)
     ax_s.set_xticks(range(len(rows)))
     ax_s.set_xticklabels(rows, rotation=30, ha="right")

@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import os
 import platform
+import re
 import statistics
 import subprocess
 import sys
@@ -253,10 +254,33 @@ def figure_runs(runs: Sequence[Run]) -> list[tuple[str, str, float, bool]]:
     return out
 
 
+_MEASURED = re.compile(r"Measured with `([^`]*)` on (\d{4}-\d{2}-\d{2}):")
+_REBUILT = re.compile(
+    r"Rebuilt from the raw runs of an earlier measurement with `([^`]*)` on (\d{4}-\d{2}-\d{2}):"
+)
+
+
+def keep_provenance(old: str, new: str) -> str:
+    """``new`` section, rebuilt by ``--report-only``, with the measuring command and date of the ``old``
+    section it replaces (a rebuilt figure must still say which run measured it)."""
+    measured, rebuilt = _MEASURED.search(old), _REBUILT.search(new)
+    if measured is None or rebuilt is None:
+        return new
+    sentence = (
+        f"Measured with `{measured[1]}` on {measured[2]} (figure and section rebuilt from its raw runs "
+        f"with `{rebuilt[1]}` on {rebuilt[2]}):"
+    )
+    return new[: rebuilt.start()] + sentence + new[rebuilt.end() :]
+
+
 def write_section(path: Path, section: str, begin: str = BEGIN, end: str = END) -> None:
     """Replace the section between ``begin`` and ``end`` of ``path`` (or append it), leaving the rest
-    untouched; ``section`` includes its markers."""
+    untouched; ``section`` includes its markers. A section rebuilt with ``--report-only`` keeps the
+    measuring command of the one it replaces (:func:`keep_provenance`)."""
     body = section.split(begin, 1)[1].rsplit(end, 1)[0] if begin in section else section
+    text = path.read_text() if path.exists() else ""
+    if begin in text and end in text:
+        body = keep_provenance(text.split(begin, 1)[1].split(end, 1)[0], body)
     replace_marked_section(path, begin, end, body)
 
 

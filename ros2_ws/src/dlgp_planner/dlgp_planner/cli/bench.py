@@ -112,6 +112,12 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
                 flush=True,
             )
         sink = bb.CsvSink(csv_path, kept)
+        today = time.strftime("%Y-%m-%d")
+
+        def record(run: bb.BaselineRun) -> None:
+            run.command, run.date = command, today
+            sink(run)
+
         skip = {bb.RunKey(r.row, r.seed, r.method) for r in kept}
         try:
             new = bb.run_table(
@@ -121,7 +127,7 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
                 limit,
                 methods,
                 args.solver,
-                on_run=sink,
+                on_run=record,
                 jobs=args.jobs,
                 clock=args.clock,
                 skip=skip,
