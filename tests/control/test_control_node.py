@@ -43,9 +43,9 @@ def graph(tmp_path: Path) -> Iterator[tuple[Listener, NodeProcess, NodeProcess]]
         ],
     )
     listener = Listener(domain)
-    listener.subscribe("/sim/ground_truth", MarkerArray)
-    listener.subscribe("/dlgp/ee_pose", PoseStamped)
-    listener.subscribe("/sim/effort_command", JointState)
+    listener.subscribe("/sim/ground_truth", MarkerArray, depth=10, keep_all=False)
+    listener.subscribe("/dlgp/ee_pose", PoseStamped, depth=10, keep_all=False)
+    listener.subscribe("/sim/effort_command", JointState, depth=10, keep_all=False)
     yield listener, sim, control
     listener.close()
     assert control.stop() == 0, control.output()

@@ -4,27 +4,25 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from dlgp_control.ros_harness import NodeProcess, params
-from dlgp_perception.ros_graph import Listener
 from dlgp_planner.generators.families import generate
 from dlgp_planner.messages import TOOL_ID, BlockPose, from_marker_array, stamp_to_seconds
+from dlgp_planner.node_process import NodeProcess, params
 from dlgp_planner.problem import save_problem
+from dlgp_sim.ros_graph import DomainPool, RosGraph
 from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray
 
-_DOMAINS = itertools.count(100 + (os.getpid() % 10) * 3)
+_DOMAINS = DomainPool(100, 30, stride=3)
 
 
 @pytest.fixture
-def graph(tmp_path: Path) -> Iterator[tuple[Listener, NodeProcess, NodeProcess]]:
-    domain = next(_DOMAINS)
-    assert 100 <= domain <= 129
+def graph(tmp_path: Path) -> Iterator[tuple[RosGraph, NodeProcess, NodeProcess]]:
+    domain = _DOMAINS()
     problem = tmp_path / "tower_tool-4-s1.json"
     save_problem(generate("tower_tool", 4, seed=1), problem)
     common = {"problem": str(problem), "use_sim_time": "true"}
@@ -35,7 +33,7 @@ def graph(tmp_path: Path) -> Iterator[tuple[Listener, NodeProcess, NodeProcess]]
     perception = NodeProcess(
         "dlgp_perception.perception_node", domain, tmp_path / "perception.log", params(**common)
     )
-    listener = Listener(domain)
+    listener = RosGraph(domain, "perception_test")
     listener.subscribe("/dlgp/block_poses", MarkerArray)
     listener.subscribe("/sim/ground_truth", MarkerArray)
     listener.subscribe("/camera/camera_info", CameraInfo)
@@ -57,7 +55,7 @@ def _frame_time(msg: MarkerArray) -> float:
 
 
 def test_block_poses_at_the_camera_rate_match_the_ground_truth(
-    graph: tuple[Listener, NodeProcess, NodeProcess],
+    graph: tuple[RosGraph, NodeProcess, NodeProcess],
 ) -> None:
     listener, sim, perception = graph
     poses = listener.messages["/dlgp/block_poses"]

@@ -6,7 +6,6 @@ on localhost, and the node runs as a subprocess of ``.venv/bin/python -m dlgp_si
 
 from __future__ import annotations
 
-import itertools
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -14,6 +13,7 @@ from pathlib import Path
 import pytest
 from dlgp_planner.node_process import NodeProcess, params
 from dlgp_planner.problem import Problem, load_problem, resolve_problem
+from dlgp_sim.ros_graph import DomainPool
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
@@ -26,7 +26,7 @@ FAMILY_FILES = {
     "tower": DATA / "tower4.json",
     "tower_tool": DATA / "tower_tool3.json",
 }
-_DOMAINS = itertools.count(40 + (os.getpid() % 3) * 10)
+_DOMAINS = DomainPool(40, 30)
 
 
 def problem_of(family: str) -> Problem:
@@ -42,9 +42,7 @@ def any_problem(request: pytest.FixtureRequest) -> Problem:
 @pytest.fixture
 def ros_domain() -> int:
     """A fresh ROS domain id in 40-69 for one test graph."""
-    domain = next(_DOMAINS)
-    assert 40 <= domain <= 69, "too many ROS graphs in one test run"
-    return domain
+    return _DOMAINS()
 
 
 class SimProcess(NodeProcess):

@@ -347,7 +347,7 @@ def perception_move(rtf: float = 0.5) -> list[str]:
         params(problem="fig3", use_sim_time="true", stats_period=0.0),
     )
     listener = Listener(domain)
-    listener.subscribe("/sim/ground_truth", MarkerArray)
+    listener.subscribe("/sim/ground_truth", MarkerArray, depth=10, keep_all=False)
     goal = (0.55, 0.1, 0.0)
     command = make_action_command(
         "bench", 0, 0.0, Action("move", "A", TableTarget(goal)), resolve_problem("fig3")

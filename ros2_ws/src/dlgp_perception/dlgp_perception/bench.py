@@ -211,13 +211,12 @@ def _frames_to_follow(ev: SimEvaluator, tally: Tally, name: str, xy: tuple[float
 
 def ros_case(seconds: float, rtf: float, domain: int, workdir: Path) -> str:
     """sim_node and perception_node as processes for ``seconds`` of wall time: one table row."""
-    from dlgp_control.ros_harness import NodeProcess, params
     from dlgp_planner.messages import from_marker_array, stamp_to_seconds
+    from dlgp_planner.node_process import NodeProcess, params
     from dlgp_planner.problem import save_problem
+    from dlgp_sim.ros_graph import RosGraph
     from sensor_msgs.msg import CameraInfo
     from visualization_msgs.msg import MarkerArray
-
-    from dlgp_perception.ros_graph import Listener
 
     problem = workdir / "tower_tool-8-s1.json"
     save_problem(generate("tower_tool", 8, 1), problem)
@@ -228,7 +227,7 @@ def ros_case(seconds: float, rtf: float, domain: int, workdir: Path) -> str:
     node = NodeProcess(
         "dlgp_perception.perception_node", domain, workdir / f"perception_{rtf}.log", node_params
     )
-    listener = Listener(domain)
+    listener = RosGraph(domain, "perception_bench")
     try:
         for topic, kind in (("/dlgp/block_poses", MarkerArray), ("/sim/ground_truth", MarkerArray)):
             listener.subscribe(topic, kind)
