@@ -289,8 +289,10 @@ def markdown(
 ) -> str:
     """The Markdown section of Table ``table``, ours beside the paper's."""
     begin, end = markers(table, tag)
-    methods = list(dict.fromkeys(r.method for r in runs))
-    rows = list(dict.fromkeys(r.row for r in runs))
+    own = TABLE1_METHODS if table == "1" else TABLE2_METHODS
+    order = {row_label(*x): k for k, x in enumerate(TABLE1_ROWS if table == "1" else TABLE2_ROWS)}
+    methods = sorted(dict.fromkeys(r.method for r in runs), key=lambda m: own.index(m) if m in own else 99)
+    rows = sorted(dict.fromkeys(r.row for r in runs), key=lambda row: order.get(row, 99))
     limit = runs[0].time_limit_s if runs else float("nan")
     clock = (
         "wall-clock time"

@@ -100,6 +100,10 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
             raise ValueError(f"--report-only: no runs of these rows in {csv_path}")
         limit = runs[0].time_limit_s
         args.seeds = len({r.seed for r in runs})
+        order = {row_label(*x): k for k, x in enumerate(ROWS_OF[table])}
+        runs.sort(
+            key=lambda r: (order.get(r.row, 99), own.index(r.method) if r.method in own else 99, r.seed)
+        )
     else:
         kept: list[bb.BaselineRun] = []
         if args.resume and csv_path.exists():
