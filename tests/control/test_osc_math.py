@@ -96,6 +96,27 @@ def test_closed_loop_task_acceleration_is_the_commanded_one(panda: PandaModel) -
         np.testing.assert_allclose(task_accel, expected, rtol=1e-6, atol=1e-6)
 
 
+def test_feed_forward_makes_the_target_twist_the_velocity_goal(panda: PandaModel) -> None:
+    """With the target's twist fed forward, forward dynamics give J q̈ + J̇ q̇ = Kp e + Kd (ẋ_target - ẋ)."""
+    rng = np.random.default_rng(8)
+    gains = OscGains(max_linear_speed=1e3, max_angular_speed=1e3, integral_rate=0.0)
+    osc = OperationalSpaceController(gains)
+    for q in random_configurations(panda, 4, seed=9):
+        v = 0.3 * rng.normal(size=7)
+        kin = panda.compute(q, v)
+        p, R = panda.tcp_pose(q)
+        target = Pose(p + np.array([0.004, 0.01, -0.003]), R)
+        twist = np.concatenate([rng.normal(scale=0.1, size=3), rng.normal(scale=0.2, size=3)])
+        terms = osc.terms(kin, q, v, target, target_twist=twist)
+        ddq = pin.aba(panda.model, panda.data, q, v, terms.tau)
+        expected = gains.kp * terms.error + gains.kd * (twist - kin.twist)
+        np.testing.assert_allclose(kin.J @ ddq + kin.bias, expected, rtol=1e-6, atol=1e-6)
+        # Zero feed-forward is no feed-forward.
+        np.testing.assert_allclose(
+            osc.terms(kin, q, v, target, target_twist=np.zeros(6)).tau, osc.terms(kin, q, v, target).tau
+        )
+
+
 def test_gravity_compensation_holds_still_in_forward_dynamics(panda: PandaModel) -> None:
     osc = OperationalSpaceController(OscGains(integral_rate=0.0))
     q, v = Q_HOME.copy() + 0.1, np.zeros(7)

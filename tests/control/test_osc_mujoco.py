@@ -65,3 +65,28 @@ def test_a_03_m_reach_settles_within_1_5_s_without_overshoot(
     assert settle <= 1.5, f"settles after {settle:.3f} s"
     assert overshoot <= 0.01, f"overshoot {overshoot:.4f} m"
     assert math.degrees(float(rows[-1, 3])) <= 1.0
+
+
+def test_feed_forward_tracks_a_circle_seen_at_30_hz(problem: Problem, panda: PandaModel) -> None:
+    """A target circling at 0.1 m/s, shown to the controller at the camera's 30 Hz: the estimated
+    velocity fed forward cuts the tracking error from the pure attractor's lag (~8 mm) to under 2 mm."""
+    speed, radius = 0.1, 0.1
+    omega = speed / radius
+    rms = {}
+    for feed in (False, True):
+        sim = Simulation(problem)
+        centre, _ = sim.tcp_pose()
+
+        def on_circle(t: float, c: np.ndarray = centre) -> Pose:
+            return Pose(
+                c + radius * np.array([math.cos(omega * t) - 1.0, math.sin(omega * t), 0.0]),
+                top_down_hand(0.0),
+            )
+
+        times, rows = track_pose(
+            sim, panda, on_circle, 1.0 + math.pi / omega, feed_forward=feed, sample_period=1 / 30
+        )
+        late = np.linalg.norm(rows[times > 1.0, :3], axis=1)
+        rms[feed] = float(np.sqrt(np.mean(late**2)))
+    assert rms[False] > 5e-3, rms  # the lag without feed-forward: kd/kp x speed and more
+    assert rms[True] < 2e-3, rms

@@ -458,8 +458,16 @@ class ActionExecutor:
                 np.linalg.norm(grasp_pose(o).position[:2] - o.tcp.position[:2]) > cfg.follow_tolerance
             )
 
-        approach = Reach("approach", above, opening, self._tol(True), cfg.phase_timeout)
-        descend = Reach("descend", grasp_pose, opening, self._tol(True), cfg.phase_timeout, back_when=drifted)
+        approach = Reach("approach", above, opening, self._tol(True), cfg.phase_timeout, follows_object=True)
+        descend = Reach(
+            "descend",
+            grasp_pose,
+            opening,
+            self._tol(True),
+            cfg.phase_timeout,
+            back_when=drifted,
+            follows_object=True,
+        )
         close = Actuate("grasp", grasp_pose, 0.0, cfg.grasp_time, cfg.phase_timeout)
 
         def grasped(o: Observation) -> str | None:
@@ -606,9 +614,18 @@ class ActionExecutor:
             )
 
         holding = self._holding_check(tool)
-        approach = Reach("approach", above, 0.0, self._tol(True), cfg.phase_timeout, check=holding)
+        approach = Reach(
+            "approach", above, 0.0, self._tol(True), cfg.phase_timeout, check=holding, follows_object=True
+        )
         lower = Reach(
-            "hook", behind, 0.0, self._tol(True), cfg.phase_timeout, check=holding, back_when=drifted
+            "hook",
+            behind,
+            0.0,
+            self._tol(True),
+            cfg.phase_timeout,
+            check=holding,
+            back_when=drifted,
+            follows_object=True,
         )
         drag = Reach(
             "drag",

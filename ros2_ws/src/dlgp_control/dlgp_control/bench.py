@@ -84,19 +84,27 @@ def osc_accuracy(panda: PandaModel) -> list[str]:
             )
         )
     circle = []
+    modes = (
+        ("no feed-forward", False, 0.0),
+        ("feed-forward", True, 0.0),
+        ("seen at 30 Hz, feed-forward", True, 1 / 30),
+    )
     for speed in (0.05, 0.1, 0.2):
-        sim = Simulation(problem)
-        centre, _ = sim.tcp_pose()
-        omega = speed / RADIUS
+        for mode, feed, period in modes:
+            sim = Simulation(problem)
+            centre, _ = sim.tcp_pose()
+            omega = speed / RADIUS
 
-        def on_circle(t: float, c: Any = centre, w: float = omega) -> Pose:
-            return Pose(
-                c + RADIUS * np.array([math.cos(w * t) - 1.0, math.sin(w * t), 0.0]), top_down_hand(0.0)
+            def on_circle(t: float, c: Any = centre, w: float = omega) -> Pose:
+                return Pose(
+                    c + RADIUS * np.array([math.cos(w * t) - 1.0, math.sin(w * t), 0.0]), top_down_hand(0.0)
+                )
+
+            times, rows = track_pose(
+                sim, panda, on_circle, 1.0 + 2 * math.pi / omega, feed_forward=feed, sample_period=period
             )
-
-        times, rows = track_pose(sim, panda, on_circle, 1.0 + 2 * math.pi / omega)
-        late = np.linalg.norm(rows[times > 1.0, :3], axis=1)
-        circle.append((speed, 1e3 * float(np.sqrt(np.mean(late**2))), 1e3 * float(np.max(late))))
+            late = np.linalg.norm(rows[times > 1.0, :3], axis=1)
+            circle.append((speed, mode, 1e3 * float(np.sqrt(np.mean(late**2))), 1e3 * float(np.max(late))))
     s = np.array(static)
     r = np.array(reach)
     lines = [
@@ -108,9 +116,9 @@ def osc_accuracy(panda: PandaModel) -> list[str]:
         f"| 0.3 m reach: overshoot along the reach | max {1e3 * r[:, 1].max():.2f} mm |",
         f"| 0.3 m reach: largest torque / limit, torque rate | {r[:, 2].max():.2f}, {r[:, 3].max():.0f} N·m/s |",
     ]
-    for speed, rms, worst in circle:
+    for speed, mode, rms, worst in circle:
         lines.append(
-            f"| circle r = 0.1 m at {speed:.2f} m/s (pose target moving, no feed-forward) | "
+            f"| circle r = 0.1 m at {speed:.2f} m/s (pose target moving, {mode}) | "
             f"RMS {rms:.2f} mm, max {worst:.2f} mm |"
         )
     return lines

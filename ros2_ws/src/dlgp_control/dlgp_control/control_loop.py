@@ -1,9 +1,9 @@
 """One control cycle without ROS: measured joint state and block poses in, torques and gripper out.
 
 The loop body of the control node and of the MuJoCo tests and bench: the :class:`ActionExecutor`
-turns the current action into a TCP setpoint, the OSC on the Pinocchio model turns that into joint
-torques, and the :class:`TorqueLimiter` keeps them within what the real Franka accepts. Nothing here
-reads the simulator: the inputs are what ``/joint_states`` and ``/dlgp/block_poses`` carry.
+turns the current action into a TCP setpoint (with its velocity fed forward when it follows a moving
+block), the OSC on the Pinocchio model turns that into joint torques, and the :class:`TorqueLimiter`
+keeps them within what the real Franka accepts. Nothing here reads the simulator: the inputs are what ``/joint_states`` and ``/dlgp/block_poses`` carry.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from dlgp_control.limits import TorqueLimiter
 from dlgp_control.osc import OperationalSpaceController, OscGains
 from dlgp_control.panda import PandaModel, Vec
 from dlgp_control.phases import Observation, Setpoint
+from dlgp_control.target_velocity import TargetVelocity
 
 
 def pose_of(record: BlockPose) -> Pose:
@@ -55,6 +56,8 @@ class ArmController:
         self.model = model or PandaModel()
         self.osc = OperationalSpaceController(gains)
         self.limiter = TorqueLimiter()
+        self.target_velocity = TargetVelocity()
+        """Velocity of a setpoint that follows a moving object, fed forward into the OSC."""
         self.executor = ActionExecutor(problem, config)
         self.poses: dict[str, Pose] = {}
         self.seen: dict[str, float] = {}
@@ -98,7 +101,12 @@ class ArmController:
         if self.executor.held != self._held:  # the payload changed: forget the integral's estimate
             self._held = self.executor.held
             self.osc.reset_integral()
-        tau = self.osc.torques(kin, q, v, setpoint.tcp, dt, setpoint.max_speed)
+        twist = None
+        if setpoint.feed_forward:
+            twist = np.concatenate([self.target_velocity.update(t, setpoint.tcp.position), np.zeros(3)])
+        else:
+            self.target_velocity.reset()
+        tau = self.osc.torques(kin, q, v, setpoint.tcp, dt, setpoint.max_speed, twist)
         tau = self.limiter(tau, dt)
         error = float(np.linalg.norm(setpoint.tcp.position - tcp.position))
         return ControlOutput(tau, setpoint.opening, tcp, setpoint, error)

@@ -112,10 +112,19 @@ class OperationalSpaceController:
         self._integral = np.zeros(3)
 
     def terms(
-        self, kin: Kinematics, q: Vec, v: Vec, target: Pose, dt: float = 0.0, max_speed: float | None = None
+        self,
+        kin: Kinematics,
+        q: Vec,
+        v: Vec,
+        target: Pose,
+        dt: float = 0.0,
+        max_speed: float | None = None,
+        target_twist: Vec | None = None,
     ) -> OscTerms:
         """One OSC step at joint state ``q`` (rad), ``v`` (rad/s); ``dt`` (s) advances the integral;
-        ``max_speed`` (m/s) lowers the linear speed cap for this step."""
+        ``max_speed`` (m/s) lowers the linear speed cap for this step; ``target_twist`` (6,: linear m/s,
+        angular rad/s, world frame) is the target's own velocity, fed forward into the velocity goal so
+        that a moving target is tracked without the lag a pure attractor has (kd/kp x speed)."""
         gains = self.gains
         linear_cap = gains.max_linear_speed if max_speed is None else min(max_speed, gains.max_linear_speed)
         M, J, Minv = kin.M, kin.J, kin.Minv
@@ -132,6 +141,8 @@ class OperationalSpaceController:
             self._integral = np.clip(self._integral + error[:3] * dt, -limit, limit)
         # Khatib's velocity saturation: the attractor velocity (kp/kd) e, capped per part.
         velocity_goal = kp / kd * error
+        if target_twist is not None:
+            velocity_goal = velocity_goal + np.asarray(target_twist, dtype=float)
         for part, vmax in ((slice(0, 3), linear_cap), (slice(3, 6), gains.max_angular_speed)):
             speed = float(np.linalg.norm(velocity_goal[part]))
             if speed > vmax:
@@ -146,7 +157,14 @@ class OperationalSpaceController:
         return OscTerms(Lambda=Lambda, Jbar=Jbar, NT=NT, error=error, tau=tau)
 
     def torques(
-        self, kin: Kinematics, q: Vec, v: Vec, target: Pose, dt: float = 0.0, max_speed: float | None = None
+        self,
+        kin: Kinematics,
+        q: Vec,
+        v: Vec,
+        target: Pose,
+        dt: float = 0.0,
+        max_speed: float | None = None,
+        target_twist: Vec | None = None,
     ) -> Vec:
         """Joint torques (N·m) before the robot's limits, see :class:`dlgp_control.limits.TorqueLimiter`."""
-        return self.terms(kin, q, v, target, dt, max_speed).tau
+        return self.terms(kin, q, v, target, dt, max_speed, target_twist).tau

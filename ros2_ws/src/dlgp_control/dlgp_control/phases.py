@@ -43,12 +43,16 @@ class Setpoint:
     """What the arm and the gripper are asked to do now.
 
     ``tcp`` target TCP pose (world); ``opening`` commanded gripper opening (m, 0 = grasp);
-    ``max_speed`` cap on the TCP's approach speed (m/s), None for the controller's default.
+    ``max_speed`` cap on the TCP's approach speed (m/s), None for the controller's default;
+    ``feed_forward``: the target follows an object that is not in the hand, so the controller may feed
+    the target's velocity forward (never for a target tied to the held object: that would feed the
+    hand's own motion back into itself).
     """
 
     tcp: Pose
     opening: float
     max_speed: float | None = None
+    feed_forward: bool = False
 
 
 TargetFn = Callable[[Observation], Pose]
@@ -121,8 +125,11 @@ class Reach(Phase):
         done_when: Callable[[Observation], bool] | None = None,
         back_when: Callable[[Observation], bool] | None = None,
         slow_within: float = float("inf"),
+        follows_object: bool = False,
     ) -> None:
         super().__init__(name, timeout)
+        self.follows_object = follows_object
+        """The target is in the frame of an object not in the hand (see :attr:`Setpoint.feed_forward`)."""
         self.back_when = back_when
         """When true, the executor returns to the previous phase (the object moved away: re-approach)."""
         self.target = target
@@ -138,7 +145,7 @@ class Reach(Phase):
     def setpoint(self, obs: Observation) -> Setpoint:
         target = self.target(obs)
         near = float(np.linalg.norm(target.position - obs.tcp.position)) < self.slow_within
-        return Setpoint(target, self.opening, self.max_speed if near else None)
+        return Setpoint(target, self.opening, self.max_speed if near else None, self.follows_object)
 
     def finished(self, obs: Observation, setpoint: Setpoint) -> bool:
         if self.done_when is not None and self.done_when(obs):

@@ -23,6 +23,7 @@ from dlgp_control.frames import Pose
 from dlgp_control.limits import TorqueLimiter
 from dlgp_control.osc import OperationalSpaceController, OscGains, orientation_error
 from dlgp_control.panda import TAU_MAX, PandaModel
+from dlgp_control.target_velocity import TargetVelocity
 
 
 @dataclass
@@ -131,28 +132,39 @@ def track_pose(
     target: Callable[[float], Pose],
     duration: float,
     gains: OscGains | None = None,
+    feed_forward: bool = False,
+    sample_period: float = 0.0,
 ) -> tuple[Any, Any]:
     """The bare OSC (1 kHz, Franka limits) driving the TCP toward ``target(t)`` for ``duration`` s.
 
-    Returns sim times (s) and one row per step: TCP - target position (3, m, TCP measured in MuJoCo),
-    orientation error (rad), largest |tau| / limit, largest |dtau/dt| (N·m/s).
+    ``sample_period`` (s) > 0 shows the controller the target only every so often and holds it in
+    between, as a block's pose arrives from the camera (1/30 s); ``feed_forward`` feeds the velocity
+    that :class:`TargetVelocity` estimates from what the controller saw. Returns sim times (s) and one
+    row per step: TCP - true target position (3, m, TCP measured in MuJoCo), orientation error (rad),
+    largest |tau| / limit, largest |dtau/dt| (N·m/s).
     """
-    osc, limiter = OperationalSpaceController(gains), TorqueLimiter()
+    osc, limiter, velocity = OperationalSpaceController(gains), TorqueLimiter(), TargetVelocity()
     dt = sim.timestep
     times, rows = [], []
     last = None
     end = sim.time + duration
+    seen, seen_at = target(sim.time), sim.time
     while sim.time < end - 1e-9:
         _, q, v, _ = sim.joint_state()
         kin = panda.compute(q[:7], v[:7])
-        goal = target(sim.time)
-        tau = limiter(osc.torques(kin, q[:7], v[:7], goal, dt), dt)
+        if sim.time - seen_at >= sample_period - 1e-9:
+            seen, seen_at = target(sim.time), sim.time
+        twist = (
+            np.concatenate([velocity.update(sim.time, seen.position), np.zeros(3)]) if feed_forward else None
+        )
+        tau = limiter(osc.torques(kin, q[:7], v[:7], seen, dt, target_twist=twist), dt)
         sim.set_effort(tau.tolist(), sim.time)
         sim.step()
         rate = 0.0 if last is None else float(np.max(np.abs(tau - last))) / dt
         last = tau
         p, R = sim.tcp_pose()
+        goal = target(sim.time)
         angle = float(np.linalg.norm(orientation_error(goal.rotation, R)))
         times.append(sim.time)
-        rows.append([*(p - target(sim.time).position), angle, float(np.max(np.abs(tau) / TAU_MAX)), rate])
+        rows.append([*(p - goal.position), angle, float(np.max(np.abs(tau) / TAU_MAX)), rate])
     return np.array(times), np.array(rows)
