@@ -614,18 +614,11 @@ class ActionExecutor:
             )
 
         holding = self._holding_check(tool)
-        approach = Reach(
-            "approach", above, 0.0, self._tol(True), cfg.phase_timeout, check=holding, follows_object=True
-        )
+        # No feed-forward here: the hook is lowered against the block, and a block it nudges would drag
+        # the target (and the hook) after it (measured: a pull then turned the block 41 deg, not 29).
+        approach = Reach("approach", above, 0.0, self._tol(True), cfg.phase_timeout, check=holding)
         lower = Reach(
-            "hook",
-            behind,
-            0.0,
-            self._tol(True),
-            cfg.phase_timeout,
-            check=holding,
-            back_when=drifted,
-            follows_object=True,
+            "hook", behind, 0.0, self._tol(True), cfg.phase_timeout, check=holding, back_when=drifted
         )
         drag = Reach(
             "drag",
