@@ -25,7 +25,6 @@ import platform
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -38,7 +37,7 @@ from dlgp_sim.camera import camera_from_problem
 from dlgp_sim.scene_builder import SceneConfig
 from dlgp_sim.simulation import SimConfig, Simulation
 
-from dlgp_perception.evaluation import FrameScore, SimEvaluator
+from dlgp_perception.evaluation import SimEvaluator, Tally
 
 if TYPE_CHECKING:
     from dlgp_control.sim_runner import ClosedLoop
@@ -46,44 +45,6 @@ if TYPE_CHECKING:
 BEGIN, END = "<!-- perception-bench:begin -->", "<!-- perception-bench:end -->"
 FRAME_STEPS = 33  # 1 kHz physics, 30 Hz camera
 STATIC_PROBLEMS = ("op-6", "op-12", "tower-8", "tower-12", "tower_tool-4", "tower_tool-8")
-
-
-@dataclass
-class Tally:
-    """Scores of one case accumulated over frames."""
-
-    position: list[float] = field(default_factory=list)
-    yaw: list[float] = field(default_factory=list)
-    visible: int = 0
-    measured: int = 0
-    tilted: int = 0
-    frames: int = 0
-    processing: list[float] = field(default_factory=list)
-    cpu: list[float] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
-
-    def add(self, frame: FrameScore) -> None:
-        self.frames += 1
-        self.processing.append(frame.processing_s)
-        self.cpu.append(frame.result.processing_cpu_s)
-        self.tilted += len(frame.tilted)
-        for obj in frame.objects:
-            self.visible += 1
-            self.measured += obj.measured
-            self.position.append(obj.position_error)
-            self.yaw.append(obj.yaw_error)
-
-    def row(self, case: str) -> str:
-        p = np.array(self.position) * 1e3
-        y = np.degrees(np.array(self.yaw))
-        t = np.array(self.processing) * 1e3
-        c = np.array(self.cpu) * 1e3
-        rate = 100.0 * self.measured / max(self.visible, 1)
-        return (
-            f"| {case} | {self.frames} | {self.visible} | {rate:.2f} % | {np.median(p):.2f} | "
-            f"{np.percentile(p, 95):.2f} | {p.max():.1f} | {np.median(y):.2f} | {np.percentile(y, 95):.2f} | "
-            f"{np.median(t):.1f} / {np.percentile(t, 95):.1f} | {np.median(c):.1f} / {np.percentile(c, 95):.1f} |"
-        )
 
 
 def _problem(name: str, seed: int) -> Problem:
@@ -266,6 +227,78 @@ def ros_case(seconds: float, rtf: float, domain: int, workdir: Path) -> str:
         sim.stop()
 
 
+def bag_case(seconds: float, domain: int, workdir: Path) -> Tally:
+    """A recorded run, scored offline: sim_node (fig3, camera, 0.5 x real time) and control_node (on
+    ground truth) moving block A back and forth, recorded into an MCAP bag by :func:`dlgp_sim.bag.record`
+    for ``seconds`` of wall time, then replayed through the estimator (:func:`replay_bag`)."""
+    import json
+
+    from dlgp_control.action_format import make_action_command
+    from dlgp_control.ros_harness import Listener
+    from dlgp_planner.actions import Action, TableTarget
+    from dlgp_planner.node_process import NodeProcess, params
+    from dlgp_planner.problem import resolve_problem
+    from dlgp_sim.bag import record
+    from sensor_msgs.msg import CameraInfo, Image, JointState
+    from std_msgs.msg import String
+    from visualization_msgs.msg import MarkerArray
+
+    from dlgp_perception.replay import replay_bag
+
+    problem = resolve_problem("fig3")
+    sim = NodeProcess(
+        "dlgp_sim.sim_node",
+        domain,
+        workdir / "bag_sim.log",
+        params(problem="fig3", use_sim_time="true", real_time_factor=0.5, stats_period=0.0),
+    )
+    control = NodeProcess(
+        "dlgp_control.control_node",
+        domain,
+        workdir / "bag_control.log",
+        [
+            *params(problem="fig3", use_sim_time="true", stats_period=0.0),
+            "-r",
+            "/dlgp/block_poses:=/sim/ground_truth",
+        ],
+    )
+    listener = Listener(domain)
+    goals = [TableTarget((0.55, 0.1, 0.0)), TableTarget((0.45, 0.25, 0.0))]
+    seq = {"n": 0}
+
+    def publish() -> None:
+        status = listener.statuses[-1] if listener.statuses else {}
+        if status.get("state") == "done" and (status.get("action") or {}).get("seq") == seq["n"]:
+            seq["n"] += 1
+        command = make_action_command("bag", seq["n"], 0.0, Action("move", "A", goals[seq["n"] % 2]), problem)
+        listener.action.publish(String(data=json.dumps(command.to_dict())))
+
+    bag = workdir / "fig3-moves"
+    try:
+        ready = lambda: bool(listener.statuses) and listener.statuses[-1]["state"] == "idle"  # noqa: E731
+        if not listener.spin_until(ready, 90.0):
+            raise RuntimeError("control_node never reported idle")
+        topics = {
+            "/camera/image_raw": Image,
+            "/camera/camera_info": CameraInfo,
+            "/sim/ground_truth": MarkerArray,
+            "/joint_states": JointState,
+        }
+        counts = record(listener, bag, topics, seconds, every=publish)
+    finally:
+        listener.close()
+        control.stop()
+        sim.stop()
+    tally = replay_bag(bag, problem)
+    size = sum(f.stat().st_size for f in bag.iterdir()) / 1e6
+    tally.notes.insert(
+        0,
+        f"{counts['/camera/image_raw']} images, {counts['/joint_states']} joint states in {size:.0f} MB; "
+        f"{seq['n']} moves done",
+    )
+    return tally
+
+
 def corner_rows(seeds: int, cells: tuple[int, ...] = (128, 160)) -> list[str]:
     """Corner errors (px) of top markers on renders of op-12, per corner refinement and marker texture."""
     import cv2
@@ -338,6 +371,7 @@ def main(argv: list[str] | None = None) -> None:
     corners = corner_rows(args.seeds)
     with tempfile.TemporaryDirectory() as workdir:
         ros_rows = [ros_case(args.ros_seconds, rtf, 128, Path(workdir)) for rtf in args.rtf]
+        bagged = _timed("recorded run", lambda: bag_case(args.ros_seconds, 129, Path(workdir)))
     command = "dlgp-perception-bench " + " ".join(
         f"--{k.replace('_', '-')} {' '.join(map(str, v)) if isinstance(v, list) else v}"
         for k, v in vars(args).items()
@@ -398,6 +432,21 @@ def main(argv: list[str] | None = None) -> None:
         "| pos. median / p95 (mm) |",
         "|---|---|---|---|---|---|---|",
         *ros_rows,
+        "",
+        "### A recorded run, replayed",
+        "",
+        f"sim_node (fig3, camera, 0.5 x real time) and control_node (on ground truth) moving A back and forth, "
+        f"recorded for {args.ros_seconds:g} s of wall time into a rosbag2 (MCAP; `dlgp_sim.bag.record`, as "
+        "`dlgp-record` does) with the camera, camera_info, ground truth and joint states; then replayed "
+        "offline through the estimator (`dlgp-perception-replay`), each frame scored as above after the "
+        "simulation was put back into the recorded state of its stamp (arm and objects).",
+        "",
+        "| case | frames | visible markers | detected | pos. median (mm) | pos. p95 (mm) | pos. max (mm) | "
+        "yaw median (deg) | yaw p95 (deg) | wall ms median / p95 | CPU ms median / p95 |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+        bagged.row("recorded run: fig3, A moved by control_node"),
+        "",
+        *[f"- {note}" for note in bagged.notes],
         "",
         f"Bench wall time: {time.perf_counter() - started:.0f} s.",
     ]

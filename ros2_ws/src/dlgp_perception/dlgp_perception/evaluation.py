@@ -10,7 +10,7 @@ the published pose (the tracker's) from the true one. Positions in m (world), ya
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from dlgp_planner.messages import BlockPose
@@ -88,7 +88,12 @@ class SimEvaluator:
         rgb = self.sim.render()
         h, w = rgb.shape[:2]
         grey = decode_image(w, h, "rgb8", 3 * w, rgb.tobytes(), (self.camera.intrinsics.width, h))
-        result = self.estimator.process(grey, self.sim.time)
+        return self.score_image(grey, self.sim.time)
+
+    def score_image(self, grey: np.ndarray, stamp: float) -> FrameScore:
+        """Estimate from ``grey`` (taken at ``stamp``, s) and score against the simulation's state now:
+        a frame just rendered, or a recorded one after :meth:`Simulation.restore` put its state back."""
+        result = self.estimator.process(grey, stamp)
         truth = self.truth()
         tracks = {t.name: t for t in result.tracks}
         tilts = {t.name: tilt(t) for t in self.sim.ground_truth()}
@@ -102,7 +107,51 @@ class SimEvaluator:
             err = math.dist((est.x, est.y, est.z), (true.x, true.y, true.z))
             yaw_err = abs(math.remainder(est.yaw - true.yaw, 2.0 * math.pi))
             scores.append(ObjectScore(name, name in result.fits, err, yaw_err))
-        return FrameScore(self.sim.time, scores, tilted, result.processing_s, result)
+        return FrameScore(stamp, scores, tilted, result.processing_s, result)
 
     def close(self) -> None:
         self.oracle.close()
+
+
+@dataclass
+class Tally:
+    """Scores of one case accumulated over frames (a row of the perception bench)."""
+
+    position: list[float] = field(default_factory=list)
+    yaw: list[float] = field(default_factory=list)
+    visible: int = 0
+    measured: int = 0
+    tilted: int = 0
+    frames: int = 0
+    processing: list[float] = field(default_factory=list)
+    cpu: list[float] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    def add(self, frame: FrameScore) -> None:
+        self.frames += 1
+        self.processing.append(frame.processing_s)
+        self.cpu.append(frame.result.processing_cpu_s)
+        self.tilted += len(frame.tilted)
+        for obj in frame.objects:
+            self.visible += 1
+            self.measured += obj.measured
+            self.position.append(obj.position_error)
+            self.yaw.append(obj.yaw_error)
+
+    @property
+    def detection_rate(self) -> float:
+        """Visible flat markers measured in their frame (fraction)."""
+        return self.measured / max(self.visible, 1)
+
+    def row(self, case: str) -> str:
+        """The Markdown table row of this tally: frames, visible, detected, position and yaw errors, times."""
+        p = np.array(self.position) * 1e3
+        y = np.degrees(np.array(self.yaw))
+        t = np.array(self.processing) * 1e3
+        c = np.array(self.cpu) * 1e3
+        rate = 100.0 * self.detection_rate
+        return (
+            f"| {case} | {self.frames} | {self.visible} | {rate:.2f} % | {np.median(p):.2f} | "
+            f"{np.percentile(p, 95):.2f} | {p.max():.1f} | {np.median(y):.2f} | {np.percentile(y, 95):.2f} | "
+            f"{np.median(t):.1f} / {np.percentile(t, 95):.1f} | {np.median(c):.1f} / {np.percentile(c, 95):.1f} |"
+        )

@@ -10,6 +10,7 @@ than ``effort_timeout`` ago); otherwise it holds still where it was when the com
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -176,6 +177,23 @@ class Simulation:
         if norm < 1e-6:
             raise SimInputError("teleport orientation is a zero quaternion")
         set_free_pose(self.data, self._free[name], pos, quat / norm)
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def restore(self, joint_positions: ArrayLike, poses: Iterable[BlockPose]) -> None:
+        """Put the scene into a recorded state, at rest: arm and finger positions (``JOINT_NAMES``
+        order, rad and m, as ``/joint_states`` carries them) and the world poses of the objects (records
+        of ``/sim/ground_truth``; unknown names raise). For offline evaluation of recordings; the physics
+        is not advanced."""
+        q = _finite(joint_positions, "joint positions")
+        ix = self.index
+        if q.shape != (len(JOINT_NAMES),):
+            raise SimInputError(f"restore needs {len(JOINT_NAMES)} joint positions, got {q.size}")
+        self.data.qpos[ix.arm_qpos] = q[: len(ix.arm_qpos)]
+        self.data.qpos[ix.finger_qpos] = q[len(ix.arm_qpos) :]
+        for record in poses:
+            x, y, z, w = record.orientation
+            self.teleport(record.name, record.position, (w, x, y, z))
+        self.data.qvel[:] = 0.0
         mujoco.mj_kinematics(self.model, self.data)
 
     def apply_wrench(
