@@ -130,3 +130,50 @@ def test_block_poses_at_the_camera_rate_match_the_ground_truth(
     assert perception.alive()
     assert listener.spin_until(lambda: "image dropped" in perception.output(), timeout=10.0)
     assert perception.stop() == 0
+
+
+def test_extrinsics_from_the_board_when_the_camera_is_not_where_the_problem_says(tmp_path: Path) -> None:
+    """sim_node's camera 4 cm off and tilted from the problem's, the board printed on the table;
+    perception_node with ``extrinsics:=board`` measures the real pose and its block poses are right."""
+    domain = _DOMAINS()
+    problem = tmp_path / "op-6-s0.json"
+    save_problem(generate("op", 6, seed=0), problem)
+    common = {"problem": str(problem), "use_sim_time": "true"}
+    sim_params = {
+        **common,
+        "stats_period": 0.0,
+        "real_time_factor": 0.3,
+        "marker_board": "true",
+        "camera_position": "[0.54, 0.03, 1.15]",
+        "camera_lookat": "[0.52, -0.02, 0.0]",
+    }
+    sim = NodeProcess("dlgp_sim.sim_node", domain, tmp_path / "sim.log", params(**sim_params))
+    perception = NodeProcess(
+        "dlgp_perception.perception_node",
+        domain,
+        tmp_path / "perception.log",
+        params(**common, extrinsics="board", board_frames=3),
+    )
+    listener = RosGraph(domain, "perception_board_test")
+    listener.subscribe("/dlgp/block_poses", MarkerArray)
+    listener.subscribe("/sim/ground_truth", MarkerArray)
+    try:
+        poses = listener.messages["/dlgp/block_poses"]
+        assert listener.spin_until(lambda: len(poses) >= 20, timeout=120.0), perception.output()
+        log = perception.output()
+        assert "camera pose from the board" in log and "camera_pose:=[" in log, log
+        moved_mm = float(log.split(" mm and ")[0].rsplit(" ", 1)[-1])
+        assert moved_mm > 30.0  # the problem's camera would have been this far off
+        truth = _records(listener.messages["/sim/ground_truth"][-1])
+        checked = 0
+        for msg in poses[5:]:
+            t = _frame_time(msg)
+            for name, rec in _records(msg).items():
+                if rec.stamp == t:
+                    assert math.dist(rec.position, truth[name].position) < 0.003, (name, rec, truth[name])
+                    checked += 1
+        assert checked >= 5 * 15
+    finally:
+        listener.close()
+        perception.stop()
+        sim.stop()

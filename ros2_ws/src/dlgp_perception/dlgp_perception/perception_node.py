@@ -9,7 +9,12 @@ image measured, the stamp of an earlier image for what is hidden now, 0 for what
 
 Camera extrinsics: ``camera_pose`` (x y z qx qy qz qw of the optical frame in ``world``) if given, else
 the problem's camera (its ``"camera"`` field or the simulator's default) with ``camera_position`` /
-``camera_lookat`` overriding it as they do on ``sim_node``. Bad frames (unknown encoding, size that
+``camera_lookat`` overriding it as they do on ``sim_node``. With ``extrinsics:=board`` the pose is
+measured instead from the marker board on the table (:mod:`dlgp_sim.marker_board`, laid out for the
+problem's camera; ``sim_node``'s ``marker_board:=true`` prints it): the first ``board_frames`` images that show
+enough of the board are solved (:mod:`dlgp_perception.extrinsics`), the fit with the smallest
+reprojection error is kept and logged as a ``camera_pose`` value, and estimation starts; nothing is
+published before. Bad frames (unknown encoding, size that
 disagrees with camera_info, short data, no camera_info yet) are dropped with a throttled log line.
 """
 
@@ -23,7 +28,8 @@ import numpy as np
 import rclpy
 from dlgp_planner.messages import TOOL_ID, BlockPose, stamp_to_seconds, to_marker_array
 from dlgp_planner.problem import resolve_problem
-from dlgp_sim.camera import camera_from_problem, override_camera
+from dlgp_sim.camera import CameraConfig, camera_from_problem, override_camera
+from dlgp_sim.marker_board import default_board
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -32,6 +38,7 @@ from visualization_msgs.msg import MarkerArray
 
 from dlgp_perception.camera_model import CameraIntrinsics, CameraModel, CameraModelError, CameraPose
 from dlgp_perception.estimator import BlockPoseEstimator, EstimatorConfig
+from dlgp_perception.extrinsics import BoardExtrinsics, BoardPose, ExtrinsicsError
 from dlgp_perception.image_input import ImageError, decode_image
 from dlgp_perception.scene import TOOL, MarkedObject, scene_from_problem
 from dlgp_perception.tracker import TrackedBlock, TrackerConfig
@@ -59,10 +66,23 @@ class PerceptionNode(Node):
         self.declare_parameter("jump_distance", 0.03)
         self.declare_parameter("jump_angle_deg", 20.0)
         self.declare_parameter("stats_period", 10.0)
+        self.declare_parameter("extrinsics", "problem")
+        self.declare_parameter("board_frames", 5)
 
         self.problem = resolve_problem(str(self._param("problem")))
         self.scene = scene_from_problem(self.problem)
         self.pose = self._camera_pose()
+        mode = str(self._param("extrinsics"))
+        if mode not in ("problem", "board"):
+            raise ValueError(f"extrinsics must be 'problem' or 'board', not {mode!r}")
+        if mode == "board" and len(list(self._param("camera_pose"))) == 7:
+            raise ValueError("extrinsics:=board measures the camera pose: do not give camera_pose too")
+        self.board = (
+            BoardExtrinsics(default_board(camera_from_problem(self.problem))) if mode == "board" else None
+        )
+        self.board_frames = max(1, int(self._param("board_frames")))
+        self._board_fits: list[BoardPose] = []
+        self._intrinsics: CameraIntrinsics | None = None
         self.config = EstimatorConfig(
             snap_tolerance_m=float(self._param("snap_tolerance")),
             max_rms_px=float(self._param("max_reprojection_px")),
@@ -98,16 +118,20 @@ class PerceptionNode(Node):
     def _param(self, name: str) -> Any:
         return self.get_parameter(name).value
 
-    def _camera_pose(self) -> CameraPose:
-        explicit = list(self._param("camera_pose"))
-        if len(explicit) == 7:
-            return CameraPose.from_xyz_quat(explicit)
+    def _camera_config(self) -> CameraConfig:
+        """The problem's camera with ``camera_position`` / ``camera_lookat`` applied (as sim_node does)."""
         fields: dict[str, object] = {}
         for key, name in (("position", "camera_position"), ("lookat", "camera_lookat")):
             value = list(self._param(name))
             if len(value) == 3:
                 fields[key] = value
-        cfg = override_camera(camera_from_problem(self.problem), fields)
+        return override_camera(camera_from_problem(self.problem), fields)
+
+    def _camera_pose(self) -> CameraPose:
+        explicit = list(self._param("camera_pose"))
+        if len(explicit) == 7:
+            return CameraPose.from_xyz_quat(explicit)
+        cfg = self._camera_config()
         return CameraPose(cfg.optical_rotation(), np.asarray(cfg.position, dtype=float))
 
     def _warn(self, key: str, text: str) -> None:
@@ -126,6 +150,10 @@ class PerceptionNode(Node):
         except CameraModelError as exc:
             self._warn("info", f"camera_info rejected: {exc}")
             return
+        self._intrinsics = intrinsics
+        self._info_key = key
+        if self.board is not None and self.estimator is None:
+            return  # the estimator starts once the board has given the pose
         camera = CameraModel(intrinsics, self.pose)
         if self.estimator is None:
             self.estimator = BlockPoseEstimator(self.scene, camera, self.config)
@@ -134,14 +162,36 @@ class PerceptionNode(Node):
             )
         else:
             self.estimator.set_camera(camera)
-        self._info_key = key
+
+    def _calibrate(self, grey: np.ndarray, intrinsics: CameraIntrinsics) -> None:
+        """One image toward the board's camera pose; starts the estimator after ``board_frames`` fits."""
+        assert self.board is not None
+        try:
+            self._board_fits.append(self.board.solve(grey, intrinsics))
+        except ExtrinsicsError as exc:
+            self._warn("board", f"camera pose from the board: not from this image: {exc}")
+            return
+        if len(self._board_fits) < self.board_frames:
+            return
+        best = min(self._board_fits, key=lambda f: f.rms_px)
+        expected = self._camera_pose()
+        moved = float(np.linalg.norm(best.pose.t_world_cam - expected.t_world_cam))
+        turn = np.clip((np.trace(best.pose.R_world_cam.T @ expected.R_world_cam) - 1.0) / 2.0, -1.0, 1.0)
+        self.pose = best.pose
+        self.estimator = BlockPoseEstimator(self.scene, CameraModel(intrinsics, self.pose), self.config)
+        value = ", ".join(f"{v:.5f}" for v in best.as_parameter())
+        self.get_logger().info(
+            f"camera pose from the board (markers {list(best.markers)}, RMS {best.rms_px:.3f} px, best of "
+            f"{len(self._board_fits)}): camera_pose:=[{value}]; {1e3 * moved:.1f} mm and "
+            f"{math.degrees(math.acos(turn)):.3f} deg from the problem's camera; estimating"
+        )
 
     def _on_image(self, msg: Image) -> None:
-        if self.estimator is None:
+        intr = self._intrinsics
+        if intr is None:
             self._warn("no_info", "image dropped: no valid camera_info yet")
             self._dropped += 1
             return
-        intr = self.estimator.camera.intrinsics
         try:
             grey = decode_image(
                 msg.width, msg.height, msg.encoding, msg.step, msg.data, (intr.width, intr.height)
@@ -149,6 +199,9 @@ class PerceptionNode(Node):
         except ImageError as exc:
             self._warn("image", f"image dropped: {exc}")
             self._dropped += 1
+            return
+        if self.estimator is None:
+            self._calibrate(grey, intr)
             return
         stamp = stamp_to_seconds(msg.header.stamp)
         if stamp < self._last_stamp - CLOCK_RESET_S:

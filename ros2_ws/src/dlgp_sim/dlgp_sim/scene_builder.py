@@ -23,6 +23,7 @@ from dlgp_sim.aruco_texture import block_cube_texture, dictionary_size
 from dlgp_sim.camera import CameraConfig, camera_from_problem
 from dlgp_sim.gripper import GripperConfig, add_gripper
 from dlgp_sim.hook import HOLDER_BODY, HookGeometry, add_holder, add_hook, yaw_quat
+from dlgp_sim.marker_board import BOARD_THICKNESS, MarkerBoard, default_board
 from dlgp_sim.panda_model import ARM_EFFORT_LIMITS, ARM_JOINTS, TCP_BODY, panda_spec
 
 CAMERA = "camera"
@@ -50,6 +51,9 @@ class SceneConfig:
     """Side of each printed marker as a fraction of its face's shorter side."""
     gripper: GripperConfig = field(default_factory=GripperConfig)
     hook: HookGeometry = field(default_factory=HookGeometry)
+    marker_board: bool = False
+    """Print the extrinsics board on the table: :func:`dlgp_sim.marker_board.default_board` of the
+    problem's camera (not of a camera passed in: the board stays where it is when the camera moves)."""
 
 
 def tool_marker_id(problem: Problem) -> int:
@@ -113,6 +117,24 @@ def _add_table(spec: mujoco.MjSpec, problem: Problem, config: SceneConfig) -> No
         friction=list(config.table_friction),
         rgba=[0.45, 0.38, 0.3, 1.0],
     )
+
+
+def _add_board(spec: mujoco.MjSpec, board: MarkerBoard, config: SceneConfig) -> None:
+    """Each board marker as a thin plate on the table that nothing collides with."""
+    plate = board.size / config.marker_fraction
+    for marker in board.markers:
+        name = f"board_{marker.marker_id}"
+        _add_marker_material(spec, name, board.dictionary, marker.marker_id, plate, BOARD_THICKNESS, config)
+        spec.worldbody.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[marker.x, marker.y, board.z - BOARD_THICKNESS / 2.0],
+            quat=yaw_quat(marker.yaw),
+            size=[plate / 2.0, plate / 2.0, BOARD_THICKNESS / 2.0],
+            contype=0,
+            conaffinity=0,
+            material=name,
+        )
 
 
 def _add_camera(spec: mujoco.MjSpec, camera: CameraConfig) -> None:
@@ -189,7 +211,10 @@ def build_scene_spec(
         )
         add_hook(spec, problem.tool, config.hook, TOOL_TEXTURE)
         add_holder(spec, problem.tool, config.hook)
-    _add_camera(spec, camera if camera is not None else camera_from_problem(problem))
+    view = camera if camera is not None else camera_from_problem(problem)
+    if config.marker_board:
+        _add_board(spec, default_board(camera_from_problem(problem)), config)
+    _add_camera(spec, view)
     return spec
 
 

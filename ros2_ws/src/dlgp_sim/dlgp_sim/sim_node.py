@@ -74,6 +74,7 @@ class SimNode(Node):
         # wall time) for an effort command stamped at or after it before stepping on (sim time only
         # advances as fast as the controller answers; 0 = free-running)
         self.declare_parameter("lockstep_timeout", 0.0)
+        self.declare_parameter("marker_board", False)
 
         if self._param("use_sim_time"):
             # The sim is the clock: following its own /clock would only cost a callback per step.
@@ -84,7 +85,7 @@ class SimNode(Node):
         if not 50.0 <= rate <= 20000.0:
             raise ValueError(f"physics_rate {rate} Hz is outside 50 .. 20000")
         config = SimConfig(
-            scene=replace(SceneConfig(), timestep=1.0 / rate),
+            scene=replace(SceneConfig(), timestep=1.0 / rate, marker_board=bool(self._param("marker_board"))),
             effort_timeout=self._float("effort_timeout"),
             wrench_duration=self._float("wrench_duration"),
         )
