@@ -158,13 +158,16 @@ def test_extrinsics_from_the_board_when_the_camera_is_not_where_the_problem_says
     listener.subscribe("/dlgp/block_poses", MarkerArray)
     listener.subscribe("/sim/ground_truth", MarkerArray)
     try:
-        poses = listener.messages["/dlgp/block_poses"]
-        assert listener.spin_until(lambda: len(poses) >= 20, timeout=120.0), perception.output()
+        poses, truths = listener.messages["/dlgp/block_poses"], listener.messages["/sim/ground_truth"]
+        # Both topics: discovery of the two publishers may complete at different times.
+        assert listener.spin_until(lambda: len(poses) >= 20 and len(truths) >= 5, timeout=120.0), (
+            perception.output()
+        )
         log = perception.output()
         assert "camera pose from the board" in log and "camera_pose:=[" in log, log
         moved_mm = float(log.split(" mm and ")[0].rsplit(" ", 1)[-1])
         assert moved_mm > 30.0  # the problem's camera would have been this far off
-        truth = _records(listener.messages["/sim/ground_truth"][-1])
+        truth = _records(truths[-1])
         checked = 0
         for msg in poses[5:]:
             t = _frame_time(msg)

@@ -100,9 +100,13 @@ def test_bench_smoke_of_each_table(tmp_path: Path) -> None:
     assert again.returncode == 0, again.stderr[-3000:]
     assert (figs / "table1-smoke.png").exists() and "seed" not in again.stderr  # no progress: nothing ran
     rebuilt = md.read_text()
-    assert (
-        rebuilt.count("<!-- baselines-table1-smoke:begin -->") == 1 and "Rebuilt from the raw runs" in rebuilt
-    )
+    assert rebuilt.count("<!-- baselines-table1-smoke:begin -->") == 1
+    # The rebuilt section still names the run that measured it, and says it was rebuilt.
+    section = rebuilt.split("<!-- baselines-table1-smoke:begin -->", 1)[1].split(
+        "<!-- baselines-table1-smoke:end -->"
+    )[0]
+    assert "Measured with `dlgp-bench --table all --seeds 2" in section
+    assert "(section rebuilt with `dlgp-bench " in section and "--report-only" in section
     assert "[0.84 ± 0.93 / 48.2 ± 49.0 / 100 %]" in rebuilt
 
 
