@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 from dlgp_control.action_format import make_action_command
-from dlgp_control.ros_harness import Listener, NodeProcess, next_domain, params
+from dlgp_control.ros_harness import Listener, NodeProcess, control_on_ground_truth, next_domain, params
 from dlgp_planner.actions import Action
 from dlgp_planner.messages import from_marker_array
 from dlgp_planner.problem import resolve_problem
@@ -30,18 +30,7 @@ def graph(tmp_path: Path) -> Iterator[tuple[Listener, NodeProcess, NodeProcess]]
         tmp_path / "sim.log",
         params(problem="fig3", camera_enabled="false", real_time_factor=0.5, stats_period=0.0),
     )
-    control = NodeProcess(
-        "dlgp_control.control_node",
-        domain,
-        tmp_path / "control.log",
-        [
-            *params(
-                problem="fig3", use_sim_time="true", stats_period=0.0, stats_path=tmp_path / "stats.json"
-            ),
-            "-r",
-            "/dlgp/block_poses:=/sim/ground_truth",
-        ],
-    )
+    control = control_on_ground_truth(domain, tmp_path, stats_path=tmp_path / "stats.json")
     listener = Listener(domain)
     listener.subscribe("/sim/ground_truth", MarkerArray, depth=10, keep_all=False)
     listener.subscribe("/dlgp/ee_pose", PoseStamped, depth=10, keep_all=False)

@@ -222,51 +222,23 @@ def ros_loop(seconds: float, rtf: float, lockstep: float = 0.0) -> dict[str, Any
     """sim_node + control_node (ground truth as block poses) running moves of fig3 for ``seconds`` of
     wall time at ``rtf`` x real time (``lockstep`` > 0: sim_node in lock-step with the controller);
     returns the control node's loop statistics."""
-    from std_msgs.msg import String
+    from dlgp_control.ros_harness import Listener, MoveShuttle, control_on_ground_truth
 
-    from dlgp_control.action_format import make_action_command
-    from dlgp_control.ros_harness import Listener, NodeProcess, params
-
-    problem = resolve_problem("fig3")
     folder, domain, sim = _start_sim(rtf, lockstep)
-    control = NodeProcess(
-        "dlgp_control.control_node",
-        domain,
-        folder / "control.log",
-        [
-            *params(problem="fig3", use_sim_time="true", stats_period=0.0, stats_path=folder / "stats.json"),
-            "-r",
-            "/dlgp/block_poses:=/sim/ground_truth",
-        ],
-    )
+    control = control_on_ground_truth(domain, folder, stats_path=folder / "stats.json")
     listener = Listener(domain)
-    goals = [TableTarget((0.55, 0.1, 0.0)), TableTarget((0.45, 0.25, 0.0))]
-    seq = {"n": 0, "done": 0}
+    shuttle = MoveShuttle(listener, plan_id="bench")
     try:
-        listener.spin_until(
-            lambda: bool(listener.statuses) and listener.statuses[-1]["state"] == "idle", 90.0
-        )
+        listener.wait_idle(90.0)
         start = time.monotonic()
-
-        def publish() -> None:
-            status = listener.statuses[-1] if listener.statuses else {}
-            action = status.get("action") or {}
-            if status.get("state") == "done" and action.get("seq") == seq["n"]:
-                seq["n"] += 1
-                seq["done"] += 1
-            command = make_action_command(
-                "bench", seq["n"], 0.0, Action("move", "A", goals[seq["n"] % 2]), problem
-            )
-            listener.action.publish(String(data=json.dumps(command.to_dict())))
-
-        listener.spin_until(lambda: time.monotonic() - start > seconds, seconds + 5.0, every=publish)
+        listener.spin_until(lambda: time.monotonic() - start > seconds, seconds + 5.0, every=shuttle)
     finally:
         listener.close()
         control.stop()
         sim.stop()
     stats = json.loads((folder / "stats.json").read_text())
     summary: dict[str, Any] = stats["summary"]
-    summary["moves_done"] = seq["done"]
+    summary["moves_done"] = shuttle.done
     return summary
 
 

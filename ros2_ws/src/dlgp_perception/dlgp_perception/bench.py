@@ -231,16 +231,11 @@ def bag_case(seconds: float, domain: int, workdir: Path) -> Tally:
     """A recorded run, scored offline: sim_node (fig3, camera, 0.5 x real time) and control_node (on
     ground truth) moving block A back and forth, recorded into an MCAP bag by :func:`dlgp_sim.bag.record`
     for ``seconds`` of wall time, then replayed through the estimator (:func:`replay_bag`)."""
-    import json
-
-    from dlgp_control.action_format import make_action_command
-    from dlgp_control.ros_harness import Listener
-    from dlgp_planner.actions import Action, TableTarget
+    from dlgp_control.ros_harness import Listener, MoveShuttle, control_on_ground_truth
     from dlgp_planner.node_process import NodeProcess, params
     from dlgp_planner.problem import resolve_problem
     from dlgp_sim.bag import record
     from sensor_msgs.msg import CameraInfo, Image, JointState
-    from std_msgs.msg import String
     from visualization_msgs.msg import MarkerArray
 
     from dlgp_perception.replay import replay_bag
@@ -252,31 +247,12 @@ def bag_case(seconds: float, domain: int, workdir: Path) -> Tally:
         workdir / "bag_sim.log",
         params(problem="fig3", use_sim_time="true", real_time_factor=0.5, stats_period=0.0),
     )
-    control = NodeProcess(
-        "dlgp_control.control_node",
-        domain,
-        workdir / "bag_control.log",
-        [
-            *params(problem="fig3", use_sim_time="true", stats_period=0.0),
-            "-r",
-            "/dlgp/block_poses:=/sim/ground_truth",
-        ],
-    )
+    control = control_on_ground_truth(domain, workdir)
     listener = Listener(domain)
-    goals = [TableTarget((0.55, 0.1, 0.0)), TableTarget((0.45, 0.25, 0.0))]
-    seq = {"n": 0}
-
-    def publish() -> None:
-        status = listener.statuses[-1] if listener.statuses else {}
-        if status.get("state") == "done" and (status.get("action") or {}).get("seq") == seq["n"]:
-            seq["n"] += 1
-        command = make_action_command("bag", seq["n"], 0.0, Action("move", "A", goals[seq["n"] % 2]), problem)
-        listener.action.publish(String(data=json.dumps(command.to_dict())))
-
+    shuttle = MoveShuttle(listener, plan_id="bag")
     bag = workdir / "fig3-moves"
     try:
-        ready = lambda: bool(listener.statuses) and listener.statuses[-1]["state"] == "idle"  # noqa: E731
-        if not listener.spin_until(ready, 90.0):
+        if not listener.wait_idle(90.0):
             raise RuntimeError("control_node never reported idle")
         topics = {
             "/camera/image_raw": Image,
@@ -284,7 +260,7 @@ def bag_case(seconds: float, domain: int, workdir: Path) -> Tally:
             "/sim/ground_truth": MarkerArray,
             "/joint_states": JointState,
         }
-        counts = record(listener, bag, topics, seconds, every=publish)
+        counts = record(listener, bag, topics, seconds, every=shuttle)
     finally:
         listener.close()
         control.stop()
@@ -294,7 +270,7 @@ def bag_case(seconds: float, domain: int, workdir: Path) -> Tally:
     tally.notes.insert(
         0,
         f"{counts['/camera/image_raw']} images, {counts['/joint_states']} joint states in {size:.0f} MB; "
-        f"{seq['n']} moves done",
+        f"{shuttle.done} moves done",
     )
     return tally
 
