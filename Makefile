@@ -38,9 +38,11 @@ run: setup
 	$(BIN)/dlgp-gen tower_tool 4 --seed 0 -o out/tower_tool-4-s0.json
 	$(BIN)/dlgp-plan out/tower_tool-4-s0.json -o out/tower_tool-4-s0.plan.json --full-opt --plot out/tower_tool-4-s0.png
 	$(BIN)/dlgp-validate out/tower_tool-4-s0.json out/tower_tool-4-s0.plan.json
+	$(BIN)/dlgp-execute out/tower_tool-4-s0.json out/tower_tool-4-s0.plan.json -o out/tower_tool-4-s0.mp4
 	@echo "problem: out/tower_tool-4-s0.json"
 	@echo "plan:    out/tower_tool-4-s0.plan.json"
 	@echo "picture: out/tower_tool-4-s0.png"
+	@echo "video:   out/tower_tool-4-s0.mp4 (the plan carried out by the controller in MuJoCo)"
 
 # The committed figures of docs/benchmarks.md (each bench rewrites only its own marked section).
 bench: setup

@@ -149,3 +149,20 @@ def test_a_block_that_does_not_end_at_its_goal_fails_the_move() -> None:
     loop.run(10.0, lambda: executor.state in ("done", "failed"))
     assert executor.state == "failed"
     assert executor.reason is not None and "from its goal" in executor.reason
+
+
+def test_a_block_turned_45_deg_to_the_pull_is_pulled_to_its_goal() -> None:
+    """The foot meets a corner, not a face: the hook must reach w/sqrt(2) past the centre (else it lands
+    on the block and pushes it away), and come further in as the block turns toward the foot."""
+    angle = -0.33
+    x, y = polar(0.98, angle)
+    blocks = [
+        {"name": "P", "marker_id": 0, "size": 0.05, "height": 0.046, "pose": [x, y, angle + math.pi / 4]}
+    ]
+    loop = ClosedLoop(parse_problem(problem_doc(blocks, tool=True, name="pull45")), control_every=2)
+    gx, gy = polar(0.70, angle)
+    assert loop.run_action(Action("pick", "hook"), timeout=25.0)["state"] == "done"
+    status = loop.run_action(Action("pull", "P", TableTarget((gx, gy, angle + math.pi / 4))), timeout=25.0)
+    assert status["state"] == "done", status
+    px, py, _, _ = loop.body_xyz_yaw("P")
+    assert math.hypot(px - gx, py - gy) < 0.02

@@ -22,6 +22,7 @@ setup(
         "console_scripts": [
             "control_node = dlgp_control.control_node:main",
             "dlgp-control-bench = dlgp_control.bench:main",
+            "dlgp-execute = dlgp_control.execute:main",
         ]
     },
 )

@@ -568,8 +568,6 @@ class ActionExecutor:
         tool = self.held
         assert tool is not None
         reach = self.problem.tool.hook_reach if self.problem.tool is not None else 0.3
-        # The block's centre in the tool frame when the foot touches its far face (x), across the foot (y).
-        contact_x = reach - hook.width / 2.0 - dims.width / 2.0
         across_y = (hook.pad / 2.0 + hook.foot) / 2.0
         tool_z = hook.height / 2.0 + cfg.drag_height
         frozen: dict[str, Any] = {}
@@ -582,10 +580,20 @@ class ActionExecutor:
             n = float(np.linalg.norm(away))
             return away / n if n > 1e-6 else goal_xy / max(float(np.linalg.norm(goal_xy)), 1e-6)
 
+        def contact_x(o: Observation) -> float:
+            """The block's centre along the tool's x when the foot touches the block's far side: a block
+            turned by d about the pull direction reaches (w/2)(|cos d| + |sin d|) out, up to w/sqrt(2).
+            Re-read every cycle from the block's seen yaw: a block pulled by a corner turns toward the
+            foot while it is dragged, and the hand then has to come further in."""
+            u = radial(o)
+            d = self.frame_pose(name, o).yaw - math.atan2(u[1], u[0])
+            half = dims.width / 2.0 * (abs(math.cos(d)) + abs(math.sin(d)))
+            return reach - hook.width / 2.0 - half
+
         def hand_for(o: Observation, centre_xy: Any, gap: float, z: float) -> Pose:
             u = radial(o)
             v = np.array([-u[1], u[0]])
-            origin = centre_xy - u * (contact_x - gap) - v * across_y
+            origin = centre_xy - u * (contact_x(o) - gap) - v * across_y
             tool_pose = Pose.from_xyz_yaw(float(origin[0]), float(origin[1]), z, math.atan2(u[1], u[0]))
             assert self.hand_offset is not None
             return tool_pose @ self.hand_offset

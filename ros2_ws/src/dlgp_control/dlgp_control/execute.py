@@ -1,0 +1,165 @@
+"""``dlgp-execute``: a plan file carried out by the controller on the MuJoCo Panda, with a video.
+
+Every action of the plan goes to the controller as the planner node would send it; ground-truth poses
+stand in for perception (30 Hz, :class:`dlgp_control.sim_runner.ClosedLoop`). The video shows the
+problem's camera (what perception sees) beside a perspective view. At the end every block must be
+within ``--tolerance`` of where the plan puts it (x, y, and on the support the plan says).
+
+    dlgp-execute out/tower_tool-4-s0.json out/tower_tool-4-s0.plan.json -o out/tower_tool-4-s0.mp4
+
+Exit codes: 0 the plan was carried out and the blocks are where it says, 1 an action failed or a
+block ended elsewhere, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from dlgp_planner.actions import Action
+from dlgp_planner.plan import load_plan
+from dlgp_planner.problem import Problem, resolve_problem
+from dlgp_planner.state import WorldState
+from dlgp_planner.validate import validate_plan
+from dlgp_sim.video import VideoRecorder
+from numpy.typing import NDArray
+
+from dlgp_control.sim_runner import ClosedLoop
+
+#: Frames per second of sim time in the video.
+FPS = 15.0
+
+
+class SideBySide:
+    """Renders the problem's camera and a perspective view of the same instant, side by side."""
+
+    def __init__(self, loop: ClosedLoop) -> None:
+        sim = loop.sim
+        self.sim = sim
+        self.width, self.height = sim.camera.width, sim.camera.height
+        self.renderer = mujoco.Renderer(sim.model, self.height, self.width)
+        self.view = mujoco.MjvCamera()
+        x0, x1 = loop.problem.workspace_x
+        self.view.lookat[:] = [(x0 + x1) / 2.0, 0.0, 0.1]
+        self.view.distance = 1.9
+        self.view.azimuth = 205.0
+        self.view.elevation = -32.0
+
+    def frame(self) -> NDArray[np.uint8]:
+        top = self.sim.render()
+        self.renderer.update_scene(self.sim.data, camera=self.view)
+        side = self.renderer.render()
+        return np.ascontiguousarray(np.concatenate([top, side], axis=1))
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def misplaced(problem: Problem, loop: ClosedLoop, actions: list[Action], tolerance: float) -> list[str]:
+    """Blocks that are not where the plan's final state puts them (x, y within ``tolerance`` m)."""
+    state = WorldState.initial(problem)
+    for action in actions:
+        state = state.apply(action)
+    out = []
+    for block in problem.blocks:
+        x, y, _, _ = loop.body_xyz_yaw(block.name)
+        px, py = state.pose[block.name][:2]
+        off = math.hypot(x - px, y - py)
+        if off > tolerance:
+            out.append(f"{block.name} ended {1e3 * off:.0f} mm from the planned ({px:.3f}, {py:.3f})")
+    return out
+
+
+def execute(
+    problem: Problem,
+    actions: list[Action],
+    video: Path | None,
+    timeout: float = 40.0,
+    tolerance: float = 0.02,
+) -> tuple[bool, list[str]]:
+    """Carry out ``actions``; returns success and one line per action (and per misplaced block)."""
+    loop = ClosedLoop(problem, control_every=1)
+    camera = SideBySide(loop) if video is not None else None
+    recorder = VideoRecorder(video, 2 * camera.width, camera.height, FPS) if camera and video else None
+    lines: list[str] = []
+    next_frame = 0.0
+
+    def on_step() -> bool:
+        nonlocal next_frame
+        if camera is not None and recorder is not None and loop.time >= next_frame - 1e-9:
+            recorder.write(camera.frame())
+            next_frame += 1.0 / FPS
+        executor = loop.controller.executor
+        return executor.state in ("done", "failed") and executor.pending is None
+
+    ok = True
+    try:
+        for k, action in enumerate(actions):
+            start, wall = loop.time, time.perf_counter()
+            loop.command(action, plan_id="execute")
+            loop.step()
+            loop.run(timeout, on_step)
+            status = loop.controller.status() or {}
+            state = status.get("state", "none")
+            lines.append(
+                f"[{k + 1}/{len(actions)}] {action}: {state} after {loop.time - start:.2f} s of sim time "
+                f"({time.perf_counter() - wall:.1f} s wall)"
+                + (f": {status.get('reason')}" if state != "done" else "")
+            )
+            print(f"  {lines[-1]}", file=sys.stderr, flush=True)
+            if state != "done":
+                ok = False
+                break
+        loop.run(1.0, lambda: on_step() and False)  # let the scene settle on camera
+        if ok:
+            wrong = misplaced(problem, loop, actions, tolerance)
+            lines += wrong
+            ok = not wrong
+    finally:
+        if recorder is not None:
+            recorder.close()
+        if camera is not None:
+            camera.close()
+        loop.sim.close()
+    return ok, lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="dlgp-execute", description=__doc__.split("\n")[0])
+    parser.add_argument("problem", help="problem file or packaged name")
+    parser.add_argument("plan", help="plan file (dlgp-plan/1) for that problem")
+    parser.add_argument("-o", "--video", help="mp4 to write (default: none)")
+    parser.add_argument("--timeout", type=float, default=40.0, help="sim seconds allowed per action")
+    parser.add_argument(
+        "--tolerance", type=float, default=0.02, help="m: how far a block may end from the plan"
+    )
+    args = parser.parse_args(argv)
+    try:
+        problem = resolve_problem(args.problem)
+        _, actions = load_plan(args.plan)
+        report = validate_plan(problem, actions)
+    except (OSError, ValueError) as exc:
+        print(f"dlgp-execute: {exc}", file=sys.stderr)
+        return 2
+    if not report.ok:
+        print(
+            f"dlgp-execute: the plan is not valid for {problem.name}: {'; '.join(report.errors)}",
+            file=sys.stderr,
+        )
+        return 2
+    ok, lines = execute(
+        problem, actions, Path(args.video) if args.video else None, args.timeout, args.tolerance
+    )
+    for line in lines:
+        print(line)
+    print(("carried out" if ok else "NOT carried out") + (f"; video: {args.video}" if args.video else ""))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
