@@ -39,6 +39,7 @@ from dlgp_control.action_format import (
     status_document,
 )
 from dlgp_control.frames import Pose, nearest_equivalent, top_down_hand, wrap_angle, yaw_rotation
+from dlgp_control.hand_clearance import Neighbour, lowest_tcp
 from dlgp_control.phases import Actuate, Observation, Phase, Reach, Setpoint, Tolerance
 
 
@@ -53,6 +54,8 @@ class ExecutorConfig:
     min_transit_height: float = 0.15
     grasp_depth: float = 0.02
     """The pads close this far below a block's top face (at most half its height)."""
+    min_grasp_depth: float = 0.012
+    """A grasp raised to clear the neighbours keeps the TCP at least this far below the block's top."""
     open_margin: float = 0.012
     """Opening beyond the object's width while approaching and after releasing."""
     place_lift: float = 0.004
@@ -352,22 +355,33 @@ class ActionExecutor:
                 below += self.problem.tool.hook_reach * math.sin(cfg.tool_droop)
         return max(cfg.min_transit_height, max(tops, default=0.0) + cfg.safe_margin + below)
 
-    def _grasp_offset(self, name: str, delta: float) -> Pose:
-        """TCP pose in the object's frame for a top-down grasp with the hand at yaw ``delta`` to it."""
+    def _grasp_offset(self, name: str, delta: float, raise_by: float = 0.0) -> Pose:
+        """TCP pose in the object's frame for a top-down grasp with the hand at yaw ``delta`` to it,
+        ``raise_by`` (m) above the usual depth (to clear the neighbours, see :meth:`_choose_grasp`)."""
         dims = self.dims[name]
         z = 0.0 if dims.is_tool else dims.height / 2.0 - min(self.config.grasp_depth, dims.height / 2.0)
-        return Pose(np.array([0.0, 0.0, z]), top_down_hand(delta))
+        return Pose(np.array([0.0, 0.0, z + raise_by]), top_down_hand(delta))
 
-    def _choose_grasp_yaw(
+    def _choose_grasp(
         self, name: str, obs: Observation, goal_yaw_and_xy: tuple[float, Any] | None
-    ) -> float:
-        """Hand yaw relative to the object: near the arm's neutral wrist at grasp and goal, fingers
-        closing away from close neighbours."""
+    ) -> tuple[float, float]:
+        """Hand yaw relative to the object and how much higher than usual to grasp it: near the arm's
+        neutral wrist at grasp and goal, fingers closing away from close neighbours, and the palm and
+        fingers clear of the neighbours' tops (:mod:`dlgp_control.hand_clearance`): a grasp axis along
+        which a tall neighbour would meet the palm is raised, or avoided when raising is not enough."""
         pose = self.frame_pose(name, obs)
         dims = self.dims[name]
         options = [0.0, math.pi] if dims.is_tool else [k * math.pi / 2.0 for k in range(4)]
         top = self._top(name, pose)
-        best, best_cost = options[0], math.inf
+        neighbours = [
+            Neighbour(float(p.position[0]), float(p.position[1]), p.yaw, self.dims[o].width, self._top(o, p))
+            for o, p in obs.poses.items()
+            if o != name and o in self.dims and not self.dims[o].is_tool
+        ]
+        nominal = float(self._grasp_offset(name, 0.0).position[2]) + float(pose.position[2])
+        highest = top - self.config.min_grasp_depth
+        opening = min(MAX_OPENING, dims.width + self.config.open_margin)
+        best, best_raise, best_cost = options[0], 0.0, math.inf
         for delta in options:
             psi = pose.yaw + delta
             cost = abs(wrap_angle(psi - math.atan2(pose.position[1], pose.position[0])))
@@ -384,9 +398,16 @@ class ActionExecutor:
                 reaches_pads = self._top(other, other_pose) > top - self.config.grasp_depth - 0.01
                 if 1e-6 < distance < dims.width + 0.07 and reaches_pads:
                     cost += 3.0 * abs(float(axis @ offset)) / distance
+            raise_by = 0.0
+            if not dims.is_tool:
+                lowest, _ = lowest_tcp(
+                    float(pose.position[0]), float(pose.position[1]), psi, opening, neighbours
+                )
+                raise_by = max(0.0, min(lowest, highest) - nominal)
+                cost += 10.0 * raise_by + (100.0 if lowest > highest else 0.0)
             if cost < best_cost:
-                best, best_cost = delta, cost
-        return best
+                best, best_raise, best_cost = delta, raise_by, cost
+        return best, best_raise
 
     def _goal_pose(self, name: str, goal: ObjectTarget, obs: Observation) -> Pose:
         """World pose of the object at its goal, resolved now (a block on a block: nearest of 4 yaws)."""
@@ -441,7 +462,7 @@ class ActionExecutor:
                 nearest_equivalent(frame.yaw, self.frame_pose(name, obs).yaw, math.pi / 2.0),
                 frame.position,
             )
-        offset = self._grasp_offset(name, self._choose_grasp_yaw(name, obs, hint))
+        offset = self._grasp_offset(name, *self._choose_grasp(name, obs, hint))
         opening = min(MAX_OPENING, dims.width + cfg.open_margin)
         grasp_frame = Pose.from_xyz_yaw(*grasp.position, grasp.yaw)
 
