@@ -163,3 +163,67 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+BENCH_BEGIN, BENCH_END = "<!-- execute-bench:begin -->", "<!-- execute-bench:end -->"
+
+
+def bench_main(argv: list[str] | None = None) -> int:
+    """``dlgp-execute-bench``: generated problems planned by DTS and carried out; a section of the
+    benchmarks file with the success per row and every failure's first reason."""
+    import os
+    import platform
+
+    from dlgp_planner.benchmark import row_label
+    from dlgp_planner.documents import replace_marked_section
+    from dlgp_planner.dts import dynamic_tree_search
+    from dlgp_planner.generators import generate
+
+    parser = argparse.ArgumentParser(prog="dlgp-execute-bench", description=bench_main.__doc__)
+    parser.add_argument("--rows", default="op-6,tower-4,tower_tool-4", help="family-X, comma separated")
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--out", default="docs/benchmarks.md")
+    args = parser.parse_args(argv)
+    rows = []
+    for item in args.rows.split(","):
+        family, x = item.strip().rsplit("-", 1)
+        rows.append((family, int(x)))
+    started, load = time.perf_counter(), os.getloadavg()[0]
+    table = ["| row | plans carried out | sim s per action (done ones) | failures |", "|---|---|---|---|"]
+    for family, x in rows:
+        done, times, failures = 0, [], []
+        for seed in range(args.seeds):
+            problem = generate(family, x, seed)
+            plan = dynamic_tree_search(problem)
+            ok, lines = execute(problem, plan.actions, None)
+            print(
+                f"{family}-{x} seed {seed}: {'carried out' if ok else lines[-1]}", file=sys.stderr, flush=True
+            )
+            done += ok
+            times += [float(ln.split(" after ")[1].split(" s ")[0]) for ln in lines if ": done after " in ln]
+            if not ok:
+                failures.append(f"seed {seed}: {lines[-1].split('] ', 1)[-1]}")
+        mean = f"{sum(times) / len(times):.1f}" if times else "-"
+        table.append(
+            f"| {row_label(family, x)} | {done}/{args.seeds} | {mean} | {'; '.join(failures) or '-'} |"
+        )
+    command = "dlgp-execute-bench " + " ".join(sys.argv[1:] if argv is None else argv)
+    body = "\n".join(
+        [
+            "## Plans carried out in MuJoCo (planner + controller, no ROS)",
+            "",
+            f"Measured with `{command.strip()}` on {time.strftime('%Y-%m-%d')}: {platform.processor() or 'cpu'}, "
+            f"{os.cpu_count()} cores (1-min load average {load:.1f} at the start). Each generated problem "
+            "(`dlgp-gen FAMILY X --seed S`, seeds 0..N-1) is planned by DTS and its plan carried out by "
+            "`dlgp-execute` (the controller at 1 kHz on the MuJoCo Panda, ground-truth poses at 30 Hz standing "
+            "in for perception, no re-planning): success = every action done and every block within 2 cm of "
+            "where the plan puts it.",
+            "",
+            *table,
+            "",
+            f"Bench wall time: {time.perf_counter() - started:.0f} s.",
+        ]
+    )
+    replace_marked_section(args.out, BENCH_BEGIN, BENCH_END, body)
+    print(body)
+    return 0
