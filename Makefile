@@ -50,10 +50,14 @@ bench: setup
 	$(BIN)/dlgp-sim-bench --out docs/benchmarks.md
 	$(BIN)/dlgp-perception-bench --out docs/benchmarks.md
 	$(BIN)/dlgp-control-bench --seeds 10 --ros-seconds 30 --rtf 1 0.5 --out docs/benchmarks.md
+	$(BIN)/dlgp-execute-bench --seeds 5 --out docs/benchmarks.md
+	$(BIN)/dlgp-bench --table 2 --seeds 15 --jobs 2 --out docs/benchmarks.md
 
-# The paper's three tables in full, with its 100 s MBTS limit: many hours on a 2-core machine.
+# The paper's Table I in full, with its 100 s MBTS limit on each run's CPU time: about 4 hours on 2
+# cores, resumable (runs of the same limit, clock and planner code already in the CSV are kept).
+# Tables II and III (minutes, wall clock: IPOPT's own limit is a wall-clock one) are part of make bench.
 bench-tables: setup
-	$(BIN)/dlgp-bench --table all --seeds 15 --jobs 2 --clock cpu --resume --out docs/benchmarks.md
+	$(BIN)/dlgp-bench --table 1 --seeds 15 --jobs 2 --clock cpu --resume --out docs/benchmarks.md
 
 clean:
 	rm -rf out build install log .pytest_cache .mypy_cache .ruff_cache
