@@ -42,3 +42,13 @@ def test_bad_inputs_exit_2(tmp_path: Path, fig3_path: Path) -> None:
     r = _run("dlgp-execute", str(fig3_path), str(bad))
     assert r.returncode == 2 and "not valid" in r.stderr
     assert _run("dlgp-execute", str(fig3_path), str(tmp_path / "missing.json")).returncode == 2
+
+
+def test_execute_bench_writes_its_section(tmp_path: Path) -> None:
+    md = tmp_path / "b.md"
+    md.write_text("# B\n\n<!-- other:begin -->\nkept\n<!-- other:end -->\n")
+    r = _run("dlgp-execute-bench", "--rows", "tower-2", "--seeds", "1", "--out", str(md))
+    assert r.returncode == 0, r.stderr
+    text = md.read_text()
+    assert "kept" in text and "<!-- execute-bench:begin -->" in text
+    assert "| Tower-2 | 1/1 |" in text and "tower-2 seed 0: carried out" in r.stderr
