@@ -289,10 +289,9 @@ def markdown(
 ) -> str:
     """The Markdown section of Table ``table``, ours beside the paper's."""
     begin, end = markers(table, tag)
-    own = TABLE1_METHODS if table == "1" else TABLE2_METHODS
-    order = {row_label(*x): k for k, x in enumerate(TABLE1_ROWS if table == "1" else TABLE2_ROWS)}
-    methods = sorted(dict.fromkeys(r.method for r in runs), key=lambda m: own.index(m) if m in own else 99)
-    rows = sorted(dict.fromkeys(r.row for r in runs), key=lambda row: order.get(row, 99))
+    ordered = in_table_order(table, runs)
+    methods = list(dict.fromkeys(r.method for r in ordered))
+    rows = list(dict.fromkeys(r.row for r in ordered))
     limit = runs[0].time_limit_s if runs else float("nan")
     clock = (
         "wall-clock time"
@@ -381,6 +380,17 @@ def provenance(runs: Sequence[BaselineRun], command: str) -> str:
         said += f", {untold} runs by an invocation not recorded"
     rebuilt = "" if (command, today) in counts else f" (section rebuilt with `{command}` on {today})"
     return f"Measured with {said}{rebuilt}"
+
+
+def in_table_order(table: str, runs: Sequence[BaselineRun]) -> list[BaselineRun]:
+    """``runs`` sorted by the table's row order, then its method order, then seed (parallel runs
+    finish in any order; sections and figures list rows and methods as the paper does)."""
+    own = TABLE1_METHODS if table == "1" else TABLE2_METHODS
+    order = {row_label(*x): k for k, x in enumerate(TABLE1_ROWS if table == "1" else TABLE2_ROWS)}
+    return sorted(
+        runs,
+        key=lambda r: (order.get(r.row, 99), own.index(r.method) if r.method in own else 99, r.seed),
+    )
 
 
 def markers(table: str, tag: str = "") -> tuple[str, str]:

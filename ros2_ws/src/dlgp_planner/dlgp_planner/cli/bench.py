@@ -100,10 +100,7 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
             raise ValueError(f"--report-only: no runs of these rows in {csv_path}")
         limit = runs[0].time_limit_s
         args.seeds = len({r.seed for r in runs})
-        order = {row_label(*x): k for k, x in enumerate(ROWS_OF[table])}
-        runs.sort(
-            key=lambda r: (order.get(r.row, 99), own.index(r.method) if r.method in own else 99, r.seed)
-        )
+        runs = bb.in_table_order(table, runs)
     else:
         kept: list[bb.BaselineRun] = []
         if args.resume and csv_path.exists():
@@ -138,11 +135,7 @@ def _baseline(table: str, rows: list[tuple[str, int]], args: argparse.Namespace,
             )
         finally:
             sink.close()
-        order = {row_label(*x): k for k, x in enumerate(ROWS_OF[table])}
-        method_order = {m: k for k, m in enumerate(own)}
-        runs = sorted(
-            kept + new, key=lambda r: (order.get(r.row, 99), method_order.get(r.method, 99), r.seed)
-        )
+        runs = bb.in_table_order(table, kept + new)
         args.seeds = max((r.seed for r in runs), default=-1) + 1
     figure = Path(args.figures) / f"{stem}.png"
     name = "Table I: DTS vs MBTS" if table == "1" else "Table II: placement solvers inside DTS"
