@@ -139,6 +139,11 @@ def test_rebuilt_section_keeps_the_measuring_command(tmp_path: Path) -> None:
     text = md.read_text()
     assert "Measured with `dlgp-bench --table 1 --seeds 15` on 2026-01-02 (figure and section rebuilt" in text
     assert "with `dlgp-bench --report-only` on 2026-03-04): m." in text
+    # Rebuilt once more: still the measuring command, and the newest rebuild.
+    write_section(md, begin + "\n" + rebuilt.replace("03-04", "03-05") + end, begin, end)
+    text = md.read_text()
+    assert "Measured with `dlgp-bench --table 1 --seeds 15` on 2026-01-02 (figure and section rebuilt" in text
+    assert "on 2026-03-05): m." in text and "03-04" not in text
     # A new measurement replaces the old one's provenance.
     write_section(md, begin + "\n" + measured.replace("01-02", "05-06") + end, begin, end)
     assert "2026-05-06:" in md.read_text() and "2026-01-02" not in md.read_text()

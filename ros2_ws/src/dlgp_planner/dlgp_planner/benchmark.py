@@ -254,7 +254,7 @@ def figure_runs(runs: Sequence[Run]) -> list[tuple[str, str, float, bool]]:
     return out
 
 
-_MEASURED = re.compile(r"Measured with `([^`]*)` on (\d{4}-\d{2}-\d{2}):")
+_MEASURED = re.compile(r"Measured with `([^`]*)` on (\d{4}-\d{2}-\d{2})(?: \([^)]*\))?:")
 _REBUILT = re.compile(
     r"Rebuilt from the raw runs of an earlier measurement with `([^`]*)` on (\d{4}-\d{2}-\d{2}):"
 )
