@@ -124,7 +124,7 @@ def test_gravity_compensation_holds_still_in_forward_dynamics(panda: PandaModel)
     dt = 1e-3
     for _ in range(500):
         kin = panda.compute(q, v)
-        tau = osc.torques(kin, q, v, Pose(p0, R0))
+        tau = osc.terms(kin, q, v, Pose(p0, R0)).tau
         ddq = pin.aba(panda.model, panda.data, q, v, tau)
         v = v + dt * ddq
         q = q + dt * v

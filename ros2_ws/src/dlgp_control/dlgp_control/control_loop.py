@@ -106,7 +106,7 @@ class ArmController:
             twist = np.concatenate([self.target_velocity.update(t, setpoint.tcp.position), np.zeros(3)])
         else:
             self.target_velocity.reset()
-        tau = self.osc.torques(kin, q, v, setpoint.tcp, dt, setpoint.max_speed, twist)
+        tau = self.osc.terms(kin, q, v, setpoint.tcp, dt, setpoint.max_speed, twist).tau
         tau = self.limiter(tau, dt)
         error = float(np.linalg.norm(setpoint.tcp.position - tcp.position))
         return ControlOutput(tau, setpoint.opening, tcp, setpoint, error)

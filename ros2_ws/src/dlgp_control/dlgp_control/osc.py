@@ -86,7 +86,7 @@ def robust_inverse(matrix: Mat, threshold: float) -> Mat:
 
 @dataclass(frozen=True)
 class OscTerms:
-    """The pieces of one OSC evaluation, kept for tests and diagnostics.
+    """The pieces of one OSC evaluation: the joint torques to send and the terms behind them.
 
     ``Lambda`` (6x6, kg and kg·m²) task inertia, ``Jbar`` (7x6) dynamically consistent inverse,
     ``NT`` (7x7) torque null-space projector, ``error`` (6: m, rad), ``tau`` (7, N·m) before limits.
@@ -155,16 +155,3 @@ class OperationalSpaceController:
         posture_accel = wn * wn * (self.posture - q) - 2.0 * zeta * wn * v
         tau = J.T @ force + kin.h + NT @ (M @ posture_accel)
         return OscTerms(Lambda=Lambda, Jbar=Jbar, NT=NT, error=error, tau=tau)
-
-    def torques(
-        self,
-        kin: Kinematics,
-        q: Vec,
-        v: Vec,
-        target: Pose,
-        dt: float = 0.0,
-        max_speed: float | None = None,
-        target_twist: Vec | None = None,
-    ) -> Vec:
-        """Joint torques (N·m) before the robot's limits, see :class:`dlgp_control.limits.TorqueLimiter`."""
-        return self.terms(kin, q, v, target, dt, max_speed, target_twist).tau

@@ -157,7 +157,7 @@ def track_pose(
         twist = (
             np.concatenate([velocity.update(sim.time, seen.position), np.zeros(3)]) if feed_forward else None
         )
-        tau = limiter(osc.torques(kin, q[:7], v[:7], seen, dt, target_twist=twist), dt)
+        tau = limiter(osc.terms(kin, q[:7], v[:7], seen, dt, target_twist=twist).tau, dt)
         sim.set_effort(tau.tolist(), sim.time)
         sim.step()
         rate = 0.0 if last is None else float(np.max(np.abs(tau - last))) / dt
