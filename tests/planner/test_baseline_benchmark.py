@@ -161,3 +161,12 @@ def test_provenance_names_every_measuring_invocation() -> None:
     old = replace(a, command="", date="")
     assert bb.provenance([old], "dlgp-bench --table 1").startswith("Measured with `dlgp-bench --table 1` on ")
     assert "not recorded" in bb.provenance([a, old], "x")
+
+
+def test_section_states_how_late_a_timeout_stopped() -> None:
+    (a,) = bb.run_table("1", ROWS[:1], range(1), 5.0, ("DTS",), log=False)
+    section = bb.markdown("1", [a], 1, "dlgp-bench --table 1", 1.0, "t.png")
+    assert "latest stop" not in section  # nothing timed out
+    late = replace(a, method="MBTS-0", status="timeout", success=False, time_s=5.0 + 2.31, time_limit_s=5.0)
+    section = bb.markdown("1", [a, late], 1, "dlgp-bench --table 1", 1.0, "t.png")
+    assert "the latest stop here came 2.3 s after it." in section

@@ -307,6 +307,12 @@ def markdown(
             "Cells: time (s) / nodes / success; time and nodes are mean ± std over the *successful* runs, "
             "as in the paper."
         )
+        late = [r.time_s - r.time_limit_s for r in runs if r.status == "timeout"]
+        if late:
+            what += (
+                " A search stops at its first clock check past the limit (MBTS checks once per iteration, "
+                f"an expansion with its rollout): the latest stop here came {max(late):.1f} s after it."
+            )
     else:
         title = "## Baselines: MIQP vs IPOPT vs SLSQP placement inside DTS (Table II" + (
             f", {tag})" if tag else ")"
