@@ -94,7 +94,8 @@ def plot_table(
     ax_t.set_yscale("log")
     ax_t.set_ylabel("time of successful runs (s)\nmean, min..max")
     ax_t.grid(True, which="both", alpha=0.3)
-    ax_t.legend(fontsize=8, ncol=2 if paper else 1)
+    # outside the axes, on the right: inside it hid markers of the first rows
+    ax_t.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax_t.set_title(title)
     ax_s.set_ylabel("success (%)" + ("\nbars: ours; black ticks: the paper's" if paper else ""))
     ax_s.set_ylim(0, 105)
