@@ -47,7 +47,12 @@ def test_a_recorded_run_replays_with_the_live_accuracy(tmp_path: Path) -> None:
         sim.stop()
     assert counts["/camera/image_raw"] >= 20, counts
     tally = replay_bag(bag, problem)
-    assert tally.frames >= counts["/camera/image_raw"] - 2  # at most the first image lacks its state
+    # Every recorded image is either scored or counted as skipped, with its reason: none is lost.
+    skipped = sum(int(note.split()[0]) for note in tally.notes)
+    assert tally.frames + skipped == counts["/camera/image_raw"], tally.notes
+    # Skipped are the first image (recorded before its state) and any whose state the recorder missed:
+    # the sim's reliable publishers keep 10 samples, so a recorder starved of CPU can lose a few.
+    assert tally.frames >= 0.9 * counts["/camera/image_raw"], tally.notes
     assert tally.visible >= 3 * tally.frames  # the four blocks and the hook: most tops are in view
     assert tally.detection_rate >= 0.99
     assert sorted(tally.position)[len(tally.position) // 2] < 3e-3
