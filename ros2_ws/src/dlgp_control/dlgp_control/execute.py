@@ -17,6 +17,7 @@ import argparse
 import math
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
@@ -75,18 +76,65 @@ def misplaced(problem: Problem, loop: ClosedLoop, actions: list[Action], toleran
     return out
 
 
+@dataclass(frozen=True)
+class ActionOutcome:
+    """How one action of the plan ended: controller ``state`` (``done`` or why not), sim and wall time (s)."""
+
+    action: Action
+    state: str
+    sim_s: float
+    wall_s: float
+    reason: str = ""
+
+    def summary(self) -> str:
+        return (
+            f"{self.action}: {self.state} after {self.sim_s:.2f} s of sim time ({self.wall_s:.1f} s wall)"
+            + (f": {self.reason}" if self.state != "done" else "")
+        )
+
+
+@dataclass
+class Execution:
+    """A plan carried out: the outcome of each action tried (it stops at the first not done) and the
+    blocks that ended away from the plan's final state."""
+
+    total: int
+    outcomes: list[ActionOutcome] = field(default_factory=list)
+    misplaced: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return (
+            len(self.outcomes) == self.total
+            and all(o.state == "done" for o in self.outcomes)
+            and not self.misplaced
+        )
+
+    @property
+    def failure(self) -> str:
+        """Why it failed: the first action not done, else the first misplaced block ("" when ok)."""
+        if self.ok:
+            return ""
+        reasons = [o.summary() for o in self.outcomes if o.state != "done"] + self.misplaced
+        return reasons[0] if reasons else "not every action was tried"
+
+    def lines(self) -> list[str]:
+        """One line per action tried, then one per misplaced block."""
+        return [f"[{k + 1}/{self.total}] {o.summary()}" for k, o in enumerate(self.outcomes)] + self.misplaced
+
+
 def execute(
     problem: Problem,
     actions: list[Action],
     video: Path | None,
     timeout: float = 40.0,
     tolerance: float = 0.02,
-) -> tuple[bool, list[str]]:
-    """Carry out ``actions``; returns success and one line per action (and per misplaced block)."""
+) -> Execution:
+    """Carry out ``actions`` (``timeout``: sim s per action); ``tolerance`` (m) for the final poses."""
     loop = ClosedLoop(problem, control_every=1)
     camera = SideBySide(loop) if video is not None else None
     recorder = VideoRecorder(video, 2 * camera.width, camera.height, FPS) if camera and video else None
-    lines: list[str] = []
+    result = Execution(len(actions))
     next_frame = 0.0
 
     def on_step() -> bool:
@@ -97,7 +145,6 @@ def execute(
         executor = loop.controller.executor
         return executor.state in ("done", "failed") and executor.pending is None
 
-    ok = True
     try:
         for k, action in enumerate(actions):
             start, wall = loop.time, time.perf_counter()
@@ -105,28 +152,27 @@ def execute(
             loop.step()
             loop.run(timeout, on_step)
             status = loop.controller.status() or {}
-            state = status.get("state", "none")
-            lines.append(
-                f"[{k + 1}/{len(actions)}] {action}: {state} after {loop.time - start:.2f} s of sim time "
-                f"({time.perf_counter() - wall:.1f} s wall)"
-                + (f": {status.get('reason')}" if state != "done" else "")
+            outcome = ActionOutcome(
+                action,
+                status.get("state", "none"),
+                loop.time - start,
+                time.perf_counter() - wall,
+                str(status.get("reason", "")),
             )
-            print(f"  {lines[-1]}", file=sys.stderr, flush=True)
-            if state != "done":
-                ok = False
+            result.outcomes.append(outcome)
+            print(f"  [{k + 1}/{len(actions)}] {outcome.summary()}", file=sys.stderr, flush=True)
+            if outcome.state != "done":
                 break
         loop.run(1.0, lambda: on_step() and False)  # let the scene settle on camera
-        if ok:
-            wrong = misplaced(problem, loop, actions, tolerance)
-            lines += wrong
-            ok = not wrong
+        if len(result.outcomes) == len(actions) and all(o.state == "done" for o in result.outcomes):
+            result.misplaced = misplaced(problem, loop, actions, tolerance)
     finally:
         if recorder is not None:
             recorder.close()
         if camera is not None:
             camera.close()
         loop.sim.close()
-    return ok, lines
+    return result
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -152,17 +198,11 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    ok, lines = execute(
-        problem, actions, Path(args.video) if args.video else None, args.timeout, args.tolerance
-    )
-    for line in lines:
+    run = execute(problem, actions, Path(args.video) if args.video else None, args.timeout, args.tolerance)
+    for line in run.lines():
         print(line)
-    print(("carried out" if ok else "NOT carried out") + (f"; video: {args.video}" if args.video else ""))
-    return 0 if ok else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    print(("carried out" if run.ok else "NOT carried out") + (f"; video: {args.video}" if args.video else ""))
+    return 0 if run.ok else 1
 
 
 BENCH_BEGIN, BENCH_END = "<!-- execute-bench:begin -->", "<!-- execute-bench:end -->"
@@ -171,13 +211,11 @@ BENCH_BEGIN, BENCH_END = "<!-- execute-bench:begin -->", "<!-- execute-bench:end
 def bench_main(argv: list[str] | None = None) -> int:
     """``dlgp-execute-bench``: generated problems planned by DTS and carried out; a section of the
     benchmarks file with the success per row and every failure's first reason."""
-    import os
-    import platform
-
     from dlgp_planner.benchmark import row_label
     from dlgp_planner.documents import replace_marked_section
     from dlgp_planner.dts import dynamic_tree_search
     from dlgp_planner.generators import generate
+    from dlgp_sim.bench import machine as sim_machine
 
     parser = argparse.ArgumentParser(prog="dlgp-execute-bench", description=bench_main.__doc__)
     parser.add_argument("--rows", default="op-6,tower-4,tower_tool-4", help="family-X, comma separated")
@@ -188,21 +226,23 @@ def bench_main(argv: list[str] | None = None) -> int:
     for item in args.rows.split(","):
         family, x = item.strip().rsplit("-", 1)
         rows.append((family, int(x)))
-    started, load = time.perf_counter(), os.getloadavg()[0]
+    started, machine = time.perf_counter(), sim_machine()
     table = ["| row | plans carried out | sim s per action (done ones) | failures |", "|---|---|---|---|"]
     for family, x in rows:
         done, times, failures = 0, [], []
         for seed in range(args.seeds):
             problem = generate(family, x, seed)
             plan = dynamic_tree_search(problem)
-            ok, lines = execute(problem, plan.actions, None)
+            run = execute(problem, plan.actions, None)
             print(
-                f"{family}-{x} seed {seed}: {'carried out' if ok else lines[-1]}", file=sys.stderr, flush=True
+                f"{family}-{x} seed {seed}: {'carried out' if run.ok else run.failure}",
+                file=sys.stderr,
+                flush=True,
             )
-            done += ok
-            times += [float(ln.split(" after ")[1].split(" s ")[0]) for ln in lines if ": done after " in ln]
-            if not ok:
-                failures.append(f"seed {seed}: {lines[-1].split('] ', 1)[-1]}")
+            done += run.ok
+            times += [o.sim_s for o in run.outcomes if o.state == "done"]
+            if not run.ok:
+                failures.append(f"seed {seed}: {run.failure}")
         mean = f"{sum(times) / len(times):.1f}" if times else "-"
         table.append(
             f"| {row_label(family, x)} | {done}/{args.seeds} | {mean} | {'; '.join(failures) or '-'} |"
@@ -212,8 +252,7 @@ def bench_main(argv: list[str] | None = None) -> int:
         [
             "## Plans carried out in MuJoCo (planner + controller, no ROS)",
             "",
-            f"Measured with `{command.strip()}` on {time.strftime('%Y-%m-%d')}: {platform.processor() or 'cpu'}, "
-            f"{os.cpu_count()} cores (1-min load average {load:.1f} at the start). Each generated problem "
+            f"Measured with `{command.strip()}` on {time.strftime('%Y-%m-%d')}: {machine}. Each generated problem "
             "(`dlgp-gen FAMILY X --seed S`, seeds 0..N-1) is planned by DTS and its plan carried out by "
             "`dlgp-execute` (the controller at 1 kHz on the MuJoCo Panda, ground-truth poses at 30 Hz standing "
             "in for perception, no re-planning): success = every action done and every block within 2 cm of "
@@ -227,3 +266,7 @@ def bench_main(argv: list[str] | None = None) -> int:
     replace_marked_section(args.out, BENCH_BEGIN, BENCH_END, body)
     print(body)
     return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
