@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from dlgp_control.scenarios import SIZE, polar, problem_doc, run_moves
-from dlgp_control.sim_runner import ClosedLoop
-from dlgp_planner.actions import Action, HolderTarget, TableTarget
-from dlgp_planner.problem import Problem, parse_problem
+from dlgp_bench.control.scenarios import SIZE, polar, problem_doc, run_moves
+from dlgp_bench.control.sim_runner import ClosedLoop
+from dlgp_interfaces.actions import Action, HolderTarget, TableTarget
+from dlgp_interfaces.problem import Problem, parse_problem
 
 
 def test_twenty_seeded_pick_and_place_moves() -> None:

@@ -8,11 +8,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from dlgp_control.action_format import make_action_command
-from dlgp_control.ros_harness import Listener, NodeProcess, control_on_ground_truth, next_domain, params
-from dlgp_planner.actions import Action
-from dlgp_planner.messages import from_marker_array
-from dlgp_planner.problem import resolve_problem
+from dlgp_bench.control.ros_harness import Listener, NodeProcess, control_on_ground_truth, next_domain, params
+from dlgp_interfaces.action_command import make_action_command
+from dlgp_interfaces.actions import Action
+from dlgp_interfaces.block_poses import from_marker_array
+from dlgp_interfaces.problem import resolve_problem
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String

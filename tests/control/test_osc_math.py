@@ -5,10 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from dlgp_control.frames import Pose
 from dlgp_control.limits import TorqueLimiter
 from dlgp_control.osc import OperationalSpaceController, OscGains, orientation_error, robust_inverse
-from dlgp_control.panda import Q_HOME, TAU_MAX, PandaModel
+from dlgp_control.panda import PandaModel
+from dlgp_description.panda import HOME_Q, TAU_MAX
+from dlgp_interfaces.transforms import Pose
+
+Q_HOME = np.array(HOME_Q)
 
 
 @pytest.fixture(scope="module")
@@ -194,6 +197,6 @@ def test_torque_limiter_clips_rate_then_magnitude() -> None:
     for _ in range(200):
         out = limiter(np.array([100.0, -100.0, 50.0, 0.0, 100.0, -100.0, 5.0]), 1e-3)
     np.testing.assert_allclose(out, [87.0, -87.0, 50.0, 0.0, 12.0, -12.0, 5.0])
-    assert np.all(np.abs(out) <= TAU_MAX)
+    assert np.all(np.abs(out) <= np.array(TAU_MAX))
     with pytest.raises(ValueError):
         limiter(np.full(7, np.nan), 1e-3)

@@ -5,16 +5,17 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import dlgp_planner
+import dlgp_interfaces
 import numpy as np
 import pytest
-from dlgp_control.frames import Pose, top_down_hand
-from dlgp_control.panda import TAU_RATE_MAX, PandaModel
-from dlgp_control.sim_runner import track_pose
-from dlgp_planner.problem import Problem, load_problem
+from dlgp_bench.control.sim_runner import track_pose
+from dlgp_control.panda import PandaModel
+from dlgp_description.panda import TAU_RATE_MAX
+from dlgp_interfaces.problem import Problem, load_problem
+from dlgp_interfaces.transforms import Pose, top_down_hand
 from dlgp_sim.simulation import Simulation
 
-FIG3 = Path(dlgp_planner.__file__).parent / "problems" / "fig3.json"
+FIG3 = Path(dlgp_interfaces.__file__).parent / "problems" / "fig3.json"
 
 
 @pytest.fixture(scope="module")

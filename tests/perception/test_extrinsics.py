@@ -5,13 +5,13 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
+from dlgp_interfaces.camera import CameraConfig, camera_from_problem, override_camera
+from dlgp_interfaces.marker_board import default_board
+from dlgp_interfaces.problem import Problem, resolve_problem
 from dlgp_perception.camera_model import CameraPose
 from dlgp_perception.extrinsics import BoardExtrinsics, ExtrinsicsError
 from dlgp_perception.scene import camera_of_config
 from dlgp_planner.generators import generate
-from dlgp_planner.problem import Problem, resolve_problem
-from dlgp_sim.camera import CameraConfig, camera_from_problem, override_camera
-from dlgp_sim.marker_board import default_board
 from dlgp_sim.scene_builder import SceneConfig
 from dlgp_sim.simulation import SimConfig, Simulation
 

@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from dlgp_interfaces.camera import camera_from_problem
+from dlgp_interfaces.problem import resolve_problem
 from dlgp_perception.camera_model import CameraIntrinsics, CameraModel, CameraModelError, CameraPose
 from dlgp_perception.scene import problem_camera
-from dlgp_planner.problem import resolve_problem
-from dlgp_sim.camera import camera_from_problem
-from perception_synth import oblique_camera, top_down_camera
+from support.perception_scenes import oblique_camera, top_down_camera
 
 
 def test_fovy_intrinsics_match_the_simulators_camera_info() -> None:

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from dlgp_perception.detector import DetectorError, MarkerDetector
 from dlgp_perception.image_input import ImageError, decode_image, is_blank
-from dlgp_perception.synthetic import render
-from perception_synth import LAYOUT, scattered, scene_of, synthetic_blocks, top_down_camera
+from support.perception_scenes import LAYOUT, scattered, scene_of, synthetic_blocks, top_down_camera
+from support.synthetic_images import render
 
 
 def _corner_errors(refinement: str, seeds: range) -> np.ndarray:

@@ -10,8 +10,7 @@ from dlgp_perception.estimator import BlockPoseEstimator
 from dlgp_perception.fusion import FlatPose
 from dlgp_perception.marker_layout import MarkerLayout
 from dlgp_perception.scene import BLOCK, MarkedObject, PerceptionScene
-from dlgp_perception.synthetic import render
-from perception_synth import (
+from support.perception_scenes import (
     LAYOUT,
     oblique_camera,
     scattered,
@@ -20,6 +19,7 @@ from perception_synth import (
     top_down_camera,
     yaw_error,
 )
+from support.synthetic_images import render
 
 
 @pytest.mark.parametrize("camera", [top_down_camera(), oblique_camera()], ids=["top-down", "oblique"])

@@ -8,11 +8,11 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from dlgp_bringup.node_process import NodeProcess, params
+from dlgp_bringup.ros_graph import DomainPool, RosGraph
+from dlgp_interfaces.block_poses import TOOL_ID, BlockPose, from_marker_array, stamp_to_seconds
+from dlgp_interfaces.problem import save_problem
 from dlgp_planner.generators.families import generate
-from dlgp_planner.messages import TOOL_ID, BlockPose, from_marker_array, stamp_to_seconds
-from dlgp_planner.node_process import NodeProcess, params
-from dlgp_planner.problem import save_problem
-from dlgp_sim.ros_graph import DomainPool, RosGraph
 from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray

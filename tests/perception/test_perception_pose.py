@@ -10,8 +10,8 @@ from dlgp_perception.camera_model import CameraModel
 from dlgp_perception.detector import MarkerDetection
 from dlgp_perception.fusion import FaceCorners, FlatPose, FrameAverager, fit_flat_block
 from dlgp_perception.pose_estimation import TOP_MAX_TILT, ippe_solutions, observe_marker
-from dlgp_perception.synthetic import SyntheticBlock
-from perception_synth import LAYOUT, oblique_camera, top_down_camera, yaw_error
+from support.perception_scenes import LAYOUT, oblique_camera, top_down_camera, yaw_error
+from support.synthetic_images import SyntheticBlock
 
 
 def _noisy_top_corners(

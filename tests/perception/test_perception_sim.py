@@ -8,10 +8,10 @@ import os
 import mujoco
 import numpy as np
 import pytest
-from dlgp_control.scenarios import problem_doc
-from dlgp_perception.evaluation import SimEvaluator
+from dlgp_bench.control.scenarios import problem_doc
+from dlgp_bench.perception.evaluation import SimEvaluator
+from dlgp_interfaces.problem import Problem, parse_problem, resolve_problem
 from dlgp_planner.generators.families import generate
-from dlgp_planner.problem import Problem, parse_problem, resolve_problem
 from dlgp_sim.kinematics import solve_top_down_ik
 from dlgp_sim.simulation import Simulation
 

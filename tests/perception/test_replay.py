@@ -6,12 +6,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-from dlgp_perception.replay import TOPICS, replay_bag
+from dlgp_bench.perception.replay import TOPICS, replay_bag
+from dlgp_bringup.bag import BagWriter, read_bag, record
+from dlgp_bringup.node_process import NodeProcess, params
+from dlgp_bringup.ros_graph import DomainPool, RosGraph
+from dlgp_interfaces.problem import save_problem
 from dlgp_planner.generators.families import generate
-from dlgp_planner.node_process import NodeProcess, params
-from dlgp_planner.problem import save_problem
-from dlgp_sim.bag import BagWriter, read_bag, record
-from dlgp_sim.ros_graph import DomainPool, RosGraph
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from visualization_msgs.msg import MarkerArray
 

@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 import pytest
-from dlgp_planner.actions import BlockTarget, TableTarget
+from dlgp_interfaces.actions import BlockTarget, TableTarget
+from dlgp_interfaces.problem import load_problem, parse_problem
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.generators import generate
-from dlgp_planner.problem import load_problem, parse_problem
 from dlgp_planner.validate import validate_plan
 
 
@@ -129,9 +129,9 @@ def test_hook_skeleton(fig3_doc: dict[str, Any]) -> None:
 
 def test_blocks_stay_off_the_resting_hook() -> None:
     """Generated blocks and planned table placements keep clear of the hook's resting footprint."""
+    from dlgp_interfaces.hook import resting_footprint
     from dlgp_planner import geometry as geo
     from dlgp_planner.polygons import point_polygon_distance
-    from dlgp_planner.tool_geometry import resting_footprint
 
     for seed in range(6):
         p = generate("tower_tool", 8, seed)

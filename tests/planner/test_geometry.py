@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from dlgp_interfaces.transforms import angle_difference, rotation_2d
 from dlgp_planner import geometry as geo
 
 
@@ -62,10 +63,10 @@ def test_keepout_guarantees_clearance_for_any_yaw() -> None:
         side = rng.integers(4)
         local = [np.array([a, t]), np.array([-a, t]), np.array([t, a]), np.array([t, -a])][side]
         c = rng.uniform(0.3, 0.6, 2)
-        u = c + geo.rotation(yaw_c) @ local
+        u = c + rotation_2d(yaw_c) @ local
         assert geo.clear_of_keepout(u, c, yaw_c, a)
         assert geo.footprint_gap(u, yaw_b, c, yaw_c, size) >= clearance - 1e-9
-        inside = c + geo.rotation(yaw_c) @ (0.99 * local)
+        inside = c + rotation_2d(yaw_c) @ (0.99 * local)
         assert not geo.clear_of_keepout(inside, c, yaw_c, a)
 
 
@@ -85,4 +86,4 @@ def test_point_segment_distance() -> None:
 
 
 def test_yaw_difference_wraps() -> None:
-    assert geo.yaw_difference(math.pi - 0.01, -math.pi + 0.01) == pytest.approx(0.02)
+    assert angle_difference(math.pi - 0.01, -math.pi + 0.01) == pytest.approx(0.02)

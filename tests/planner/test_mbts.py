@@ -5,11 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from dlgp_planner.actions import HolderTarget
+from dlgp_interfaces.actions import HolderTarget
+from dlgp_interfaces.problem import load_problem
 from dlgp_planner.generators import generate
 from dlgp_planner.mbts import MBTS, VARIANTS, multi_bound_tree_search, symbolic_steps
 from dlgp_planner.planar_solver import solve_planar
-from dlgp_planner.problem import load_problem
 from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
 

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dlgp_interfaces.actions import Action, TableTarget
+from dlgp_interfaces.problem import load_problem
 from dlgp_planner import nlp_placement as nlp
-from dlgp_planner.actions import Action, TableTarget
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.feasibility import action_conflicts
 from dlgp_planner.generators import generate
 from dlgp_planner.placement import ForbiddenRegion, PlacementProblem, table_placement_problem
 from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.polygons import box_polygon
-from dlgp_planner.problem import load_problem
 from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from dlgp_planner.actions import Action, BlockTarget, HolderTarget, TableTarget
+from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarget
+from dlgp_interfaces.problem import load_problem
 from dlgp_planner.dts import dynamic_tree_search
-from dlgp_planner.problem import load_problem
 from dlgp_planner.validate import validate_plan
 
 

@@ -8,11 +8,12 @@ import cv2
 import mujoco
 import numpy as np
 import pytest
-from conftest import problem_of
-from dlgp_sim.aruco_texture import aruco_dictionary, block_cube_texture, dictionary_size, marker_image
-from dlgp_sim.camera import camera_from_problem
-from dlgp_sim.example_problems import single_block
-from dlgp_sim.scene_builder import build_scene_spec, tool_marker_id
+from dlgp_bench.sim.example_problems import single_block
+from dlgp_interfaces.camera import camera_from_problem
+from dlgp_interfaces.markers import dictionary_size, tool_marker_id
+from dlgp_sim.aruco_texture import aruco_dictionary, block_cube_texture, marker_image
+from dlgp_sim.scene_builder import build_scene_spec
+from support.problems import problem_of
 
 
 def detect(image: np.ndarray, dictionary: str = "DICT_4X4_50") -> dict[int, np.ndarray]:
@@ -31,6 +32,16 @@ def test_marker_image_is_the_dictionary_marker() -> None:
     with pytest.raises(ValueError):
         marker_image("DICT_4X4_50", 50, 60, 60)
     assert dictionary_size("DICT_4X4_50") == 50
+
+
+def test_dictionary_sizes_are_opencvs() -> None:
+    """The contract's table of dictionary sizes (no OpenCV in dlgp_interfaces) agrees with OpenCV's."""
+    names = [n for n in dir(cv2.aruco) if n.startswith("DICT_") and isinstance(getattr(cv2.aruco, n), int)]
+    assert len(names) >= 20
+    for name in names:
+        assert dictionary_size(name) == aruco_dictionary(name).bytesList.shape[0], name
+    with pytest.raises(ValueError):
+        dictionary_size("DICT_3X3_50")
 
 
 def test_cube_texture_layout() -> None:

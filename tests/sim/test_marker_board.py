@@ -1,16 +1,16 @@
-"""The extrinsics board printed on the table (``dlgp_sim.marker_board``, ``SceneConfig.marker_board``)."""
+"""The extrinsics board printed on the table (``dlgp_interfaces.marker_board``, ``SceneConfig.marker_board``)."""
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
 import pytest
-from conftest import problem_of
+from dlgp_interfaces.camera import camera_from_problem, override_camera
+from dlgp_interfaces.marker_board import BOARD_DICTIONARY, GRID_U, GRID_V, default_board
 from dlgp_planner.generators import generate
-from dlgp_sim.camera import camera_from_problem, override_camera
-from dlgp_sim.marker_board import BOARD_DICTIONARY, GRID_U, GRID_V, default_board
 from dlgp_sim.scene_builder import SceneConfig
 from dlgp_sim.simulation import SimConfig, Simulation
+from support.problems import problem_of
 
 BOARD = SimConfig(scene=SceneConfig(marker_board=True))
 

@@ -7,15 +7,15 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from conftest import problem_of
-from dlgp_planner.problem import Problem
-from dlgp_sim.camera import camera_from_problem, default_camera, override_camera
+from dlgp_description.panda import ARM_JOINTS, TAU_MAX
+from dlgp_interfaces.camera import camera_from_problem, default_camera, override_camera
+from dlgp_interfaces.problem import Problem, initial_block_pose
 from dlgp_sim.gripper import GRIPPER, MAX_OPENING
 from dlgp_sim.hook import HOLDER_BODY
-from dlgp_sim.panda_model import ARM_EFFORT_LIMITS, ARM_JOINTS
-from dlgp_sim.scene_builder import SceneConfig, block_world_pose, build_scene
+from dlgp_sim.scene_builder import SceneConfig, build_scene
 from dlgp_sim.scene_index import SceneIndex, free_pose
 from dlgp_sim.simulation import Simulation
+from support.problems import problem_of
 
 
 def test_scene_builds_for_every_family(any_problem: Problem) -> None:
@@ -26,7 +26,7 @@ def test_scene_builds_for_every_family(any_problem: Problem) -> None:
     assert model.opt.timestep == pytest.approx(0.001)
     assert set(index.blocks) == set(any_problem.block_names)
     assert (index.tool is not None) == (any_problem.tool is not None)
-    for joint, limit in zip(ARM_JOINTS, ARM_EFFORT_LIMITS, strict=True):
+    for joint, limit in zip(ARM_JOINTS, TAU_MAX, strict=True):
         actuator = model.actuator(joint)
         assert actuator.ctrlrange.tolist() == [-limit, limit] and actuator.gainprm[0] == 1.0
     gripper = model.actuator(GRIPPER)
@@ -34,7 +34,7 @@ def test_scene_builds_for_every_family(any_problem: Problem) -> None:
     data = mujoco.MjData(model)
     for spec in any_problem.blocks:
         pos, quat = free_pose(data, index.blocks[spec.name])
-        expected, yaw = block_world_pose(any_problem, spec)
+        expected, yaw = initial_block_pose(any_problem, spec.name)
         assert np.allclose(pos, expected)
         assert np.allclose(quat, [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
         geom = model.geom(spec.name)
@@ -44,7 +44,7 @@ def test_scene_builds_for_every_family(any_problem: Problem) -> None:
 def test_stacked_block_sits_on_its_support() -> None:
     problem = problem_of("tower")
     b, a = problem.block("B"), problem.block("A")
-    (x, y, z), yaw = block_world_pose(problem, b)
+    (x, y, z), yaw = initial_block_pose(problem, b.name)
     assert a.pose is not None and (x, y, yaw) == a.pose
     assert z == pytest.approx(a.height + b.height / 2)
 

@@ -11,20 +11,27 @@ from pathlib import Path
 import imageio.v3 as iio
 import mujoco
 import numpy as np
-from conftest import DATA, SimProcess
-from dlgp_planner.messages import from_marker_array
-from dlgp_planner.problem import resolve_problem
-from dlgp_sim.camera import camera_from_problem
+from dlgp_bench.sim.scripted_pick import (
+    BiasModel,
+    JointTrajectory,
+    pd_torque,
+    pick_and_carry,
+    relative_position,
+)
+from dlgp_bringup.ros_graph import RosGraph, sim_rate, stamp_s
+from dlgp_description.panda import ARM_JOINTS, JOINT_NAMES
+from dlgp_interfaces.block_poses import from_marker_array
+from dlgp_interfaces.camera import camera_from_problem
+from dlgp_interfaces.problem import resolve_problem
 from dlgp_sim.kinematics import tcp_pose
-from dlgp_sim.panda_model import ARM_JOINTS, JOINT_NAMES
-from dlgp_sim.ros_graph import RosGraph, sim_rate, stamp_s
 from dlgp_sim.scene_builder import build_scene
 from dlgp_sim.scene_index import SceneIndex
-from dlgp_sim.scripted_pick import BiasModel, JointTrajectory, pd_torque, pick_and_carry, relative_position
 from geometry_msgs.msg import TransformStamped, WrenchStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64
+from support.problems import DATA
+from support.sim_process import SimProcess
 from visualization_msgs.msg import MarkerArray
 
 TOPICS = {

@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from conftest import problem_of
-from dlgp_sim.example_problems import single_block
-from dlgp_sim.panda_model import ARM_EFFORT_LIMITS, JOINT_NAMES
-from dlgp_sim.scripted_pick import run_pick_and_carry
+from dlgp_bench.sim.example_problems import single_block
+from dlgp_bench.sim.scripted_pick import run_pick_and_carry
+from dlgp_description.panda import JOINT_NAMES, TAU_MAX
 from dlgp_sim.simulation import SimInputError, Simulation
+from support.problems import problem_of
 
 
 @pytest.fixture
@@ -53,7 +53,7 @@ def test_fresh_efforts_drive_the_arm_and_stale_ones_hold_it(sim: Simulation) -> 
 def test_efforts_are_clipped_to_the_motor_limits(sim: Simulation) -> None:
     sim.set_effort([500.0] * 7, sim.time)
     sim.step()
-    assert np.allclose(sim.joint_state()[3][:7], ARM_EFFORT_LIMITS)
+    assert np.allclose(sim.joint_state()[3][:7], TAU_MAX)
 
 
 @pytest.mark.parametrize(

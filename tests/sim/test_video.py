@@ -7,9 +7,9 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 import pytest
-from conftest import problem_of
 from dlgp_sim.simulation import Simulation
 from dlgp_sim.video import VideoRecorder
+from support.problems import problem_of
 
 
 def test_recorded_frames_play_back(tmp_path: Path) -> None:

@@ -49,7 +49,16 @@ def test_colcon_build_installs_every_executable(tmp_path: Path) -> None:
     )
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     packages = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").exists())
-    assert packages == ["dlgp_control", "dlgp_perception", "dlgp_planner", "dlgp_sim"]
+    assert packages == [
+        "dlgp_bench",
+        "dlgp_bringup",
+        "dlgp_control",
+        "dlgp_description",
+        "dlgp_interfaces",
+        "dlgp_perception",
+        "dlgp_planner",
+        "dlgp_sim",
+    ]
     for pkg in packages:
         install = tmp_path / "install" / pkg
         assert (install / "share" / "ament_index" / "resource_index" / "packages" / pkg).exists()

@@ -8,14 +8,14 @@
   <license>MIT</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <exec_depend>dlgp_planner</exec_depend>
-  <exec_depend>dlgp_sim</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>dlgp_description</exec_depend>
+  <exec_depend>dlgp_interfaces</exec_depend>
   <exec_depend>pinocchio</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

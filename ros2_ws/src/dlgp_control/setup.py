@@ -21,9 +21,6 @@ setup(
     entry_points={
         "console_scripts": [
             "control_node = dlgp_control.control_node:main",
-            "dlgp-control-bench = dlgp_control.bench:main",
-            "dlgp-execute = dlgp_control.execute:main",
-            "dlgp-execute-bench = dlgp_control.execute:bench_main",
         ]
     },
 )

@@ -8,12 +8,9 @@
   <license>MIT</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <exec_depend>dlgp_planner</exec_depend>
-  <exec_depend>dlgp_sim</exec_depend>
-  <exec_depend>dlgp_control</exec_depend>
+  <exec_depend>dlgp_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
 

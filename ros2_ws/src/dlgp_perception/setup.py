@@ -21,8 +21,6 @@ setup(
     entry_points={
         "console_scripts": [
             "perception_node = dlgp_perception.perception_node:main",
-            "dlgp-perception-bench = dlgp_perception.bench:main",
-            "dlgp-perception-replay = dlgp_perception.replay:main",
         ]
     },
 )

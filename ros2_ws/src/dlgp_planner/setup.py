@@ -8,7 +8,6 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={PACKAGE: ["schemas/*.json", "problems/*.json", "data/*.csv"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -24,7 +23,6 @@ setup(
             "dlgp-gen = dlgp_planner.cli.gen:main",
             "dlgp-plan = dlgp_planner.cli.plan:main",
             "dlgp-validate = dlgp_planner.cli.validate:main",
-            "dlgp-bench = dlgp_planner.cli.bench:main",
         ],
     },
 )

@@ -21,8 +21,6 @@ setup(
     entry_points={
         "console_scripts": [
             "sim_node = dlgp_sim.sim_node:main",
-            "dlgp-sim-bench = dlgp_sim.bench:main",
-            "dlgp-record = dlgp_sim.record:main",
         ],
     },
 )

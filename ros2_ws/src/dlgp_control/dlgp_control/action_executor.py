@@ -26,20 +26,14 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from dlgp_planner.problem import Problem
-from dlgp_planner.tool_geometry import HookGeometry
-from dlgp_sim.panda_model import MAX_OPENING
+from dlgp_description.panda import MAX_OPENING
+from dlgp_interfaces.action_command import HOLDER, WORLD, ActionCommand, ObjectTarget
+from dlgp_interfaces.action_status import State, status_document
+from dlgp_interfaces.hand import Neighbour, lowest_tcp
+from dlgp_interfaces.hook import HookGeometry
+from dlgp_interfaces.problem import Problem
+from dlgp_interfaces.transforms import Pose, nearest_equivalent, top_down_hand, wrap_angle, yaw_rotation
 
-from dlgp_control.action_format import (
-    HOLDER,
-    WORLD,
-    ActionCommand,
-    ObjectTarget,
-    State,
-    status_document,
-)
-from dlgp_control.frames import Pose, nearest_equivalent, top_down_hand, wrap_angle, yaw_rotation
-from dlgp_control.hand_clearance import Neighbour, lowest_tcp
 from dlgp_control.phases import Actuate, Observation, Phase, Reach, Setpoint, Tolerance
 
 
@@ -367,7 +361,7 @@ class ActionExecutor:
     ) -> tuple[float, float]:
         """Hand yaw relative to the object and how much higher than usual to grasp it: near the arm's
         neutral wrist at grasp and goal, fingers closing away from close neighbours, and the palm and
-        fingers clear of the neighbours' tops (:mod:`dlgp_control.hand_clearance`): a grasp axis along
+        fingers clear of the neighbours' tops (:mod:`dlgp_interfaces.hand`): a grasp axis along
         which a tall neighbour would meet the palm is raised, or avoided when raising is not enough."""
         pose = self.frame_pose(name, obs)
         dims = self.dims[name]

@@ -13,12 +13,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from dlgp_planner.messages import BlockPose
-from dlgp_planner.problem import Problem
+from dlgp_interfaces.action_command import ActionCommand
+from dlgp_interfaces.block_poses import BlockPose
+from dlgp_interfaces.problem import Problem
+from dlgp_interfaces.transforms import Pose
 
 from dlgp_control.action_executor import ActionExecutor, ExecutorConfig
-from dlgp_control.action_format import ActionCommand
-from dlgp_control.frames import Pose
 from dlgp_control.limits import TorqueLimiter
 from dlgp_control.osc import OperationalSpaceController, OscGains
 from dlgp_control.panda import PandaModel, Vec
@@ -27,7 +27,7 @@ from dlgp_control.target_velocity import TargetVelocity
 
 
 def pose_of(record: BlockPose) -> Pose:
-    """World pose of a block or tool record of ``dlgp_planner.messages``."""
+    """World pose of a block or tool record of ``dlgp_interfaces.block_poses``."""
     return Pose.from_quaternion(np.array(record.position), np.array(record.orientation))
 
 

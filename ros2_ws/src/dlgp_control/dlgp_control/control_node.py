@@ -5,7 +5,7 @@ with that message's sim time. Every stamp is sim time; nothing of the simulator 
 
 Subscribes: ``/joint_states`` (sensor_msgs/JointState: panda_joint1..7 and the two finger joints),
 ``/dlgp/action`` (std_msgs/String, ``dlgp-action/1``), ``/dlgp/block_poses`` (MarkerArray of
-:mod:`dlgp_planner.messages`).
+:mod:`dlgp_interfaces.block_poses`).
 Publishes: ``/sim/effort_command`` (JointState: ``name`` panda_joint1..7, ``effort`` N·m, stamp = sim
 time of the joint state it answers), ``/sim/gripper_command`` (Float64, opening in m; when it changes and at ``gripper_rate``: a publish
 costs about as much as the whole OSC cycle), ``/dlgp/ee_pose``
@@ -24,9 +24,10 @@ from typing import Any
 
 import numpy as np
 import rclpy
-from dlgp_planner.documents import DocumentError
-from dlgp_planner.messages import WORLD_FRAME, from_marker_array, seconds_to_stamp, stamp_to_seconds
-from dlgp_planner.problem import resolve_problem
+from dlgp_interfaces.action_command import parse_action_command
+from dlgp_interfaces.block_poses import WORLD_FRAME, from_marker_array, seconds_to_stamp, stamp_to_seconds
+from dlgp_interfaces.documents import DocumentError
+from dlgp_interfaces.problem import resolve_problem
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
@@ -39,7 +40,6 @@ from std_msgs.msg import Float64, String
 from visualization_msgs.msg import MarkerArray
 
 from dlgp_control.action_executor import ExecutorConfig
-from dlgp_control.action_format import parse_action_command
 from dlgp_control.control_loop import ArmController, ControlOutput
 from dlgp_control.loop_stats import LoopStats
 from dlgp_control.osc import OscGains

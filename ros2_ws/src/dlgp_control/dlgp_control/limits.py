@@ -8,8 +8,9 @@ command it returns is always one the real robot would accept.
 from __future__ import annotations
 
 import numpy as np
+from dlgp_description.panda import TAU_MAX, TAU_RATE_MAX
 
-from dlgp_control.panda import TAU_MAX, TAU_RATE_MAX, Vec
+from dlgp_control.panda import Vec
 
 
 class TorqueLimiter:

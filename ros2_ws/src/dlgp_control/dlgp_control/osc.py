@@ -29,9 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from dlgp_description.panda import HOME_Q
+from dlgp_interfaces.transforms import Pose
 
-from dlgp_control.frames import Pose
-from dlgp_control.panda import Q_HOME, Kinematics, Mat, Vec
+from dlgp_control.panda import Kinematics, Mat, Vec
 
 
 @dataclass(frozen=True)
@@ -104,7 +105,7 @@ class OperationalSpaceController:
 
     def __init__(self, gains: OscGains | None = None, posture: Vec | None = None) -> None:
         self.gains = gains or OscGains()
-        self.posture: Vec = np.array(Q_HOME if posture is None else posture, dtype=float)
+        self.posture: Vec = np.array(HOME_Q if posture is None else posture, dtype=float)
         self._integral: Vec = np.zeros(3)
 
     def reset_integral(self) -> None:

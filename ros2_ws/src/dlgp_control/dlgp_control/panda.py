@@ -1,8 +1,8 @@
 """The Franka Panda as the controller sees it: a Pinocchio model of the example-robot-data URDF.
 
 Only the seven arm joints are free; the two finger joints are locked at a nominal opening (their 2 x 15 g
-barely matter). The URDF and the rotor inertias (armature) are those of :mod:`dlgp_sim.panda_model`, the
-one source of truth that the simulator builds its MuJoCo model from. The task frame is the URDF's
+barely matter). The URDF and the rotor inertias (armature) are those of :mod:`dlgp_description.panda`,
+the one source of truth that the simulator builds its MuJoCo model from too. The task frame is the URDF's
 ``panda_hand_tcp`` (between the finger pads, 0.1034 m beyond the flange, z along the approach direction). World frame = robot base frame (x forward, y left,
 z up). Everything is computed from the measured joint state alone (no simulator quantity), so the same
 model serves the real robot.
@@ -15,19 +15,11 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from dlgp_sim.panda_model import ARM_JOINTS, ARMATURE, FINGER_JOINTS, HOME_Q, TCP_BODY, panda_urdf_path
+from dlgp_description.panda import ARM_JOINTS, ARMATURE, FINGER_JOINTS, TCP_FRAME, panda_urdf_path
 from numpy.typing import NDArray
 
 Vec = NDArray[np.float64]
 Mat = NDArray[np.float64]
-
-TCP_FRAME = TCP_BODY
-#: Joint torque limits of the real Franka (N·m), joints 1..7.
-TAU_MAX: Vec = np.array([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
-#: Torque-rate limit of the real Franka (N·m/s), every joint.
-TAU_RATE_MAX = 1000.0
-#: The 'ready' posture (rad): TCP at (0.307, 0, 0.487) m pointing down, hand yaw 0, fingers along y.
-Q_HOME: Vec = np.array(HOME_Q)
 
 
 @dataclass(frozen=True)

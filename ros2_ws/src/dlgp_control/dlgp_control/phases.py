@@ -12,8 +12,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
+from dlgp_interfaces.transforms import Pose
 
-from dlgp_control.frames import Pose
 from dlgp_control.osc import orientation_error
 
 PhaseName = str

@@ -31,6 +31,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
+from dlgp_interfaces.transforms import wrap_angle, yaw_of_rotation
 
 from dlgp_perception.camera_model import CameraModel
 from dlgp_perception.detector import MarkerDetection, MarkerDetector
@@ -38,10 +39,8 @@ from dlgp_perception.fusion import BlockFit, FaceCorners, FlatPose, fit_flat_blo
 from dlgp_perception.marker_layout import SIDE_AZIMUTH, TOP
 from dlgp_perception.pose_estimation import (
     MarkerSolution,
-    flat_yaw,
     ippe_solutions,
     observe_marker,
-    wrap_angle,
 )
 from dlgp_perception.scene import MarkedObject, PerceptionScene
 from dlgp_perception.stacking import StackedBlock, snap_to_support, support_candidates
@@ -275,7 +274,7 @@ class BlockPoseEstimator:
             top = observe_marker(dets[top_index], top_face.side, self.camera, "top", unit[top_index])
             if top is None:
                 return None
-            ref_yaw = flat_yaw(top.R_world_marker)
+            ref_yaw = yaw_of_rotation(top.R_world_marker)
             c = top.t_world_marker
             init = FlatPose(float(c[0]), float(c[1]), float(c[2]) - obj.height / 2.0, ref_yaw)
             out.append(FaceCorners(top_face, normalized(top.detection.corners)))

@@ -1,4 +1,4 @@
-"""Camera extrinsics from the marker board on the table (:mod:`dlgp_sim.marker_board`).
+"""Camera extrinsics from the marker board on the table (:mod:`dlgp_interfaces.marker_board`).
 
 The board's markers are detected with their own dictionary (corners refined as the blocks' are), and
 the camera pose is the PnP solution over all their corners: SQPnP for a global start, then
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from dlgp_sim.marker_board import MarkerBoard
+from dlgp_interfaces.marker_board import MarkerBoard
 
 from dlgp_perception.camera_model import CameraIntrinsics, CameraPose
 from dlgp_perception.detector import MarkerDetector

@@ -17,10 +17,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from dlgp_interfaces.transforms import wrap_angle
 
 from dlgp_perception.camera_model import CameraModel
 from dlgp_perception.marker_layout import FaceFrame
-from dlgp_perception.pose_estimation import wrap_angle
 
 #: The fit stops when no parameter moves by more than this in an iteration (m, rad).
 STEP_TOLERANCE = 1e-6

@@ -2,7 +2,7 @@
 
 Subscribes ``/camera/camera_info`` (intrinsics K, D and image size) and ``/camera/image_raw`` (rgb8,
 bgr8, rgba8, bgra8 or mono8); for every image publishes ``/dlgp/block_poses``
-(``visualization_msgs/MarkerArray`` of :mod:`dlgp_planner.messages`, one marker per block and for the
+(``visualization_msgs/MarkerArray`` of :mod:`dlgp_interfaces.block_poses`, one marker per block and for the
 tool), each marker stamped with the time its object was last seen: the image's stamp for what this
 image measured, the stamp of an earlier image for what is hidden now, 0 for what has never been seen
 (pose from the problem file). Every stamp is the camera's (sim) time.
@@ -10,7 +10,7 @@ image measured, the stamp of an earlier image for what is hidden now, 0 for what
 Camera extrinsics: ``camera_pose`` (x y z qx qy qz qw of the optical frame in ``world``) if given, else
 the problem's camera (its ``"camera"`` field or the simulator's default) with ``camera_position`` /
 ``camera_lookat`` overriding it as they do on ``sim_node``. With ``extrinsics:=board`` the pose is
-measured instead from the marker board on the table (:mod:`dlgp_sim.marker_board`, laid out for the
+measured instead from the marker board on the table (:mod:`dlgp_interfaces.marker_board`, laid out for the
 problem's camera; ``sim_node``'s ``marker_board:=true`` prints it): the first ``board_frames`` images that show
 enough of the board are solved (:mod:`dlgp_perception.extrinsics`), the fit with the smallest
 reprojection error is kept and logged as a ``camera_pose`` value, and estimation starts; nothing is
@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 import rclpy
-from dlgp_planner.messages import TOOL_ID, BlockPose, stamp_to_seconds, to_marker_array
-from dlgp_planner.problem import resolve_problem
-from dlgp_sim.camera import CameraConfig, camera_from_problem, override_camera
-from dlgp_sim.marker_board import default_board
+from dlgp_interfaces.block_poses import TOOL_ID, BlockPose, stamp_to_seconds, to_marker_array
+from dlgp_interfaces.camera import CameraConfig, camera_from_problem, override_camera
+from dlgp_interfaces.marker_board import default_board
+from dlgp_interfaces.problem import resolve_problem
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile

@@ -125,13 +125,3 @@ def observe_marker(
     R_wm = R_wc @ sol.R_cam_marker
     t_wm = R_wc @ sol.t_cam_marker + camera.pose.t_world_cam
     return MarkerObservation(detection, kind, R_wm, t_wm, sol.rms_px)
-
-
-def flat_yaw(R_world_block: np.ndarray) -> float:
-    """Yaw (rad) of the block frame's x axis projected on the table plane."""
-    return math.atan2(float(R_world_block[1, 0]), float(R_world_block[0, 0]))
-
-
-def wrap_angle(a: float) -> float:
-    """``a`` (rad) wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi

@@ -2,7 +2,7 @@
 
 Each block is a marked box (its ArUco id, footprint ``size``, ``height``). The hook is tracked through
 the box of its elbow pad, which carries the tool's marker with a block's layout
-(:mod:`dlgp_sim.hook`): the tool frame that is reported (``ns = "tool"``) is the pad's centre moved by
+(:mod:`dlgp_interfaces.markers`, :mod:`dlgp_interfaces.hook`): the tool frame that is reported (``ns = "tool"``) is the pad's centre moved by
 ``-hook_reach`` along the pad's x axis. Initial poses are those of the problem file (stacked blocks
 centred on their support), world frame, m and rad.
 """
@@ -11,18 +11,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
-from dlgp_planner.problem import Problem
-from dlgp_planner.state import WorldState
+from dlgp_interfaces.camera import CameraConfig, camera_from_problem
+from dlgp_interfaces.hook import HookGeometry, tool_scale
+from dlgp_interfaces.markers import MARKER_FRACTION, tool_marker_id
+from dlgp_interfaces.problem import Problem, initial_block_pose
 
 from dlgp_perception.camera_model import CameraIntrinsics, CameraModel, CameraPose
 from dlgp_perception.fusion import FlatPose
 from dlgp_perception.marker_layout import MarkerLayout
-
-if TYPE_CHECKING:
-    from dlgp_sim.camera import CameraConfig
 
 BLOCK = "block"
 TOOL = "tool"
@@ -74,18 +72,12 @@ class PerceptionScene:
 
 
 def scene_from_problem(problem: Problem, layout: MarkerLayout | None = None) -> PerceptionScene:
-    """The scene of ``problem`` as the simulator builds it (:mod:`dlgp_sim.scene_builder`)."""
-    from dlgp_sim.hook import tool_scale
-    from dlgp_sim.scene_builder import SceneConfig, tool_marker_id
-
-    config = SceneConfig()
+    """The marked objects of ``problem``, printed as :mod:`dlgp_interfaces.markers` says."""
     if layout is None:
-        layout = MarkerLayout(top_ratio=config.marker_fraction, side_ratio=config.marker_fraction)
-    state = WorldState.initial(problem)
+        layout = MarkerLayout(top_ratio=MARKER_FRACTION, side_ratio=MARKER_FRACTION)
     objects = []
     for spec in problem.blocks:
-        x, y, yaw = state.pose[spec.name]
-        z = state.top_height(spec.name) - spec.height / 2.0
+        (x, y, z), yaw = initial_block_pose(problem, spec.name)
         objects.append(
             MarkedObject(
                 spec.name,
@@ -99,7 +91,7 @@ def scene_from_problem(problem: Problem, layout: MarkerLayout | None = None) -> 
         )
     if problem.tool is not None:
         tool = problem.tool
-        hook = config.hook
+        hook = HookGeometry()
         hx, hy, hyaw = tool.holder
         c, s = math.cos(hyaw), math.sin(hyaw)
         pad = FlatPose(hx + c * tool.hook_reach, hy + s * tool.hook_reach, hook.height / 2.0, hyaw)
@@ -119,14 +111,12 @@ def scene_from_problem(problem: Problem, layout: MarkerLayout | None = None) -> 
 
 
 def problem_camera(problem: Problem) -> CameraModel:
-    """The problem's camera (its ``"camera"`` field, else the simulator's default), as a camera model."""
-    from dlgp_sim.camera import camera_from_problem
-
+    """The problem's camera (its ``"camera"`` field, else the default camera), as a camera model."""
     return camera_of_config(camera_from_problem(problem))
 
 
 def camera_of_config(cfg: CameraConfig) -> CameraModel:
-    """The camera model of a simulator camera configuration (position, look-at point, fovy, size)."""
+    """The camera model of a camera configuration (position, look-at point, fovy, size)."""
     intrinsics = CameraIntrinsics.from_camera_info(
         cfg.k_matrix().reshape(-1).tolist(), [0.0] * 5, cfg.width, cfg.height
     )

@@ -23,8 +23,9 @@ import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 
+from dlgp_interfaces.transforms import wrap_angle
+
 from dlgp_perception.fusion import FlatPose, FrameAverager
-from dlgp_perception.pose_estimation import wrap_angle
 from dlgp_perception.stacking import StackedBlock
 
 

@@ -11,13 +11,14 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from dlgp_planner.actions import Action
+from dlgp_interfaces.actions import Action
+from dlgp_interfaces.plan import PlanResult
+from dlgp_interfaces.problem import Problem
+
 from dlgp_planner.feasibility import goal_conflicts
 from dlgp_planner.metrics import ee_displacement
 from dlgp_planner.placement import PlacementProblem, PlacementResult
-from dlgp_planner.plan import PlanResult
 from dlgp_planner.planar_solver import solve_planar
-from dlgp_planner.problem import Problem
 from dlgp_planner.state import WorldState
 from dlgp_planner.task_graph import TaskGraph
 

@@ -12,10 +12,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from dlgp_interfaces.actions import Action, HolderTarget, TableTarget, Target
+from dlgp_interfaces.problem import HoldingGoal, TowerGoal
+from dlgp_interfaces.transforms import angle_difference
 
 from dlgp_planner import geometry as geo
-from dlgp_planner.actions import Action, HolderTarget, TableTarget, Target
-from dlgp_planner.problem import HoldingGoal, TowerGoal
 from dlgp_planner.state import HAND, TABLE, WorldState
 
 
@@ -103,7 +104,7 @@ def table_target_conflicts(
     p = state.problem
     u = np.array(target.pose[:2], dtype=float)
     out: list[Conflict] = []
-    if check_yaw and geo.yaw_difference(target.pose[2], state.yaw(obj)) > geo.YAW_TOL:
+    if check_yaw and angle_difference(target.pose[2], state.yaw(obj)) > geo.YAW_TOL:
         out.append(Conflict("target_yaw", obj, detail=f"yaw {target.pose[2]:.4f} != {state.yaw(obj):.4f}"))
     r = geo.radius(u)
     if not geo.is_reachable(u, p.r_min, p.r_max):

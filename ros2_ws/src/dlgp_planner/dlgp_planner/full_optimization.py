@@ -36,10 +36,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
+from dlgp_interfaces.problem import Problem, TowerGoal
+from dlgp_interfaces.transforms import rotation_2d
 
 from dlgp_planner import geometry as geo
 from dlgp_planner import polygons as pg
-from dlgp_planner.actions import Action, BlockTarget, TableTarget
 from dlgp_planner.metrics import ee_displacement
 from dlgp_planner.mip_model import MipModel, MipOutcome, MipSolverError
 from dlgp_planner.placement import (
@@ -52,7 +54,6 @@ from dlgp_planner.placement import (
     static_regions,
 )
 from dlgp_planner.planar_solver import min_two_point_path
-from dlgp_planner.problem import Problem, TowerGoal
 from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
 
@@ -362,7 +363,7 @@ def _solve_phase(
                 if c == a.object:
                     continue
                 yaw = s.yaw(c)
-                normals = square @ geo.rotation(yaw).T
+                normals = square @ rotation_2d(yaw).T
                 b.outside(here, normals, np.full(4, a_keep), pos[c])
             if a.kind == "pull" and here.line is not None:
                 p0, d, s_lo, s_hi = here.line
@@ -379,7 +380,7 @@ def _solve_phase(
             for c in s.columns():
                 other = pos[c]
                 if c != a.object and isinstance(other, _Slot):
-                    normals = square @ geo.rotation(s.yaw(c)).T
+                    normals = square @ rotation_2d(s.yaw(c)).T
                     b.outside(other, -normals, np.full(4, a_keep), target)
         if a.to is None:
             continue

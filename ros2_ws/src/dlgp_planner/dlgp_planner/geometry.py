@@ -11,6 +11,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from dlgp_interfaces.transforms import rotation_2d
 
 #: A table target of the tower's bottom block counts as "at the base" within this distance (m).
 BASE_TOL = 0.005
@@ -30,12 +31,6 @@ PLANNER_MARGIN = 1e-6
 SQRT2 = math.sqrt(2.0)
 
 
-def rotation(yaw: float) -> np.ndarray:
-    """R(yaw): rotation of a block frame with respect to the world frame (2x2)."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s], [s, c]])
-
-
 def radius(p: Sequence[float] | np.ndarray) -> float:
     """r(p) = |(x, y)|: horizontal distance (m) of p from the robot base."""
     return math.hypot(float(p[0]), float(p[1]))
@@ -51,7 +46,7 @@ def square_corners(center: Sequence[float] | np.ndarray, yaw: float, size: float
     """The four corners (4x2, counter-clockwise) of a square footprint of side ``size``."""
     h = size / 2.0
     local = np.array([[h, h], [-h, h], [-h, -h], [h, -h]])
-    return np.asarray(center[:2], dtype=float) + local @ rotation(yaw).T
+    return np.asarray(center[:2], dtype=float) + local @ rotation_2d(yaw).T
 
 
 def _segment_point_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
@@ -120,7 +115,7 @@ def keepout_depth(u: Sequence[float] | np.ndarray, center: Sequence[float] | np.
 
     u is clear of K(c, b) iff this is >= the keep-out half-side.
     """
-    local = rotation(yaw).T @ (np.asarray(u[:2], dtype=float) - np.asarray(center[:2], dtype=float))
+    local = rotation_2d(yaw).T @ (np.asarray(u[:2], dtype=float) - np.asarray(center[:2], dtype=float))
     return float(np.max(np.abs(local)))
 
 
@@ -156,9 +151,3 @@ def in_box(
 def pull_sweep_clearance(size: float, clearance: float) -> float:
     """Distance (m) that every other column's centre keeps from a pull's segment: 2*size/sqrt(2) + clearance."""
     return 2.0 * size / SQRT2 + clearance
-
-
-def yaw_difference(a: float, b: float) -> float:
-    """|a - b| wrapped to [0, pi] (rad)."""
-    d = (a - b + math.pi) % (2.0 * math.pi) - math.pi
-    return abs(d)

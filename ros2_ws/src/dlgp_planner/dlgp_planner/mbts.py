@@ -46,13 +46,14 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from dlgp_planner.actions import Action, BlockTarget, HolderTarget, TableTarget
+from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarget
+from dlgp_interfaces.plan import PlanResult
+from dlgp_interfaces.problem import HoldingGoal, Problem, TowerGoal
+
 from dlgp_planner.dts import _state_key, placement_solver
 from dlgp_planner.feasibility import action_conflicts, goal_conflicts
 from dlgp_planner.metrics import ee_displacement
 from dlgp_planner.placement import PlacementProblem, PlacementResult
-from dlgp_planner.plan import PlanResult
-from dlgp_planner.problem import HoldingGoal, Problem, TowerGoal
 from dlgp_planner.state import HAND, TABLE, WorldState
 from dlgp_planner.task_graph import Expansion, Step, TaskGraph
 

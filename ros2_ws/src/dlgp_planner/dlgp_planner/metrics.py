@@ -6,8 +6,8 @@ import itertools
 from collections.abc import Sequence
 
 import numpy as np
+from dlgp_interfaces.actions import Action
 
-from dlgp_planner.actions import Action
 from dlgp_planner.state import WorldState
 
 

@@ -32,12 +32,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from dlgp_interfaces.hook import resting_footprint
+from dlgp_interfaces.problem import TowerGoal
+from dlgp_interfaces.transforms import rotation_2d
 
 from dlgp_planner import geometry as geo
 from dlgp_planner import polygons as pg
-from dlgp_planner.problem import TowerGoal
 from dlgp_planner.state import WorldState
-from dlgp_planner.tool_geometry import resting_footprint
 
 #: Edges of the polygon inscribed in the r_max circle (reach loss 0.75 m * (1 - cos(pi/64)) = 0.9 mm).
 N_RMAX = 64
@@ -69,7 +70,7 @@ class ForbiddenRegion:
     ) -> ForbiddenRegion:
         """The open square of half-side ``half_side`` centred at ``center``, rotated by ``yaw``."""
         c = np.asarray(center[:2], dtype=float)
-        R = geo.rotation(yaw)
+        R = rotation_2d(yaw)
         normals = np.array([R[:, 0], R[:, 1], -R[:, 0], -R[:, 1]])
         offsets = normals @ c + half_side
         return cls(name, keepout_square(c, yaw, half_side), normals, offsets)

@@ -16,11 +16,11 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from dlgp_interfaces.actions import Action, TableTarget
+from dlgp_interfaces.problem import Problem, TowerGoal
 from matplotlib.patches import Circle, Polygon, Rectangle, Wedge
 
 from dlgp_planner import geometry as geo
-from dlgp_planner.actions import Action, TableTarget
-from dlgp_planner.problem import Problem, TowerGoal
 from dlgp_planner.state import WorldState
 
 

@@ -11,9 +11,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-
-from dlgp_planner.actions import Action, BlockTarget, HolderTarget, TableTarget, Target
-from dlgp_planner.problem import Problem
+from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarget, Target
+from dlgp_interfaces.problem import Problem
 
 TABLE = "table"
 HAND = "hand"

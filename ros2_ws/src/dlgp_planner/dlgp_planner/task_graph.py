@@ -21,9 +21,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarget, Target
+from dlgp_interfaces.problem import HoldingGoal, TowerGoal
 
 from dlgp_planner import geometry as geo
-from dlgp_planner.actions import Action, BlockTarget, HolderTarget, TableTarget, Target
 from dlgp_planner.feasibility import (
     Conflict,
     action_conflicts,
@@ -39,7 +40,6 @@ from dlgp_planner.placement import (
     pull_placement_problem,
     table_placement_problem,
 )
-from dlgp_planner.problem import HoldingGoal, TowerGoal
 from dlgp_planner.state import TABLE, WorldState
 
 PlacementSolver = Callable[[PlacementProblem], PlacementResult]

@@ -6,10 +6,11 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from dlgp_planner.actions import Action
+from dlgp_interfaces.actions import Action
+from dlgp_interfaces.problem import Problem
+
 from dlgp_planner.feasibility import action_conflicts, goal_conflicts
 from dlgp_planner.metrics import ee_displacement
-from dlgp_planner.problem import Problem
 from dlgp_planner.state import WorldState
 
 

@@ -38,11 +38,6 @@ def aruco_dictionary(name: str) -> cv2.aruco.Dictionary:
     return cv2.aruco.getPredefinedDictionary(code)
 
 
-def dictionary_size(name: str) -> int:
-    """Number of markers in the dictionary ``name`` (ids are ``0 .. size-1``)."""
-    return int(aruco_dictionary(name).bytesList.shape[0])
-
-
 def marker_image(dictionary: str, marker_id: int, width: int, height: int) -> NDArray[np.uint8]:
     """The marker ``marker_id`` (black border included) as a ``height x width`` grey image, 0/255."""
     aruco = aruco_dictionary(dictionary)

@@ -15,8 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
-
-from dlgp_sim.panda_model import FINGER_BODIES, FINGER_JOINTS, MAX_OPENING
+from dlgp_description.panda import FINGER_BODIES, FINGER_JOINTS, MAX_OPENING
 
 __all__ = ["GRIPPER", "MAX_OPENING", "GripperConfig", "add_gripper"]
 

@@ -10,25 +10,14 @@ The holder is a pair of low rails beside the handle, clear of the fingers at the
 
 from __future__ import annotations
 
-import math
-
 import mujoco
-from dlgp_planner.problem import ToolSpec
-from dlgp_planner.tool_geometry import HookGeometry
+from dlgp_interfaces.hook import HookGeometry
+from dlgp_interfaces.problem import ToolSpec
+from dlgp_interfaces.transforms import yaw_quaternion_wxyz
 
-__all__ = ["HOLDER_BODY", "HookGeometry", "add_holder", "add_hook", "tool_scale", "yaw_quat"]
+__all__ = ["HOLDER_BODY", "add_holder", "add_hook"]
 
 HOLDER_BODY = "tool_holder"
-
-
-def tool_scale(tool: ToolSpec, geometry: HookGeometry) -> tuple[float, float, float]:
-    """The ``scale`` reported for the tool: handle length, handle width, height (m)."""
-    return (tool.hook_reach + geometry.rear, geometry.width, geometry.height)
-
-
-def yaw_quat(yaw: float) -> list[float]:
-    """MuJoCo quaternion (w, x, y, z) of a rotation by ``yaw`` (rad) about world z."""
-    return [math.cos(yaw / 2.0), 0.0, 0.0, math.sin(yaw / 2.0)]
 
 
 def add_hook(spec: mujoco.MjSpec, tool: ToolSpec, geometry: HookGeometry, pad_material: str) -> None:
@@ -36,7 +25,7 @@ def add_hook(spec: mujoco.MjSpec, tool: ToolSpec, geometry: HookGeometry, pad_ma
     g = geometry
     reach = tool.hook_reach
     x, y, yaw = tool.holder
-    body = spec.worldbody.add_body(name=tool.name, pos=[x, y, g.height / 2.0], quat=yaw_quat(yaw))
+    body = spec.worldbody.add_body(name=tool.name, pos=[x, y, g.height / 2.0], quat=yaw_quaternion_wxyz(yaw))
     body.add_freejoint(name=tool.name)
     colour = [0.85, 0.35, 0.1, 1.0]
     half_h = g.height / 2.0
@@ -71,7 +60,7 @@ def add_holder(spec: mujoco.MjSpec, tool: ToolSpec, geometry: HookGeometry) -> N
     """Add the static holder: two rails either side of the handle, from ``rail_start`` to the pad."""
     g = geometry
     x, y, yaw = tool.holder
-    body = spec.worldbody.add_body(name=HOLDER_BODY, pos=[x, y, 0.0], quat=yaw_quat(yaw))
+    body = spec.worldbody.add_body(name=HOLDER_BODY, pos=[x, y, 0.0], quat=yaw_quaternion_wxyz(yaw))
     x_end = tool.hook_reach - g.pad / 2.0 - 0.01
     if x_end <= g.rail_start:
         return

@@ -2,25 +2,18 @@
 
 World frame, m and rad. The TCP frame (site ``tcp``) has z along the approach direction and y along
 the fingers' closing direction; "top-down with yaw" means TCP z = world -z and TCP x = (cos yaw,
-sin yaw, 0), which is the TCP's attitude at :data:`~dlgp_sim.panda_model.HOME_Q` for yaw 0.
+sin yaw, 0), which is the TCP's attitude at :data:`~dlgp_description.panda.HOME_Q` for yaw 0.
 """
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
+from dlgp_description.panda import HOME_Q
+from dlgp_interfaces.transforms import top_down_hand
 from numpy.typing import ArrayLike, NDArray
 
-from dlgp_sim.panda_model import HOME_Q
 from dlgp_sim.scene_index import SceneIndex
-
-
-def top_down_rotation(yaw: float) -> NDArray[np.float64]:
-    """World rotation of a TCP pointing straight down, its x axis at ``yaw`` about world z."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
 
 
 def tcp_pose(
@@ -48,7 +41,7 @@ def solve_top_down_ik(
     data = mujoco.MjData(model)
     q = np.array(seed, dtype=float)
     target_p = np.asarray(position, dtype=float)
-    target_r = top_down_rotation(yaw)
+    target_r = top_down_hand(yaw)
     lower = model.jnt_range[[model.dof_jntid[d] for d in index.arm_dof], 0]
     upper = model.jnt_range[[model.dof_jntid[d] for d in index.arm_dof], 1]
     jacp = np.zeros((3, model.nv))

@@ -1,72 +1,27 @@
-"""The Franka Panda of example-robot-data: one source of truth for the simulator and the controller.
+"""The Panda of :mod:`dlgp_description` as a MuJoCo spec: its URDF made loadable, armature and
+self-collision excludes set.
 
-The simulator loads this URDF into MuJoCo (:func:`panda_spec`); the controller loads the very same file
-with Pinocchio (``pinocchio.buildModelFromUrdf(str(panda_urdf_path()))``) and sets
-``model.armature[:] = ARMATURE`` so that both see the same dynamics. Frames: the robot base
-(``panda_link0``) is the world origin, x forward, y left, z up; joint values in rad (arm) and m (fingers).
+The controller loads the very same URDF with Pinocchio and sets the same armature, so that both see the
+same dynamics. Frames: the robot base (``panda_link0``) is the world origin, x forward, y left, z up.
 """
 
 from __future__ import annotations
 
 import re
-import sys
-from functools import cache
-from pathlib import Path
 from typing import TYPE_CHECKING
+
+from dlgp_description.panda import (
+    ARMATURE,
+    JOINT_NAMES,
+    SELF_COLLISION_EXCLUDES,
+    example_robot_data_share,
+    panda_urdf_path,
+)
 
 if TYPE_CHECKING:
     import mujoco
 
-ARM_JOINTS: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
-"""The seven revolute arm joints, in kinematic order (also the names of their torque motors)."""
-FINGER_JOINTS: tuple[str, ...] = ("panda_finger_joint1", "panda_finger_joint2")
-"""The two prismatic finger joints (each 0 .. 0.04 m; opening between the pads = their sum)."""
-JOINT_NAMES: tuple[str, ...] = ARM_JOINTS + FINGER_JOINTS
-"""Every joint of the robot in MuJoCo's (and Pinocchio's) order: ``qpos[0:9]`` of the scene."""
-ARM_EFFORT_LIMITS: tuple[float, ...] = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
-"""Torque limits of the arm motors (N·m), from the URDF."""
-ARMATURE: tuple[float, ...] = (0.1,) * 7 + (0.0, 0.0)
-"""Reflected rotor inertia added to each joint's diagonal of the mass matrix (kg·m², kg for fingers)."""
-HOME_Q: tuple[float, ...] = (0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398)
-"""The usual 'ready' configuration: hand pointing down, fingers along world y."""
-BASE_BODY = "panda_link0"
-HAND_BODY = "panda_hand"
-TCP_BODY = "panda_hand_tcp"
-"""Body of the tool centre point: between the finger pads, z along the approach direction."""
-FINGER_BODIES: tuple[str, str] = ("panda_leftfinger", "panda_rightfinger")
-MAX_OPENING = 0.08
-"""Largest opening between the pads (m): twice a finger joint's upper limit."""
-SELF_COLLISION_EXCLUDES: tuple[tuple[str, str], ...] = (
-    ("panda_link5", "panda_link7"),
-    ("panda_link5", "panda_hand"),
-    ("panda_link6", "panda_hand"),
-    ("panda_leftfinger", "panda_rightfinger"),
-)
-"""Body pairs whose collision meshes overlap at rest (MuJoCo already skips parent-child pairs)."""
-
-_URDF_IN_SHARE = Path("robots", "panda_description", "urdf", "panda.urdf")
 _PACKAGE_PREFIX = "package://example-robot-data/"
-
-
-@cache
-def example_robot_data_share() -> Path:
-    """The ``share/example-robot-data`` directory installed by the example-robot-data wheel (cmeel)."""
-    candidates = [Path(entry) for entry in sys.path if entry]
-    candidates.append(Path(sys.prefix) / "lib")
-    for entry in candidates:
-        # cmeel puts its sitelib at <site-packages>/cmeel.prefix/lib/pythonX.Y/site-packages
-        for share in (
-            entry.parent.parent.parent / "share" / "example-robot-data",
-            entry / "cmeel.prefix" / "share" / "example-robot-data",
-        ):
-            if (share / _URDF_IN_SHARE).is_file():
-                return share.resolve()
-    raise FileNotFoundError("example-robot-data is not installed (pip install example-robot-data)")
-
-
-def panda_urdf_path() -> Path:
-    """Absolute path of example-robot-data's ``panda.urdf`` (9 joints: arm and two fingers)."""
-    return example_robot_data_share() / _URDF_IN_SHARE
 
 
 def panda_urdf_for_mujoco() -> str:
@@ -105,7 +60,7 @@ def panda_spec() -> mujoco.MjSpec:
     Actuators and the gripper coupling are added by the scene builder (``gripper.add_gripper`` and
     ``scene_builder``); the model has no actuators yet.
     """
-    import mujoco  # only here: the robot's facts above serve the controller without the simulator
+    import mujoco
 
     spec = mujoco.MjSpec.from_string(panda_urdf_for_mujoco())
     spec.compiler.discardvisual = False  # geoms added later (markers, pads) are visual-only on purpose

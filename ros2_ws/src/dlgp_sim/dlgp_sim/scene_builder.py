@@ -17,14 +17,18 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from dlgp_planner.problem import BlockSpec, Problem
+from dlgp_description.panda import ARM_JOINTS, TAU_MAX, TCP_FRAME
+from dlgp_interfaces.camera import CameraConfig, camera_from_problem
+from dlgp_interfaces.hook import HookGeometry
+from dlgp_interfaces.marker_board import BOARD_THICKNESS, MarkerBoard, default_board
+from dlgp_interfaces.markers import MARKER_FRACTION, tool_marker_id
+from dlgp_interfaces.problem import Problem, initial_block_pose
+from dlgp_interfaces.transforms import yaw_quaternion_wxyz
 
-from dlgp_sim.aruco_texture import block_cube_texture, dictionary_size
-from dlgp_sim.camera import CameraConfig, camera_from_problem
+from dlgp_sim.aruco_texture import block_cube_texture
 from dlgp_sim.gripper import GripperConfig, add_gripper
-from dlgp_sim.hook import HOLDER_BODY, HookGeometry, add_holder, add_hook, yaw_quat
-from dlgp_sim.marker_board import BOARD_THICKNESS, MarkerBoard, default_board
-from dlgp_sim.panda_model import ARM_EFFORT_LIMITS, ARM_JOINTS, TCP_BODY, panda_spec
+from dlgp_sim.hook import HOLDER_BODY, add_holder, add_hook
+from dlgp_sim.panda_model import panda_spec
 
 CAMERA = "camera"
 TABLE = "table"
@@ -47,32 +51,13 @@ class SceneConfig:
     table_friction: tuple[float, float, float] = (0.6, 0.005, 0.0001)
     marker_cell: int = 128
     """Texture pixels per block face."""
-    marker_fraction: float = 0.8
+    marker_fraction: float = MARKER_FRACTION
     """Side of each printed marker as a fraction of its face's shorter side."""
     gripper: GripperConfig = field(default_factory=GripperConfig)
     hook: HookGeometry = field(default_factory=HookGeometry)
     marker_board: bool = False
-    """Print the extrinsics board on the table: :func:`dlgp_sim.marker_board.default_board` of the
+    """Print the extrinsics board on the table: :func:`dlgp_interfaces.marker_board.default_board` of the
     problem's camera (not of a camera passed in: the board stays where it is when the camera moves)."""
-
-
-def tool_marker_id(problem: Problem) -> int:
-    """ArUco id printed on the hook: ``problem.extra["tool_marker_id"]``, else the dictionary's last id."""
-    value = problem.extra.get("tool_marker_id")
-    if value is None:
-        return dictionary_size(problem.marker_dict) - 1
-    return int(value)
-
-
-def block_world_pose(problem: Problem, spec: BlockSpec) -> tuple[tuple[float, float, float], float]:
-    """Initial centre (x, y, z) and yaw of a block: on the table, or centred on the block below it."""
-    chain = [spec]
-    while chain[-1].on is not None:
-        chain.append(problem.block(chain[-1].on))
-    base = chain[-1]
-    assert base.pose is not None  # parse_problem guarantees every column ends on the table
-    below = sum(b.height for b in chain[1:])
-    return (base.pose[0], base.pose[1], below + spec.height / 2.0), base.pose[2]
 
 
 def _add_marker_material(
@@ -129,7 +114,7 @@ def _add_board(spec: mujoco.MjSpec, board: MarkerBoard, config: SceneConfig) -> 
             name=name,
             type=mujoco.mjtGeom.mjGEOM_BOX,
             pos=[marker.x, marker.y, board.z - BOARD_THICKNESS / 2.0],
-            quat=yaw_quat(marker.yaw),
+            quat=yaw_quaternion_wxyz(marker.yaw),
             size=[plate / 2.0, plate / 2.0, BOARD_THICKNESS / 2.0],
             contype=0,
             conaffinity=0,
@@ -146,7 +131,7 @@ def _add_camera(spec: mujoco.MjSpec, camera: CameraConfig) -> None:
 
 
 def _add_arm_motors(spec: mujoco.MjSpec) -> None:
-    for joint, limit in zip(ARM_JOINTS, ARM_EFFORT_LIMITS, strict=True):
+    for joint, limit in zip(ARM_JOINTS, TAU_MAX, strict=True):
         actuator = spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         actuator.set_to_motor()
         actuator.ctrllimited = True
@@ -182,7 +167,7 @@ def build_scene_spec(
     _add_table(spec, problem, config)
     _add_arm_motors(spec)
     add_gripper(spec, config.gripper)
-    spec.body(TCP_BODY).add_site(name=TCP_SITE, size=[0.005, 0.005, 0.005], rgba=[1.0, 0.0, 0.0, 0.0])
+    spec.body(TCP_FRAME).add_site(name=TCP_SITE, size=[0.005, 0.005, 0.005], rgba=[1.0, 0.0, 0.0, 0.0])
     for block in problem.blocks:
         _add_marker_material(
             spec,
@@ -193,8 +178,8 @@ def build_scene_spec(
             block.height,
             config,
         )
-        pos, yaw = block_world_pose(problem, block)
-        body = spec.worldbody.add_body(name=block.name, pos=list(pos), quat=yaw_quat(yaw))
+        pos, yaw = initial_block_pose(problem, block.name)
+        body = spec.worldbody.add_body(name=block.name, pos=list(pos), quat=yaw_quaternion_wxyz(yaw))
         body.add_freejoint(name=block.name)
         body.add_geom(
             name=block.name,

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from dlgp_planner.problem import Problem
+from dlgp_description.panda import ARM_JOINTS, FINGER_JOINTS
+from dlgp_interfaces.problem import Problem
 from numpy.typing import NDArray
 
 from dlgp_sim.gripper import GRIPPER
-from dlgp_sim.panda_model import ARM_JOINTS, FINGER_JOINTS
 from dlgp_sim.scene_builder import CAMERA, TCP_SITE
 
 

@@ -6,7 +6,7 @@ arrives, which the physics loop applies between two steps. Every stamp is sim ti
 
 Publishes: ``/clock`` (every ``clock_every`` steps), ``/joint_states`` (``joint_state_rate``),
 ``/camera/image_raw`` rgb8 + ``/camera/camera_info`` (``camera_rate``), ``/sim/ground_truth``
-(``ground_truth_rate``, MarkerArray of :mod:`dlgp_planner.messages`).
+(``ground_truth_rate``, MarkerArray of :mod:`dlgp_interfaces.block_poses`).
 Subscribes: ``/sim/effort_command`` (JointState: ``name`` panda_joint1..7, ``effort`` N·m, stamp =
 command time), ``/sim/gripper_command`` (Float64, opening in m), ``/sim/teleport``
 (TransformStamped, ``header.frame_id`` world, ``child_frame_id`` block or tool name) and
@@ -27,8 +27,10 @@ from dataclasses import replace
 from typing import Any
 
 import rclpy
-from dlgp_planner.messages import WORLD_FRAME, seconds_to_stamp, stamp_to_seconds, to_marker_array
-from dlgp_planner.problem import resolve_problem
+from dlgp_description.panda import ARM_JOINTS
+from dlgp_interfaces.block_poses import WORLD_FRAME, seconds_to_stamp, stamp_to_seconds, to_marker_array
+from dlgp_interfaces.camera import CameraConfig, camera_from_problem, override_camera
+from dlgp_interfaces.problem import resolve_problem
 from geometry_msgs.msg import TransformStamped, WrenchStamped
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -38,8 +40,6 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64
 from visualization_msgs.msg import MarkerArray
 
-from dlgp_sim.camera import CameraConfig, camera_from_problem, override_camera
-from dlgp_sim.panda_model import ARM_JOINTS
 from dlgp_sim.scene_builder import SceneConfig
 from dlgp_sim.simulation import SimConfig, SimInputError, Simulation
 from dlgp_sim.video import VideoRecorder

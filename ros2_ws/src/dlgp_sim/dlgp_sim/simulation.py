@@ -15,15 +15,15 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from dlgp_planner.messages import TOOL_ID, BlockPose, Kind
-from dlgp_planner.problem import Problem
+from dlgp_description.panda import ARM_JOINTS, HOME_Q, JOINT_NAMES, TAU_MAX
+from dlgp_interfaces.block_poses import TOOL_ID, BlockPose, Kind
+from dlgp_interfaces.camera import CameraConfig, camera_from_problem
+from dlgp_interfaces.hook import tool_scale
+from dlgp_interfaces.problem import Problem
 from numpy.typing import ArrayLike, NDArray
 
-from dlgp_sim.camera import CameraConfig, camera_from_problem
 from dlgp_sim.gripper import MAX_OPENING
-from dlgp_sim.hook import tool_scale
 from dlgp_sim.kinematics import solve_top_down_ik, tcp_pose
-from dlgp_sim.panda_model import ARM_EFFORT_LIMITS, ARM_JOINTS, HOME_Q, JOINT_NAMES
 from dlgp_sim.scene_builder import SceneConfig, build_scene
 from dlgp_sim.scene_index import SceneIndex, free_pose, set_free_pose
 
@@ -72,7 +72,7 @@ class Simulation:
         self.data = mujoco.MjData(self.model)
         self.index = SceneIndex.of(self.model, problem)
         self._free = self.index.free_bodies()
-        self._limits = np.array(ARM_EFFORT_LIMITS)
+        self._limits = np.array(TAU_MAX)
         self._hold_kp = np.array(config.hold_kp)
         self._hold_kd = np.array(config.hold_kd)
         self._effort = np.zeros(len(ARM_JOINTS))
@@ -125,7 +125,7 @@ class Simulation:
         return free_pose(self.data, self._free[name])
 
     def ground_truth(self) -> list[BlockPose]:
-        """True poses of every block and of the tool, stamped now (records of ``dlgp_planner.messages``)."""
+        """True poses of every block and of the tool, stamped now (records of ``dlgp_interfaces.block_poses``)."""
         poses = [
             self._record(spec.name, spec.marker_id, (spec.size, spec.size, spec.height), "block")
             for spec in self.problem.blocks

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 
-from dlgp_planner.documents import DocumentError
+from dlgp_interfaces.documents import DocumentError
 
 EXIT_OK = 0
 EXIT_FAILED = 1

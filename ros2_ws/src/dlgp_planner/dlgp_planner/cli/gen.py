@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 
+from dlgp_interfaces.problem import save_problem
+
 from dlgp_planner.cli.common import EXIT_FAILED, EXIT_OK, run
 from dlgp_planner.generators import FAMILIES, GenerationError, generate
-from dlgp_planner.problem import save_problem
 
 
 def _main() -> int:

@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
+from dlgp_interfaces.plan import save_plan
+from dlgp_interfaces.problem import load_problem
+
 from dlgp_planner.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, run
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.mip_model import MipSolverError
 from dlgp_planner.miqp_solver import SolverUnavailableError
-from dlgp_planner.plan import save_plan
-from dlgp_planner.problem import load_problem
 
 
 def _main() -> int:

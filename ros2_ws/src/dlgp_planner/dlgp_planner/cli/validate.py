@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 
+from dlgp_interfaces.plan import load_plan
+from dlgp_interfaces.problem import load_problem
+
 from dlgp_planner.cli.common import EXIT_FAILED, EXIT_OK, run
-from dlgp_planner.plan import load_plan
-from dlgp_planner.problem import load_problem
 from dlgp_planner.validate import validate_plan
 
 

@@ -20,6 +20,8 @@ import math
 from typing import Any
 
 import numpy as np
+from dlgp_interfaces.hook import resting_footprint
+from dlgp_interfaces.problem import Problem, ToolSpec, parse_problem
 
 from dlgp_planner.feasibility import obstructing_neighbours
 from dlgp_planner.generators.scene import (
@@ -34,9 +36,7 @@ from dlgp_planner.generators.scene import (
     SceneSampler,
     block_names,
 )
-from dlgp_planner.problem import Problem, ToolSpec, parse_problem
 from dlgp_planner.state import WorldState
-from dlgp_planner.tool_geometry import resting_footprint
 
 FAMILIES = ("op", "tower", "tower_tool")
 #: Smallest X of each family: at least one obstructed pick needs two blocks within reach.

@@ -1,0 +1,46 @@
+"""``dlgp-execute``: a planned problem carried out by the controller in MuJoCo."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+BIN = Path(sys.executable).parent
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(BIN / args[0]), *args[1:]], capture_output=True, text=True, timeout=600)
+
+
+def test_fig3_plan_is_carried_out_with_a_video(tmp_path: Path, fig3_path: Path) -> None:
+    plan, video = tmp_path / "plan.json", tmp_path / "fig3.mp4"
+    assert _run("dlgp-plan", str(fig3_path), "-o", str(plan)).returncode == 0
+    r = _run("dlgp-execute", str(fig3_path), str(plan), "-o", str(video))
+    assert r.returncode == 0, r.stdout + r.stderr
+    n = len(json.loads(plan.read_text())["actions"])
+    assert r.stderr.count(": done after ") == n and "carried out" in r.stdout
+    assert video.stat().st_size > 10_000
+
+
+def test_bad_inputs_exit_2(tmp_path: Path, fig3_path: Path) -> None:
+    plan = tmp_path / "plan.json"
+    assert _run("dlgp-plan", str(fig3_path), "-o", str(plan)).returncode == 0
+    doc = json.loads(plan.read_text())
+    doc["actions"] = doc["actions"][1:]  # no longer feasible from the initial state
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    r = _run("dlgp-execute", str(fig3_path), str(bad))
+    assert r.returncode == 2 and "not valid" in r.stderr
+    assert _run("dlgp-execute", str(fig3_path), str(tmp_path / "missing.json")).returncode == 2
+
+
+def test_execute_bench_writes_its_section(tmp_path: Path) -> None:
+    md = tmp_path / "b.md"
+    md.write_text("# B\n\n<!-- other:begin -->\nkept\n<!-- other:end -->\n")
+    r = _run("dlgp-execute-bench", "--rows", "tower-2", "--seeds", "1", "--out", str(md))
+    assert r.returncode == 0, r.stderr
+    text = md.read_text()
+    assert "kept" in text and "<!-- execute-bench:begin -->" in text
+    assert "| Tower-2 | 1/1 |" in text and "tower-2 seed 0: carried out" in r.stderr
