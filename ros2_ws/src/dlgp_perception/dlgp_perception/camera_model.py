@@ -145,11 +145,6 @@ class CameraPose:
         R = self.R_world_cam.T
         return R, -R @ self.t_world_cam
 
-    def to_cam(self, points_world: np.ndarray) -> np.ndarray:
-        """World points (N x 3, m) in the optical frame (N x 3, m)."""
-        out: np.ndarray = (np.asarray(points_world, dtype=float) - self.t_world_cam) @ self.R_world_cam
-        return out
-
 
 @dataclass(frozen=True)
 class CameraModel:

@@ -34,12 +34,6 @@ class MarkerDetection:
         c = self.corners
         return float(np.min(np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1)))
 
-    @property
-    def side_px(self) -> float:
-        """Mean length (px) of the four sides of the detected quadrilateral."""
-        c = self.corners
-        return float(np.mean(np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1)))
-
 
 def distinct_markers(
     quads: np.ndarray, ids: np.ndarray, wanted: frozenset[int] | None, tolerance_px: float = 2.0

@@ -67,10 +67,6 @@ class WorldState:
         )
 
     # --- queries -------------------------------------------------------------------------------
-    @property
-    def tool_name(self) -> str | None:
-        return self.problem.tool.name if self.problem.tool is not None else None
-
     def is_tool(self, name: str) -> bool:
         return self.problem.tool is not None and name == self.problem.tool.name
 
@@ -180,10 +176,6 @@ class WorldState:
             self.above[s] = obj
             sx, sy, _ = self.pose[s]
             self.pose[obj] = (sx, sy, self.pose[obj][2])
-
-    def moved_block_yaw(self, obj: str) -> float:
-        """Yaw (rad) that a table target of ``obj`` must keep."""
-        return self.pose[obj][2]
 
 
 def _stacked_yaw(name: str, by_name: dict[str, Any]) -> float:

@@ -14,7 +14,6 @@ import csv
 import functools
 import hashlib
 import multiprocessing
-import statistics
 import sys
 import time
 from collections.abc import Callable, Collection, Sequence
@@ -429,13 +428,3 @@ def markers(table: str, tag: str = "") -> tuple[str, str]:
 def elapsed_of(runs: Sequence[BaselineRun]) -> float:
     """Sum of the runs' elapsed times (s; ``time_s`` for CSVs written before ``wall_s`` existed)."""
     return sum(r.wall_s or r.time_s for r in runs)
-
-
-def success_rate(runs: Sequence[BaselineRun], row: str, method: str) -> float:
-    rr = [r for r in runs if r.row == row and r.method == method]
-    return 100.0 * sum(r.success for r in rr) / len(rr) if rr else float("nan")
-
-
-def median_time(runs: Sequence[BaselineRun], row: str, method: str) -> float:
-    vals = [r.time_s for r in runs if r.row == row and r.method == method and r.success]
-    return statistics.median(vals) if vals else float("nan")
