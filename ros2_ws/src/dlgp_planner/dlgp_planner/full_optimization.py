@@ -43,7 +43,7 @@ from dlgp_interfaces.transforms import rotation_2d
 from dlgp_planner import geometry as geo
 from dlgp_planner import polygons as pg
 from dlgp_planner.metrics import ee_displacement
-from dlgp_planner.mip_model import MipModel, MipOutcome, MipSolverError
+from dlgp_planner.mip_backends import MipOutcome, MipSolverError, make_backend
 from dlgp_planner.placement import (
     PULL_CORRIDOR_EXTRA,
     ForbiddenRegion,
@@ -233,7 +233,7 @@ class _Builder:
     def __init__(self, problem: Problem, actions: list[Action], solver: str) -> None:
         self.problem = problem
         self.actions = actions
-        self.m = MipModel(solver)
+        self.m = make_backend(solver)
         self.n_bin = 0
 
     def outside(self, u: _Slot, normals: np.ndarray, offsets: np.ndarray, centre: _Pos | None) -> None:

@@ -10,7 +10,7 @@ from dlgp_interfaces.problem import load_problem
 
 from dlgp_planner.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, run
 from dlgp_planner.dts import dynamic_tree_search
-from dlgp_planner.mip_model import MipSolverError
+from dlgp_planner.mip_backends import MipSolverError
 from dlgp_planner.miqp_solver import SolverUnavailableError
 
 
