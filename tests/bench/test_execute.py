@@ -44,3 +44,6 @@ def test_execute_bench_writes_its_section(tmp_path: Path) -> None:
     text = md.read_text()
     assert "kept" in text and "<!-- execute-bench:begin -->" in text
     assert "| Tower-2 | 1/1 |" in text and "tower-2 seed 0: carried out" in r.stderr
+    # the recorded command names no path of this machine: --out was outside the directory it ran in
+    assert "Measured with `dlgp-execute-bench --rows tower-2 --seeds 1 --out $SCRATCH/b.md`" in text
+    assert str(tmp_path) not in text

@@ -214,7 +214,7 @@ def bench_main(argv: list[str] | None = None) -> int:
     from dlgp_planner.dts import dynamic_tree_search
     from dlgp_planner.generators import generate
 
-    from dlgp_bench.report import replace_marked_section
+    from dlgp_bench.report import recorded_command, replace_marked_section
     from dlgp_bench.sim.bench import machine as sim_machine
     from dlgp_bench.tables.planner_runs import row_label
 
@@ -248,7 +248,7 @@ def bench_main(argv: list[str] | None = None) -> int:
         table.append(
             f"| {row_label(family, x)} | {done}/{args.seeds} | {mean} | {'; '.join(failures) or '-'} |"
         )
-    command = "dlgp-execute-bench " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = recorded_command("dlgp-execute-bench", sys.argv[1:] if argv is None else argv)
     body = "\n".join(
         [
             "## Plans carried out in MuJoCo (planner + controller, no ROS)",

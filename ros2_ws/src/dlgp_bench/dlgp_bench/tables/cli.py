@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import shlex
 import sys
 import time
 from pathlib import Path
 
 from dlgp_planner.cli.common import EXIT_OK, run
 
+from dlgp_bench.report import recorded_command
 from dlgp_bench.tables import baseline_runs as bb
 from dlgp_bench.tables.planner_runs import (
     FULL_OPT_ROWS,
@@ -225,7 +225,7 @@ def _main() -> int:
         bad = {m.strip() for m in args.methods.split(",")} - allowed
         if bad:
             raise ValueError(f"unknown methods {sorted(bad)} (known: {sorted(allowed)})")
-    command = ("dlgp-bench " + " ".join(shlex.quote(a) for a in sys.argv[1:])).strip()
+    command = recorded_command("dlgp-bench", sys.argv[1:])
     for table in tables:
         rows = _select(table, wanted)
         if not rows:
