@@ -1,6 +1,6 @@
 """Symbolic actions of a plan (``move``, ``pick``, ``place``, ``pull``) and their targets.
 
-The JSON form is the plan file's (shared/spec/domain.md): ``{"kind": "move", "object": "B",
+The JSON form is the plan file's (docs/spec/problem-and-plan.md): ``{"kind": "move", "object": "B",
 "to": {"on": "table", "pose": [x, y, yaw]}}``, ``{"on": "S"}`` or ``{"on": "holder"}``.
 """
 

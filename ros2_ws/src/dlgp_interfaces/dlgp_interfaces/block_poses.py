@@ -1,4 +1,4 @@
-"""Block poses as ``visualization_msgs/MarkerArray`` (docs/ros-interfaces.md) <-> plain Python records.
+"""Block poses as ``visualization_msgs/MarkerArray`` (docs/spec/ros-graph.md) <-> plain Python records.
 
 The one place where the stack's block-pose messages are made and read: ``/dlgp/block_poses``
 (perception) and ``/sim/ground_truth`` (simulator). One ``Marker`` per block and per tool:

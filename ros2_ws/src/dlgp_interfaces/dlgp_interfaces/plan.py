@@ -1,4 +1,4 @@
-"""Plan documents (``dlgp-plan/1``, shared/spec/domain.md): building, writing and reading them."""
+"""Plan documents (``dlgp-plan/1``, docs/spec/problem-and-plan.md): building, writing and reading them."""
 
 from __future__ import annotations
 

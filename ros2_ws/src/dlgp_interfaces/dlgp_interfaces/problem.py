@@ -1,4 +1,4 @@
-"""Problem files (``dlgp-problem/1``, shared/spec/domain.md): typed model, loading and checks.
+"""Problem files (``dlgp-problem/1``, docs/spec/problem-and-plan.md): typed model, loading and checks.
 
 Lengths in metres, angles in radians, world frame = robot base frame (x forward, y left, z up), table
 surface at z = 0. The problem file is the one scene description of the whole stack: the simulator, the

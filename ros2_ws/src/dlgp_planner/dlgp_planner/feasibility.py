@@ -1,4 +1,4 @@
-"""Feasibility of actions and goals (the table of shared/spec/domain.md), as lists of conflicts.
+"""Feasibility of actions and goals (the table of docs/spec/geometry.md), as lists of conflicts.
 
 A conflict says why an action is infeasible in a state and names the block responsible, which is what
 the conflict-driven TaskGraph needs for its sub-goal reasoning. The validator uses the same functions:

@@ -1,4 +1,4 @@
-"""The geometric rules of the domain (shared/spec/domain.md), in one module.
+"""The geometric rules of the domain (docs/spec/geometry.md), in one module.
 
 Everything is planar, in the world frame (x forward, y left), lengths in metres and angles in radians.
 A block's footprint is a square of side ``size`` centred at (x, y) and rotated by ``yaw``; a column is a

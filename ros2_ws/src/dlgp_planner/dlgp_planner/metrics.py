@@ -1,4 +1,4 @@
-"""Plan metrics of shared/spec/domain.md: end-effector keyframes, EE displacement and makespan."""
+"""Plan metrics of docs/spec/geometry.md: end-effector keyframes, EE displacement and makespan."""
 
 from __future__ import annotations
 

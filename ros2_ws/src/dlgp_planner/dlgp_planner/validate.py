@@ -1,4 +1,4 @@
-"""The project's own checker of shared/spec/domain.md: replays a plan and checks every rule."""
+"""The project's own checker of docs/spec/geometry.md: replays a plan and checks every rule."""
 
 from __future__ import annotations
 

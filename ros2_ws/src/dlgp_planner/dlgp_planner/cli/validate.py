@@ -1,4 +1,4 @@
-"""``dlgp-validate PROBLEM PLAN``: check a plan against shared/spec/domain.md (exit 0 valid, 1 not)."""
+"""``dlgp-validate PROBLEM PLAN``: check a plan against docs/spec/geometry.md (exit 0 valid, 1 not)."""
 
 from __future__ import annotations
 

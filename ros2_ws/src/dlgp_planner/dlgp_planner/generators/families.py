@@ -1,4 +1,4 @@
-"""The three benchmark families of the paper (shared/spec/domain.md), as seeded generators.
+"""The three benchmark families of the paper (docs/spec/geometry.md), as seeded generators.
 
 - ``op`` (Obstructed Pick X): target T (height 0.04) and X-1 taller blocks (0.07-0.12 m); about 60 %
   of them form a cluster grown outward from T by adjacency, so that T and some obstacles are

@@ -17,7 +17,7 @@ import numpy as np
 from dlgp_planner import geometry as geo
 from dlgp_planner import polygons as pg
 
-#: Defaults of the domain (shared/spec/domain.md, example problem).
+#: Defaults of the domain (docs/spec/geometry.md, benchmark families).
 WORKSPACE_X = (0.15, 0.85)
 WORKSPACE_Y = (-0.6, 0.6)
 R_MIN, R_MAX = 0.25, 0.75
