@@ -108,27 +108,45 @@ def default_camera(
     return CameraConfig((cx, cy, z), (cx, cy, 0.0), fovy_deg, width, height)
 
 
-def camera_from_problem(problem: Problem) -> CameraConfig:
-    """The problem's camera: its optional ``"camera"`` object, else :func:`default_camera`.
+def camera_from_problem(
+    problem: Problem,
+    *,
+    position: Sequence[float] | None = None,
+    lookat: Sequence[float] | None = None,
+    fovy_deg: float | None = None,
+    width: int | None = None,
+    height: int | None = None,
+) -> CameraConfig:
+    """The problem's camera: its optional ``"camera"`` object, else :func:`default_camera`; then each
+    keyword given (not None) replaces that field, as the nodes' ``camera_*`` parameters do.
 
     ``"camera": {"position": [x, y, z], "lookat": [x, y, z], "fovy_deg": 45, "width": 640,
     "height": 480}``; every field is optional (missing ones come from the default camera).
+    ``position`` / ``lookat`` are in the world frame (m), ``fovy_deg`` the vertical field of view (deg),
+    ``width`` / ``height`` the image size (px). ValueError if the result is not a valid camera.
     """
     base = default_camera(problem)
     doc = problem.extra.get("camera")
-    if doc is None:
-        return base
-    if not isinstance(doc, Mapping):
-        raise ValueError(f"problem {problem.name}: 'camera' must be an object")
-    return override_camera(base, doc)
+    if doc is not None:
+        if not isinstance(doc, Mapping):
+            raise ValueError(f"problem {problem.name}: 'camera' must be an object")
+        base = override_camera(base, doc)
+    return replace_camera(
+        base, position=position, lookat=lookat, fovy_deg=fovy_deg, width=width, height=height
+    )
 
 
-def override_camera(base: CameraConfig, fields: Mapping[str, Any]) -> CameraConfig:
-    """``base`` with the fields given in ``fields`` (position, lookat, fovy_deg, width, height) replaced."""
-    known = {"position", "lookat", "fovy_deg", "width", "height"}
-    unknown = set(fields) - known
-    if unknown:
-        raise ValueError(f"unknown camera fields {sorted(unknown)} (known: {sorted(known)})")
+def replace_camera(
+    base: CameraConfig,
+    *,
+    position: Sequence[float] | None = None,
+    lookat: Sequence[float] | None = None,
+    fovy_deg: float | None = None,
+    width: int | None = None,
+    height: int | None = None,
+) -> CameraConfig:
+    """``base`` with every field given (not None) replaced: ``position`` / ``lookat`` (3 numbers, world,
+    m), ``fovy_deg`` (deg), ``width`` / ``height`` (px). ValueError if the result is not a valid camera."""
 
     def triple(value: Sequence[float]) -> tuple[float, float, float]:
         if len(value) != 3:
@@ -136,9 +154,26 @@ def override_camera(base: CameraConfig, fields: Mapping[str, Any]) -> CameraConf
         return (float(value[0]), float(value[1]), float(value[2]))
 
     return CameraConfig(
-        position=triple(fields["position"]) if "position" in fields else base.position,
-        lookat=triple(fields["lookat"]) if "lookat" in fields else base.lookat,
-        fovy_deg=float(fields.get("fovy_deg", base.fovy_deg)),
-        width=int(fields.get("width", base.width)),
-        height=int(fields.get("height", base.height)),
+        position=base.position if position is None else triple(position),
+        lookat=base.lookat if lookat is None else triple(lookat),
+        fovy_deg=base.fovy_deg if fovy_deg is None else float(fovy_deg),
+        width=base.width if width is None else int(width),
+        height=base.height if height is None else int(height),
+    )
+
+
+def override_camera(base: CameraConfig, fields: Mapping[str, Any]) -> CameraConfig:
+    """``base`` with the fields given in ``fields`` (position, lookat, fovy_deg, width, height) replaced,
+    as a problem document's ``"camera"`` object gives them (see :func:`replace_camera`)."""
+    known = {"position", "lookat", "fovy_deg", "width", "height"}
+    unknown = set(fields) - known
+    if unknown:
+        raise ValueError(f"unknown camera fields {sorted(unknown)} (known: {sorted(known)})")
+    return replace_camera(
+        base,
+        position=fields.get("position"),
+        lookat=fields.get("lookat"),
+        fovy_deg=fields.get("fovy_deg"),
+        width=fields.get("width"),
+        height=fields.get("height"),
     )
