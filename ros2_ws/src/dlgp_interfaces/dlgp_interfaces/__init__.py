@@ -9,7 +9,10 @@
 - frames: :mod:`~dlgp_interfaces.transforms` (every rotation and pose);
 - what planner, simulator, perception and controller all know of the scene:
   :mod:`~dlgp_interfaces.hook`, :mod:`~dlgp_interfaces.hand`, :mod:`~dlgp_interfaces.markers`,
-  :mod:`~dlgp_interfaces.camera`, :mod:`~dlgp_interfaces.marker_board`.
+  :mod:`~dlgp_interfaces.camera`, :mod:`~dlgp_interfaces.marker_board`;
+- what the nodes share as rclpy adapters: :mod:`~dlgp_interfaces.ros` (parameters declared from a
+  table, throttled warnings).
 
-No module imports ROS at import time; the message converters import the message classes when called.
+Outside :mod:`dlgp_interfaces.ros` (imported only by nodes), no module imports ROS at import time; the
+message converters import the message classes when called.
 """

@@ -1,0 +1,10 @@
+"""What the stack's nodes share as rclpy adapters; only nodes (and their tests) import this subpackage.
+
+- :mod:`~dlgp_interfaces.ros.parameters`: node parameters declared from a table, with descriptors
+  (description and units, type, range, read-only), typed getters, "not given" told apart from every
+  value, and a clean exit at start-up on a bad value;
+- :mod:`~dlgp_interfaces.ros.throttled_log`: warnings about rejected input, at most one a second per topic.
+
+:mod:`~dlgp_interfaces.ros.parameters` imports rclpy at module level; the rest of :mod:`dlgp_interfaces`
+does not.
+"""
