@@ -12,6 +12,10 @@ costs about as much as the whole OSC cycle), ``/dlgp/ee_pose``
 (PoseStamped, TCP in ``world``, ``ee_pose_rate``), ``/dlgp/action_status`` (String,
 ``dlgp-action-status/1``, on change and at ``status_rate``).
 Bad input is logged (throttled) and never crashes the node; stale input makes the arm hold still.
+
+Parameters: :data:`PARAMETERS` (descriptions, units and ranges; ``config/control_node.yaml`` holds the
+defaults), all read-only. A bad value stops the node at start-up with exit status 2 and a FATAL line
+naming the parameter.
 """
 
 from __future__ import annotations
@@ -27,13 +31,21 @@ import rclpy
 from dlgp_interfaces.action_command import parse_action_command
 from dlgp_interfaces.block_poses import WORLD_FRAME, from_marker_array, seconds_to_stamp, stamp_to_seconds
 from dlgp_interfaces.documents import DocumentError
-from dlgp_interfaces.problem import resolve_problem
+from dlgp_interfaces.ros.parameters import (
+    PROBLEM,
+    NodeParameters,
+    ParameterSpec,
+    construct_node_or_exit,
+    problem_parameter,
+)
+from dlgp_interfaces.ros.throttled_log import ThrottledLog
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
@@ -45,41 +57,87 @@ from dlgp_control.loop_stats import LoopStats
 from dlgp_control.osc import OscGains
 from dlgp_control.panda import ARM_JOINTS, FINGER_JOINTS
 
+#: Every parameter of control_node (config/control_node.yaml holds the defaults); all read once at
+#: start-up.
+PARAMETERS = (
+    PROBLEM,
+    ParameterSpec(
+        "position_frequency",
+        OscGains.position_frequency,
+        "natural frequency of the OSC's position loop (rad/s)",
+        (0.0, math.inf),
+    ),
+    ParameterSpec(
+        "orientation_frequency",
+        OscGains.orientation_frequency,
+        "natural frequency of the OSC's orientation loop (rad/s)",
+        (0.0, math.inf),
+    ),
+    ParameterSpec(
+        "max_linear_speed", OscGains.max_linear_speed, "TCP speed limit of the OSC (m/s)", (0.0, math.inf)
+    ),
+    ParameterSpec(
+        "pose_timeout",
+        ExecutorConfig.pose_timeout,
+        "block poses older than this are stale: the arm holds still (s of sim time)",
+        (0.0, math.inf),
+    ),
+    ParameterSpec(
+        "action_timeout",
+        1.0,
+        "an action not republished for this long is stale and the arm holds still (s of sim time); 0 = never",
+        (0.0, math.inf),
+    ),
+    ParameterSpec(
+        "joint_state_timeout",
+        0.2,
+        "wall time without /joint_states after which the status says the arm is not commanded (s)",
+        (0.0, math.inf),
+    ),
+    ParameterSpec(
+        "status_rate", 10.0, "/dlgp/action_status rate besides every change (Hz of sim time)", (0.1, 10000.0)
+    ),
+    ParameterSpec("ee_pose_rate", 100.0, "/dlgp/ee_pose rate (Hz of sim time)", (0.1, 10000.0)),
+    ParameterSpec(
+        "gripper_rate",
+        50.0,
+        "/sim/gripper_command rate besides every change (Hz of sim time)",
+        (0.1, 10000.0),
+    ),
+    ParameterSpec(
+        "stats_period", 10.0, "wall time between two stats log lines (s); 0 = none", (0.0, math.inf)
+    ),
+    ParameterSpec(
+        "stats_path",
+        Parameter.Type.STRING,
+        "JSON file the loop statistics are written to at exit; unset: none",
+    ),
+)
+
 
 class ControlNode(Node):
-    """Parameters are declared at the top of ``__init__``; the work happens in :meth:`_on_joints`."""
+    """Parameters: :data:`PARAMETERS`, declared first in ``__init__``; the work happens in :meth:`_on_joints`."""
 
     def __init__(self) -> None:
         # Parameters are read once at start-up; no parameter services (six more entities per wait).
         super().__init__("control_node", start_parameter_services=False)
-        self.declare_parameter("problem", "fig3")
-        self.declare_parameter("position_frequency", OscGains.position_frequency)
-        self.declare_parameter("orientation_frequency", OscGains.orientation_frequency)
-        self.declare_parameter("max_linear_speed", OscGains.max_linear_speed)
-        self.declare_parameter("pose_timeout", ExecutorConfig.pose_timeout)
-        self.declare_parameter("action_timeout", 1.0)
-        self.declare_parameter("joint_state_timeout", 0.2)
-        self.declare_parameter("status_rate", 10.0)
-        self.declare_parameter("ee_pose_rate", 100.0)
-        self.declare_parameter("gripper_rate", 50.0)
-        self.declare_parameter("stats_period", 10.0)
-        self.declare_parameter("stats_path", "")
+        params = NodeParameters(self, PARAMETERS)
 
-        self.problem = resolve_problem(str(self._param("problem")))
+        self.problem = problem_parameter(params)
         gains = OscGains(
-            position_frequency=self._float("position_frequency"),
-            orientation_frequency=self._float("orientation_frequency"),
-            max_linear_speed=self._float("max_linear_speed"),
+            position_frequency=params.get_float("position_frequency"),
+            orientation_frequency=params.get_float("orientation_frequency"),
+            max_linear_speed=params.get_float("max_linear_speed"),
         )
-        config = ExecutorConfig(pose_timeout=self._float("pose_timeout"))
+        config = ExecutorConfig(pose_timeout=params.get_float("pose_timeout"))
         self.controller = ArmController(self.problem, gains, config)
-        self.action_timeout = self._float("action_timeout")
-        self.joint_state_timeout = self._float("joint_state_timeout")
-        self.status_period = 1.0 / self._float("status_rate")
-        self.ee_period = 1.0 / self._float("ee_pose_rate")
-        self.gripper_period = 1.0 / self._float("gripper_rate")
-        self.stats_period = self._float("stats_period")
-        self.stats_path = str(self._param("stats_path"))
+        self.action_timeout = params.get_float("action_timeout")
+        self.joint_state_timeout = params.get_float("joint_state_timeout")
+        self.status_period = 1.0 / params.get_float("status_rate")
+        self.ee_period = 1.0 / params.get_float("ee_pose_rate")
+        self.gripper_period = 1.0 / params.get_float("gripper_rate")
+        self.stats_period = params.get_float("stats_period")
+        self.stats_path = params.optional_str("stats_path")
 
         # No QoS-event handlers: each would be one more entity in every executor wait (1 kHz).
         pub_events = PublisherEventCallbacks(use_default_callbacks=False)
@@ -113,29 +171,16 @@ class ControlNode(Node):
         self._next_gripper = 0.0
         self._last_opening = math.nan
         self._last_status_key: Any = None
-        self._last_reject: dict[str, float] = {}
+        self._rejects = ThrottledLog(self.get_logger())
         self._stats_wall = time.monotonic()
         self.get_logger().info(
             f"problem {self.problem.name}: OSC at {gains.position_frequency:.0f} rad/s, "
             f"v_max {gains.max_linear_speed:.2f} m/s; one cycle per /joint_states"
         )
 
-    # -- parameters ----------------------------------------------------------------------------------
-    def _param(self, name: str) -> Any:
-        return self.get_parameter(name).value
-
-    def _float(self, name: str) -> float:
-        value = float(self._param(name))
-        if not math.isfinite(value) or value < 0.0:
-            raise ValueError(f"parameter {name} must be finite and >= 0, got {value}")
-        return value
-
     def _warn(self, topic: str, reason: str) -> None:
-        """Log a rejected input, at most once a second per topic."""
-        now = time.monotonic()
-        if now - self._last_reject.get(topic, -math.inf) >= 1.0:
-            self._last_reject[topic] = now
-            self.get_logger().warning(f"{topic}: ignored: {reason}")
+        """Log a rejected input, at most once a second per topic (:class:`ThrottledLog`)."""
+        self._rejects.rejected(topic, reason)
 
     # -- inputs --------------------------------------------------------------------------------------
     def _on_action(self, msg: String) -> None:
@@ -261,7 +306,7 @@ class ControlNode(Node):
         self.pub_status.publish(String(data=json.dumps(status)))
 
     def close(self) -> None:
-        if self.stats_path:
+        if self.stats_path is not None:
             self.stats.write(self.stats_path)
 
 
@@ -270,7 +315,7 @@ def main(args: list[str] | None = None) -> None:
     # (measured 0.8 vs 1.6 ms per cycle on the shared 2-core machine). Set before rclpy.init.
     os.environ.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "ASYNCHRONOUS")
     rclpy.init(args=args)
-    node = ControlNode()
+    node = construct_node_or_exit(ControlNode, "control_node")
     # rclpy's C++ events executor: 0.17 instead of 0.42 ms of CPU per message (measured, docs/control.md).
     executor = EventsExecutor()
     executor.add_node(node)

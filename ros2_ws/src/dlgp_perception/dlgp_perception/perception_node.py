@@ -16,6 +16,11 @@ enough of the board are solved (:mod:`dlgp_perception.extrinsics`), the fit with
 reprojection error is kept and logged as a ``camera_pose`` value, and estimation starts; nothing is
 published before. Bad frames (unknown encoding, size that
 disagrees with camera_info, short data, no camera_info yet) are dropped with a throttled log line.
+
+Parameters: :data:`PARAMETERS` (descriptions, units and ranges; ``config/perception_node.yaml`` holds
+the defaults), all read-only. A bad value (or ``camera_pose`` together with ``camera_position`` /
+``camera_lookat``, or with ``extrinsics:=board``) stops the node at start-up with exit status 2 and a
+FATAL line naming the parameter.
 """
 
 from __future__ import annotations
@@ -27,11 +32,20 @@ from typing import Any
 import numpy as np
 import rclpy
 from dlgp_interfaces.block_poses import TOOL_ID, BlockPose, stamp_to_seconds, to_marker_array
-from dlgp_interfaces.camera import CameraConfig, camera_from_problem, override_camera
+from dlgp_interfaces.camera import camera_from_problem
 from dlgp_interfaces.marker_board import default_board
-from dlgp_interfaces.problem import resolve_problem
+from dlgp_interfaces.ros.parameters import (
+    PROBLEM,
+    NodeParameters,
+    ParameterError,
+    ParameterSpec,
+    construct_node_or_exit,
+    problem_parameter,
+)
+from dlgp_interfaces.ros.throttled_log import ThrottledLog
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray
@@ -49,65 +63,123 @@ CLOCK_RESET_S = 1.0
 IMAGE_QUEUE = 3
 
 
+#: Every parameter of perception_node (config/perception_node.yaml holds the defaults); all read once
+#: at start-up.
+PARAMETERS = (
+    PROBLEM,
+    ParameterSpec(
+        "camera_pose",
+        Parameter.Type.DOUBLE_ARRAY,
+        "camera optical frame in world: [x, y, z, qx, qy, qz, qw] (m, unit quaternion); "
+        "unset: the problem's camera",
+        length=7,
+    ),
+    ParameterSpec(
+        "camera_position",
+        Parameter.Type.DOUBLE_ARRAY,
+        "camera position [x, y, z] in world (m), as given to sim_node; unset: the problem's camera",
+        length=3,
+    ),
+    ParameterSpec(
+        "camera_lookat",
+        Parameter.Type.DOUBLE_ARRAY,
+        "point [x, y, z] in world (m) the camera looks at, as given to sim_node; unset: the problem's camera",
+        length=3,
+    ),
+    ParameterSpec("image_topic", "/camera/image_raw", "image topic (sensor_msgs/Image)"),
+    ParameterSpec("camera_info_topic", "/camera/camera_info", "intrinsics topic (sensor_msgs/CameraInfo)"),
+    ParameterSpec("output_topic", "/dlgp/block_poses", "block poses topic (visualization_msgs/MarkerArray)"),
+    ParameterSpec(
+        "snap_tolerance",
+        0.02,
+        "largest difference between an object's measured centre height and the one its support implies, "
+        "for it to be taken as resting there (m)",
+        (0.0, math.inf),
+    ),
+    ParameterSpec(
+        "max_reprojection_px",
+        1.5,
+        "largest RMS reprojection error of an object's fit that is accepted (px)",
+        (0.0, math.inf),
+    ),
+    ParameterSpec(
+        "jump_distance",
+        0.03,
+        "jump gate: a measurement farther than this from its block's track waits for the next frame (m)",
+        (0.0, math.inf),
+    ),
+    ParameterSpec(
+        "jump_angle_deg",
+        20.0,
+        "jump gate in yaw: a measurement turned more than this from its track waits for the next frame (deg)",
+        (0.0, 180.0),
+    ),
+    ParameterSpec(
+        "stats_period", 10.0, "wall time between two stats log lines (s); 0 = none", (0.0, math.inf)
+    ),
+    ParameterSpec(
+        "extrinsics",
+        "problem",
+        "camera pose source: problem (camera_pose, else the problem's camera) or board (measured "
+        "from the marker board)",
+        choices=("problem", "board"),
+    ),
+    ParameterSpec(
+        "board_frames",
+        5,
+        "extrinsics:=board: images of the board solved before the best fit is kept",
+        (1, 1000),
+    ),
+)
+
+
 class PerceptionNode(Node):
-    """Parameters are declared at the top of ``__init__``."""
+    """Parameters: :data:`PARAMETERS`, declared first in ``__init__``."""
 
     def __init__(self) -> None:
         super().__init__("perception_node")
-        self.declare_parameter("problem", "fig3")
-        self.declare_parameter("camera_pose", [0.0])
-        self.declare_parameter("camera_position", [0.0])
-        self.declare_parameter("camera_lookat", [0.0])
-        self.declare_parameter("image_topic", "/camera/image_raw")
-        self.declare_parameter("camera_info_topic", "/camera/camera_info")
-        self.declare_parameter("output_topic", "/dlgp/block_poses")
-        self.declare_parameter("snap_tolerance", 0.02)
-        self.declare_parameter("max_reprojection_px", 1.5)
-        self.declare_parameter("jump_distance", 0.03)
-        self.declare_parameter("jump_angle_deg", 20.0)
-        self.declare_parameter("stats_period", 10.0)
-        self.declare_parameter("extrinsics", "problem")
-        self.declare_parameter("board_frames", 5)
+        params = NodeParameters(self, PARAMETERS)
 
-        self.problem = resolve_problem(str(self._param("problem")))
+        self.problem = problem_parameter(params)
         self.scene = scene_from_problem(self.problem)
-        self.pose = self._camera_pose()
-        mode = str(self._param("extrinsics"))
-        if mode not in ("problem", "board"):
-            raise ValueError(f"extrinsics must be 'problem' or 'board', not {mode!r}")
-        if mode == "board" and len(list(self._param("camera_pose"))) == 7:
-            raise ValueError("extrinsics:=board measures the camera pose: do not give camera_pose too")
+        self.expected_pose = self._camera_pose(params)
+        self.pose = self.expected_pose
+        mode = params.get_str("extrinsics")
+        if mode == "board" and params.is_given("camera_pose"):
+            raise ParameterError(
+                "camera_pose", "extrinsics:=board measures the camera pose: do not give it too"
+            )
         self.board = (
             BoardExtrinsics(default_board(camera_from_problem(self.problem))) if mode == "board" else None
         )
-        self.board_frames = max(1, int(self._param("board_frames")))
+        self.board_frames = params.get_int("board_frames")
         self._board_fits: list[BoardPose] = []
         self._intrinsics: CameraIntrinsics | None = None
         self.config = EstimatorConfig(
-            snap_tolerance_m=float(self._param("snap_tolerance")),
-            max_rms_px=float(self._param("max_reprojection_px")),
+            snap_tolerance_m=params.get_float("snap_tolerance"),
+            max_rms_px=params.get_float("max_reprojection_px"),
             tracker=TrackerConfig(
-                jump_m=float(self._param("jump_distance")),
-                jump_rad=math.radians(float(self._param("jump_angle_deg"))),
+                jump_m=params.get_float("jump_distance"),
+                jump_rad=math.radians(params.get_float("jump_angle_deg")),
             ),
         )
-        self.stats_period = float(self._param("stats_period"))
+        self.stats_period = params.get_float("stats_period")
         self._objects = {o.name: o for o in self.scene.objects}
         self.estimator: BlockPoseEstimator | None = None
         self._info_key: tuple[Any, ...] | None = None
         self._last_stamp = -math.inf
-        self._last_log: dict[str, float] = {}
+        self._warnings = ThrottledLog(self.get_logger())
         self._frames = 0
         self._dropped = 0
         self._busy_s = 0.0
         self._stats_t0 = time.monotonic()
 
-        self.pub = self.create_publisher(MarkerArray, str(self._param("output_topic")), 10)
-        self.create_subscription(CameraInfo, str(self._param("camera_info_topic")), self._on_info, 10)
+        self.pub = self.create_publisher(MarkerArray, params.get_str("output_topic"), 10)
+        self.create_subscription(CameraInfo, params.get_str("camera_info_topic"), self._on_info, 10)
         # A short queue: images that come in bursts are all processed, and a node that falls behind for
         # good skips images rather than lagging more than IMAGE_QUEUE frames.
         self.create_subscription(
-            Image, str(self._param("image_topic")), self._on_image, QoSProfile(depth=IMAGE_QUEUE)
+            Image, params.get_str("image_topic"), self._on_image, QoSProfile(depth=IMAGE_QUEUE)
         )
         c = self.pose.t_world_cam
         self.get_logger().info(
@@ -115,31 +187,27 @@ class PerceptionNode(Node):
             f"{self.scene.dictionary}; camera at ({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m"
         )
 
-    def _param(self, name: str) -> Any:
-        return self.get_parameter(name).value
-
-    def _camera_config(self) -> CameraConfig:
-        """The problem's camera with ``camera_position`` / ``camera_lookat`` applied (as sim_node does)."""
-        fields: dict[str, object] = {}
-        for key, name in (("position", "camera_position"), ("lookat", "camera_lookat")):
-            value = list(self._param(name))
-            if len(value) == 3:
-                fields[key] = value
-        return override_camera(camera_from_problem(self.problem), fields)
-
-    def _camera_pose(self) -> CameraPose:
-        explicit = list(self._param("camera_pose"))
-        if len(explicit) == 7:
-            return CameraPose.from_xyz_quat(explicit)
-        cfg = self._camera_config()
+    def _camera_pose(self, params: NodeParameters) -> CameraPose:
+        """``camera_pose`` if given, else the problem's camera with ``camera_position`` /
+        ``camera_lookat`` applied (as sim_node does)."""
+        explicit = params.optional_floats("camera_pose")
+        position = params.optional_floats("camera_position")
+        lookat = params.optional_floats("camera_lookat")
+        if explicit is not None:
+            if position is not None or lookat is not None:
+                raise ParameterError(
+                    "camera_pose", "give either camera_pose or camera_position/camera_lookat, not both"
+                )
+            try:
+                return CameraPose.from_xyz_quat(explicit)
+            except CameraModelError as exc:
+                raise ParameterError("camera_pose", str(exc)) from None
+        try:
+            cfg = camera_from_problem(self.problem, position=position, lookat=lookat)
+        except ValueError as exc:
+            given = [n for n in ("camera_position", "camera_lookat") if params.is_given(n)]
+            raise ParameterError(", ".join(given) or "problem", str(exc)) from None
         return CameraPose(cfg.optical_rotation(), np.asarray(cfg.position, dtype=float))
-
-    def _warn(self, key: str, text: str) -> None:
-        """Log ``text`` at most once per second for each ``key``."""
-        now = time.monotonic()
-        if now - self._last_log.get(key, -math.inf) >= 1.0:
-            self._last_log[key] = now
-            self.get_logger().warning(text)
 
     def _on_info(self, msg: CameraInfo) -> None:
         key = (tuple(msg.k), tuple(msg.d), msg.width, msg.height)
@@ -148,7 +216,7 @@ class PerceptionNode(Node):
         try:
             intrinsics = CameraIntrinsics.from_camera_info(list(msg.k), list(msg.d), msg.width, msg.height)
         except CameraModelError as exc:
-            self._warn("info", f"camera_info rejected: {exc}")
+            self._warnings.warning("info", f"camera_info rejected: {exc}")
             return
         self._intrinsics = intrinsics
         self._info_key = key
@@ -169,12 +237,12 @@ class PerceptionNode(Node):
         try:
             self._board_fits.append(self.board.solve(grey, intrinsics))
         except ExtrinsicsError as exc:
-            self._warn("board", f"camera pose from the board: not from this image: {exc}")
+            self._warnings.warning("board", f"camera pose from the board: not from this image: {exc}")
             return
         if len(self._board_fits) < self.board_frames:
             return
         best = min(self._board_fits, key=lambda f: f.rms_px)
-        expected = self._camera_pose()
+        expected = self.expected_pose
         moved = float(np.linalg.norm(best.pose.t_world_cam - expected.t_world_cam))
         turn = np.clip((np.trace(best.pose.R_world_cam.T @ expected.R_world_cam) - 1.0) / 2.0, -1.0, 1.0)
         self.pose = best.pose
@@ -189,7 +257,7 @@ class PerceptionNode(Node):
     def _on_image(self, msg: Image) -> None:
         intr = self._intrinsics
         if intr is None:
-            self._warn("no_info", "image dropped: no valid camera_info yet")
+            self._warnings.warning("no_info", "image dropped: no valid camera_info yet")
             self._dropped += 1
             return
         try:
@@ -197,7 +265,7 @@ class PerceptionNode(Node):
                 msg.width, msg.height, msg.encoding, msg.step, msg.data, (intr.width, intr.height)
             )
         except ImageError as exc:
-            self._warn("image", f"image dropped: {exc}")
+            self._warnings.warning("image", f"image dropped: {exc}")
             self._dropped += 1
             return
         if self.estimator is None:
@@ -213,7 +281,7 @@ class PerceptionNode(Node):
         try:
             result = self.estimator.process(grey, stamp)
         except Exception as exc:  # a frame must never take the node down
-            self._warn("process", f"frame at {stamp:.3f} s dropped: {type(exc).__name__}: {exc}")
+            self._warnings.warning("process", f"frame at {stamp:.3f} s dropped: {type(exc).__name__}: {exc}")
             self._dropped += 1
             return
         self.pub.publish(to_marker_array([self._record(t) for t in result.tracks]))
@@ -248,7 +316,7 @@ class PerceptionNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
-    node = PerceptionNode()
+    node = construct_node_or_exit(PerceptionNode, "perception_node")
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -12,6 +12,10 @@ command time), ``/sim/gripper_command`` (Float64, opening in m), ``/sim/teleport
 (TransformStamped, ``header.frame_id`` world, ``child_frame_id`` block or tool name) and
 ``/sim/wrench`` (WrenchStamped, ``header.frame_id`` body name, world axes, for ``wrench_duration``).
 Bad messages are logged (throttled) and ignored.
+
+Parameters: :data:`PARAMETERS` (descriptions, units and ranges; ``config/sim_node.yaml`` holds the
+defaults), all read-only. A bad value stops the node at start-up with exit status 2 and a FATAL line
+naming the parameter.
 """
 
 from __future__ import annotations
@@ -24,13 +28,20 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
 
 import rclpy
 from dlgp_description.panda import ARM_JOINTS
 from dlgp_interfaces.block_poses import WORLD_FRAME, seconds_to_stamp, stamp_to_seconds, to_marker_array
-from dlgp_interfaces.camera import CameraConfig, camera_from_problem, override_camera
-from dlgp_interfaces.problem import resolve_problem
+from dlgp_interfaces.camera import CameraConfig, camera_from_problem
+from dlgp_interfaces.ros.parameters import (
+    PROBLEM,
+    NodeParameters,
+    ParameterError,
+    ParameterSpec,
+    construct_node_or_exit,
+    problem_parameter,
+)
+from dlgp_interfaces.ros.throttled_log import ThrottledLog
 from geometry_msgs.msg import TransformStamped, WrenchStamped
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -47,63 +58,115 @@ from dlgp_sim.video import VideoRecorder
 OPTICAL_FRAME = "camera_optical_frame"
 _RATE_LIMITED = ("/sim/effort_command", "/sim/gripper_command")
 
+#: The parameters that replace fields of the problem's camera (:func:`camera_from_problem`).
+CAMERA_OVERRIDES = (
+    ParameterSpec(
+        "camera_position",
+        Parameter.Type.DOUBLE_ARRAY,
+        "camera position [x, y, z] in world (m); unset: the problem's camera",
+        length=3,
+    ),
+    ParameterSpec(
+        "camera_lookat",
+        Parameter.Type.DOUBLE_ARRAY,
+        "point [x, y, z] in world (m) the camera looks at; unset: the problem's camera",
+        length=3,
+    ),
+    ParameterSpec(
+        "camera_fovy",
+        Parameter.Type.DOUBLE,
+        "camera vertical field of view (deg); unset: the problem's camera",
+        (1.0, 170.0),
+    ),
+    ParameterSpec(
+        "camera_width", Parameter.Type.INTEGER, "image width (px); unset: the problem's camera", (8, 8192)
+    ),
+    ParameterSpec(
+        "camera_height", Parameter.Type.INTEGER, "image height (px); unset: the problem's camera", (8, 8192)
+    ),
+)
+#: Every parameter of sim_node (config/sim_node.yaml holds the defaults); all read once at start-up.
+PARAMETERS = (
+    PROBLEM,
+    ParameterSpec("physics_rate", 1000.0, "physics steps per second of sim time (Hz)", (50.0, 20000.0)),
+    ParameterSpec(
+        "real_time_factor",
+        1.0,
+        "sim seconds per wall-clock second the loop is paced to; 0 = unpaced",
+        (0.0, math.inf),
+    ),
+    ParameterSpec("clock_every", 1, "physics steps per /clock message", (1, math.inf)),
+    ParameterSpec(
+        "joint_state_rate",
+        1000.0,
+        "/joint_states rate (Hz of sim time; at most one per step)",
+        (1.0, 20000.0),
+    ),
+    ParameterSpec("ground_truth_rate", 30.0, "/sim/ground_truth rate (Hz of sim time)", (0.1, 1000.0)),
+    ParameterSpec("camera_enabled", True, "render and publish /camera/image_raw and /camera/camera_info"),
+    ParameterSpec("camera_rate", 30.0, "camera frame rate (Hz of sim time)", (0.1, 1000.0)),
+    *CAMERA_OVERRIDES,
+    ParameterSpec(
+        "effort_timeout",
+        0.05,
+        "an effort command older than this is stale and the arm holds still (s of sim time)",
+        (0.0, math.inf),
+    ),
+    ParameterSpec(
+        "wrench_duration", 0.2, "how long a /sim/wrench disturbance pushes (s of sim time)", (0.0, math.inf)
+    ),
+    ParameterSpec(
+        "video_path", Parameter.Type.STRING, "mp4 file the camera frames are recorded to; unset: no video"
+    ),
+    ParameterSpec(
+        "stats_period", 10.0, "wall time between two stats log lines (s); 0 = none", (0.0, math.inf)
+    ),
+    ParameterSpec(
+        "lockstep_timeout",
+        0.0,
+        "> 0: lock-step with the controller: after each joint state, wait up to this long (s, wall time) "
+        "for an effort command stamped at or after it before stepping on; 0 = free-running",
+        (0.0, math.inf),
+    ),
+    ParameterSpec(
+        "marker_board", False, "print the marker board (dlgp_interfaces.marker_board) on the table"
+    ),
+)
+
 
 class SimNode(Node):
-    """Parameters are declared at the top of ``__init__``; :meth:`run` is the physics loop."""
+    """Parameters: :data:`PARAMETERS`, declared first in ``__init__``; :meth:`run` is the physics loop."""
 
     def __init__(self) -> None:
         super().__init__("sim_node")
-        self.declare_parameter("problem", "fig3")
-        self.declare_parameter("physics_rate", 1000.0)
-        self.declare_parameter("real_time_factor", 1.0)
-        self.declare_parameter("clock_every", 1)
-        self.declare_parameter("joint_state_rate", 1000.0)
-        self.declare_parameter("ground_truth_rate", 30.0)
-        self.declare_parameter("camera_enabled", True)
-        self.declare_parameter("camera_rate", 30.0)
-        self.declare_parameter("camera_position", [0.0])
-        self.declare_parameter("camera_lookat", [0.0])
-        self.declare_parameter("camera_fovy", 0.0)
-        self.declare_parameter("camera_width", 0)
-        self.declare_parameter("camera_height", 0)
-        self.declare_parameter("effort_timeout", 0.05)
-        self.declare_parameter("wrench_duration", 0.2)
-        self.declare_parameter("video_path", "")
-        self.declare_parameter("stats_period", 10.0)
-        # > 0: lock-step with the controller: after publishing a joint state, wait up to this long (s,
-        # wall time) for an effort command stamped at or after it before stepping on (sim time only
-        # advances as fast as the controller answers; 0 = free-running)
-        self.declare_parameter("lockstep_timeout", 0.0)
-        self.declare_parameter("marker_board", False)
+        params = NodeParameters(self, PARAMETERS)
 
-        if self._param("use_sim_time"):
+        if self.get_parameter("use_sim_time").value:
             # The sim is the clock: following its own /clock would only cost a callback per step.
             self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, False)])
-        self.problem = resolve_problem(self._str("problem"))
-        self.camera = self._camera_config()
-        rate = self._float("physics_rate")
-        if not 50.0 <= rate <= 20000.0:
-            raise ValueError(f"physics_rate {rate} Hz is outside 50 .. 20000")
+        self.problem = problem_parameter(params)
+        self.camera = self._camera_config(params)
+        rate = params.get_float("physics_rate")
         config = SimConfig(
-            scene=replace(SceneConfig(), timestep=1.0 / rate, marker_board=bool(self._param("marker_board"))),
-            effort_timeout=self._float("effort_timeout"),
-            wrench_duration=self._float("wrench_duration"),
+            scene=replace(SceneConfig(), timestep=1.0 / rate, marker_board=params.get_bool("marker_board")),
+            effort_timeout=params.get_float("effort_timeout"),
+            wrench_duration=params.get_float("wrench_duration"),
         )
         self.sim = Simulation(self.problem, self.camera, config)
-        self.rtf = max(0.0, self._float("real_time_factor"))
-        self.clock_every = max(1, int(self._param("clock_every")))
-        self.js_every = max(1, round(rate / self._float("joint_state_rate")))
-        self.gt_period = 1.0 / self._float("ground_truth_rate")
-        self.camera_enabled = bool(self._param("camera_enabled"))
-        self.camera_period = 1.0 / self._float("camera_rate")
-        self.stats_period = self._float("stats_period")
-        self.lockstep_timeout = max(0.0, self._float("lockstep_timeout"))
+        self.rtf = params.get_float("real_time_factor")
+        self.clock_every = params.get_int("clock_every")
+        self.js_every = max(1, round(rate / params.get_float("joint_state_rate")))
+        self.gt_period = 1.0 / params.get_float("ground_truth_rate")
+        self.camera_enabled = params.get_bool("camera_enabled")
+        self.camera_period = 1.0 / params.get_float("camera_rate")
+        self.stats_period = params.get_float("stats_period")
+        self.lockstep_timeout = params.get_float("lockstep_timeout")
         self.stop_requested = threading.Event()
         self._effort_stamp = -1.0
-        video_path = self._str("video_path")
+        video_path = params.optional_str("video_path")
         self.video = (
             VideoRecorder(video_path, self.camera.width, self.camera.height, 1.0 / self.camera_period)
-            if video_path and self.camera_enabled
+            if video_path is not None and self.camera_enabled
             else None
         )
 
@@ -117,8 +180,7 @@ class SimNode(Node):
         self.create_subscription(TransformStamped, "/sim/teleport", self._on_teleport, 10)
         self.create_subscription(WrenchStamped, "/sim/wrench", self._on_wrench, 10)
         self._inbox: deque[tuple[str, Callable[[], None]]] = deque()
-        self._last_reject: dict[str, float] = {}
-        self._suppressed: dict[str, int] = {}
+        self._rejects = ThrottledLog(self.get_logger())
         self._info = self._camera_info()
         self.get_logger().info(
             f"problem {self.problem.name}: {len(self.problem.blocks)} blocks, physics {rate:.0f} Hz, "
@@ -127,31 +189,20 @@ class SimNode(Node):
         )
 
     # -- parameters -------------------------------------------------------------------------------
-    def _param(self, name: str) -> Any:
-        return self.get_parameter(name).value
-
-    def _str(self, name: str) -> str:
-        return str(self._param(name))
-
-    def _float(self, name: str) -> float:
-        value = float(self._param(name))
-        if not math.isfinite(value):
-            raise ValueError(f"parameter {name} must be finite")
-        return value
-
-    def _camera_config(self) -> CameraConfig:
-        base = camera_from_problem(self.problem)
-        fields: dict[str, object] = {}
-        for key, name in (("position", "camera_position"), ("lookat", "camera_lookat")):
-            value = list(self._param(name))
-            if len(value) == 3:
-                fields[key] = value
-        if self._float("camera_fovy") > 0.0:
-            fields["fovy_deg"] = self._float("camera_fovy")
-        for key in ("width", "height"):
-            if int(self._param(f"camera_{key}")) > 0:
-                fields[key] = int(self._param(f"camera_{key}"))
-        return override_camera(base, fields)
+    def _camera_config(self, params: NodeParameters) -> CameraConfig:
+        """The problem's camera with the ``camera_*`` parameters given replacing its fields."""
+        try:
+            return camera_from_problem(
+                self.problem,
+                position=params.optional_floats("camera_position"),
+                lookat=params.optional_floats("camera_lookat"),
+                fovy_deg=params.optional_float("camera_fovy"),
+                width=params.optional_int("camera_width"),
+                height=params.optional_int("camera_height"),
+            )
+        except ValueError as exc:
+            given = [s.name for s in CAMERA_OVERRIDES if params.is_given(s.name)]
+            raise ParameterError(", ".join(given) or "problem", str(exc)) from None
 
     def _camera_info(self) -> CameraInfo:
         info = CameraInfo()
@@ -168,15 +219,9 @@ class SimNode(Node):
     def _reject(self, topic: str, reason: str) -> None:
         """Log why a message was ignored: every time on the disturbance topics, at most 1/s per command topic."""
         if topic in _RATE_LIMITED:
-            now = time.monotonic()
-            if now - self._last_reject.get(topic, -math.inf) < 1.0:
-                self._suppressed[topic] = self._suppressed.get(topic, 0) + 1
-                return
-            self._last_reject[topic] = now
-            more = self._suppressed.pop(topic, 0)
-            if more:
-                reason += f" (and {more} more rejected in the last second)"
-        self.get_logger().warning(f"{topic}: ignored: {reason}")
+            self._rejects.rejected(topic, reason)
+        else:
+            self.get_logger().warning(f"{topic}: ignored: {reason}")
 
     def _on_effort(self, msg: JointState) -> None:
         if len(msg.effort) != len(msg.name):
@@ -328,7 +373,7 @@ class SimNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
-    node = SimNode()
+    node = construct_node_or_exit(SimNode, "sim_node")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     # SIGINT/SIGTERM end the physics loop between steps: a KeyboardInterrupt raised anywhere (e.g. inside
