@@ -1,5 +1,6 @@
-"""The workspace is a real colcon workspace: every package builds and every declared executable is
-installed where ``ros2 run PKG EXE`` looks for it (``install/PKG/lib/PKG/EXE``)."""
+"""The workspace is a real colcon workspace: every package builds, every declared executable is
+installed where ``ros2 run PKG EXE`` looks for it (``install/PKG/lib/PKG/EXE``) and every node's
+parameter file where launch files look for it (``install/PKG/share/PKG/config/NODE.yaml``)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "ros2_ws" / "src"
+#: The parameter file of each node, by package.
+NODE_CONFIGS = {
+    "dlgp_sim": ["sim_node.yaml"],
+    "dlgp_perception": ["perception_node.yaml"],
+    "dlgp_control": ["control_node.yaml"],
+}
 
 
 def _console_scripts(setup_py: Path) -> list[str]:
@@ -67,6 +74,12 @@ def test_colcon_build_installs_every_executable(tmp_path: Path) -> None:
             path = install / "lib" / pkg / exe
             assert path.exists(), f"{pkg}/{exe} not installed at {path}"
             assert os.access(path, os.X_OK)
+        sources = sorted(p.name for p in (SRC / pkg / "config").glob("*.yaml"))
+        assert sources == NODE_CONFIGS.get(pkg, []), f"{pkg}: config/ holds {sources}"
+        for name in sources:
+            installed = install / "share" / pkg / "config" / name
+            assert installed.is_file(), f"{pkg}/config/{name} not installed at {installed}"
+            assert installed.read_bytes() == (SRC / pkg / "config" / name).read_bytes()
     # an installed executable runs from the install space
     site = next((tmp_path / "install" / "dlgp_planner" / "lib").glob("python3*/site-packages"))
     env = dict(os.environ, PYTHONPATH=f"{site}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
