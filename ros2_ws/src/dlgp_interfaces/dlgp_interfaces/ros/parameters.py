@@ -194,8 +194,10 @@ class NodeParameters:
 
     def is_given(self, name: str) -> bool:
         """Whether an optional parameter was given (a parameter with a default always has a value)."""
-        return self._values[self._spec(name).name] is not None
+        self._spec(name)
+        return self._values[name] is not None
 
+    # get_*: a parameter with a default; optional_*: one declared by type only (None: not given).
     def get_bool(self, name: str) -> bool:
         return bool(self._required(name, Parameter.Type.BOOL))
 
