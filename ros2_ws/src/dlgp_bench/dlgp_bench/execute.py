@@ -142,8 +142,7 @@ def execute(
         if camera is not None and recorder is not None and loop.time >= next_frame - 1e-9:
             recorder.write(camera.frame())
             next_frame += 1.0 / FPS
-        executor = loop.controller.executor
-        return executor.state in ("done", "failed") and executor.pending is None
+        return loop.controller.executor.finished
 
     try:
         for k, action in enumerate(actions):

@@ -1,9 +1,10 @@
 """One control cycle without ROS: measured joint state and block poses in, torques and gripper out.
 
-The loop body of the control node and of the MuJoCo tests and bench: the :class:`ActionExecutor`
-turns the current action into a TCP setpoint (with its velocity fed forward when it follows a moving
-block), the OSC on the Pinocchio model turns that into joint torques, and the :class:`TorqueLimiter`
-keeps them within what the real Franka accepts. Nothing here reads the simulator: the inputs are what ``/joint_states`` and ``/dlgp/block_poses`` carry.
+The loop body of the control node and of the MuJoCo tests and bench: the
+:class:`dlgp_control.executor.ActionExecutor` turns the current action into a TCP setpoint (with its
+velocity fed forward when it follows a moving block), the OSC on the Pinocchio model turns that into
+joint torques, and the :class:`TorqueLimiter` keeps them within what the real Franka accepts. Nothing
+here reads the simulator: the inputs are what ``/joint_states`` and ``/dlgp/block_poses`` carry.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.problem import Problem
 from dlgp_interfaces.transforms import Pose
 
-from dlgp_control.action_executor import ActionExecutor, ExecutorConfig
+from dlgp_control.executor import ActionExecutor
+from dlgp_control.executor_config import ExecutorConfig
 from dlgp_control.limits import TorqueLimiter
 from dlgp_control.osc import OperationalSpaceController, OscGains
 from dlgp_control.panda import PandaModel, Vec
@@ -72,7 +74,7 @@ class ArmController:
     def update_poses(self, records: Iterable[BlockPose], now: float) -> None:
         """Block and tool poses arrived at sim time ``now`` (s); unknown names are ignored."""
         for record in records:
-            if record.name in self.executor.dims:
+            if self.executor.scene.knows(record.name):
                 self.poses[record.name] = pose_of(record)
                 self.seen[record.name] = record.stamp
         self.poses_time = now
@@ -111,8 +113,9 @@ class ArmController:
         error = float(np.linalg.norm(setpoint.tcp.position - tcp.position))
         return ControlOutput(tau, setpoint.opening, tcp, setpoint, error)
 
-    def status(self) -> dict[str, Any] | None:
-        """The ``dlgp-action-status/1`` document of the last cycle (None before the first)."""
+    def status(self, paused_reason: str | None = None) -> dict[str, Any] | None:
+        """The ``dlgp-action-status/1`` document of the last cycle (None before the first); with
+        ``paused_reason``, reported as paused for it (see :meth:`ActionExecutor.report`)."""
         if self.last_observation is None:
             return None
-        return self.executor.status(self.last_observation)
+        return self.executor.report(self.last_observation, paused_reason)

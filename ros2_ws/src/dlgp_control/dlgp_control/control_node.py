@@ -39,8 +39,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 from visualization_msgs.msg import MarkerArray
 
-from dlgp_control.action_executor import ExecutorConfig
 from dlgp_control.control_loop import ArmController, ControlOutput
+from dlgp_control.executor_config import ExecutorConfig
 from dlgp_control.loop_stats import LoopStats
 from dlgp_control.osc import OscGains
 from dlgp_control.panda import ARM_JOINTS, FINGER_JOINTS
@@ -203,10 +203,10 @@ class ControlNode(Node):
         if self.action_timeout <= 0.0 or self._last_action_time is None:
             return
         age = t - self._last_action_time
-        if age > self.action_timeout and executor.state in ("executing", "paused"):
-            executor.reject(f"/dlgp/action stale ({age:.1f} s old)")
-        elif executor.rejected is not None and executor.rejected.startswith("/dlgp/action stale"):
-            executor.rejected = None
+        if age > self.action_timeout:
+            executor.set_stale_action(age)
+        else:
+            executor.clear_stale_action()
 
     # -- outputs -------------------------------------------------------------------------------------
     def _publish_commands(self, joints: JointState, out: ControlOutput) -> None:
@@ -239,25 +239,22 @@ class ControlNode(Node):
         obs = self.controller.last_observation
         if obs is None:
             return
-        command = executor.command
-        ids = None if command is None else (command.plan_id, command.seq)
-        key = (executor.state, executor.phase, executor.reason, executor.holds(obs.finger_width), ids)
+        key = executor.status_key(obs)
         if key == self._last_status_key and t < self._next_status:
             return
         self._last_status_key = key
         self._next_status = t + self.status_period
-        self.pub_status.publish(String(data=json.dumps(executor.status(obs))))
+        self.pub_status.publish(String(data=json.dumps(executor.report(obs))))
 
     def _watchdog(self) -> None:
         """Wall-clock check: with no joint states the node cannot act; it says so in the status."""
         silent = time.monotonic() - self._last_joints_wall
         if silent < self.joint_state_timeout or self.controller.last_observation is None:
             return
-        status = self.controller.status()
+        reason = f"/joint_states stale ({silent:.1f} s without one): not commanding the arm"
+        status = self.controller.status(paused_reason=reason)
         if status is None:
             return
-        status["state"] = "paused"
-        status["reason"] = f"/joint_states stale ({silent:.1f} s without one): not commanding the arm"
         self.pub_status.publish(String(data=json.dumps(status)))
 
     def close(self) -> None:

@@ -2,7 +2,9 @@
 
 A phase's target is a function of the latest :class:`Observation` (TCP pose, finger width, block poses),
 so targets given in the frame of a block follow that block when it moves. Phases are small and
-generic; :mod:`dlgp_control.action_executor` strings them together into move / pick / place / pull.
+generic; the skills (:mod:`dlgp_control.skills`) string them together into pick / place / pull, and
+subclass them where a phase keeps state of its own (an anchor recorded when it starts, say);
+:class:`dlgp_control.executor.ActionExecutor` steps them.
 Lengths in m, angles in rad, times in s (sim time), poses in the world frame.
 """
 
@@ -74,23 +76,28 @@ class Tolerance:
 
 
 class Phase:
-    """Base phase: a named setpoint generator with a finishing condition and a time limit."""
+    """Base phase: a named setpoint generator with a finishing condition and a time limit (s).
+
+    The executor calls, every cycle of the phase: :meth:`setpoint`, :meth:`failure`, then
+    :meth:`goes_back` and :meth:`finished`; and :meth:`start` when the phase begins (again each time it
+    is re-entered), :meth:`done` once when it finishes. Subclasses that keep state record it in
+    :meth:`start` (calling ``super().start``) and may judge the outcome in :meth:`done`."""
+
+    interruptible = True
+    """Whether a new action may replace the current one during this phase (gripper phases: no)."""
 
     def __init__(self, name: PhaseName, timeout: float) -> None:
         self.name = name
         self.timeout = timeout
         self.started: float | None = None
-        self.on_start: Callable[[Observation], None] | None = None
-        """Called once when the phase begins (e.g. to anchor a target at the TCP's pose then)."""
-        self.on_done: CheckFn | None = None
-        """Called when the phase finishes; a returned reason fails the action."""
+        """Sim time (s) the phase began, shifted by the time spent paused since; None before."""
 
     def start(self, obs: Observation) -> None:
+        """The phase begins (or begins again) at this cycle."""
         self.started = obs.t
-        if self.on_start is not None:
-            self.on_start(obs)
 
     def elapsed(self, t: float) -> float:
+        """Time (s) in the phase at sim time ``t``, paused time excluded."""
         return 0.0 if self.started is None else t - self.started
 
     def setpoint(self, obs: Observation) -> Setpoint:
@@ -101,6 +108,14 @@ class Phase:
 
     def failure(self, obs: Observation) -> str | None:
         """A reason to abandon the action now, or None."""
+        return None
+
+    def goes_back(self, obs: Observation) -> bool:
+        """Whether the action returns to the previous phase now (its object moved away)."""
+        return False
+
+    def done(self, obs: Observation) -> str | None:
+        """The phase has finished: act on it; a returned reason fails the action."""
         return None
 
     def shift(self, dt: float) -> None:
@@ -168,10 +183,16 @@ class Reach(Phase):
     def failure(self, obs: Observation) -> str | None:
         return None if self.check is None else self.check(obs)
 
+    def goes_back(self, obs: Observation) -> bool:
+        return self.back_when is not None and self.back_when(obs)
+
 
 class Actuate(Phase):
     """Hold the TCP at ``target`` while the gripper goes to ``opening``; finished after ``duration`` s
-    once the fingers have stopped (width changing slower than ``still_rate`` m/s) and ``ready`` holds."""
+    once the fingers have stopped (width changing slower than ``still_rate`` m/s) and ``ready`` holds.
+    A gripper phase finishes before a new action may replace it."""
+
+    interruptible = False
 
     def __init__(
         self,

@@ -7,14 +7,36 @@ finger width), the TCP position and the action it refers to (docs/action-format.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from enum import StrEnum
+from typing import Any
 
 from dlgp_interfaces.action_command import ActionCommand
 from dlgp_interfaces.documents import check_schema
 
 STATUS_FORMAT = "dlgp-action-status/1"
-State = Literal["idle", "executing", "paused", "done", "failed"]
-"""What the controller is doing: see docs/action-format.md for each state's meaning."""
+
+
+class State(StrEnum):
+    """What the controller is doing (the status document's ``state``; docs/action-format.md).
+
+    The one place that spells each state: a member equals its string (``State.DONE == "done"``), so
+    parsed documents compare directly with it."""
+
+    IDLE = "idle"
+    """No action yet."""
+    EXECUTING = "executing"
+    """An action runs."""
+    PAUSED = "paused"
+    """Holding still because an input is stale or rejected; resumes by itself."""
+    DONE = "done"
+    """The action finished as asked."""
+    FAILED = "failed"
+    """The action was abandoned, with a reason."""
+
+    @property
+    def ended(self) -> bool:
+        """Whether the action this state refers to is over (done or failed)."""
+        return self in (State.DONE, State.FAILED)
 
 
 def status_document(
@@ -31,7 +53,7 @@ def status_document(
     doc: dict[str, Any] = {
         "format": STATUS_FORMAT,
         "stamp": max(0.0, float(stamp)),
-        "state": state,
+        "state": State(state).value,
         "phase": phase,
         "action": None,
         "hand": {"holds": holds, "finger_width": round(max(0.0, float(finger_width)), 5)},

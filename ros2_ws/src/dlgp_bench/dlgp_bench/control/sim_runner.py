@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from dlgp_control.action_executor import ExecutorConfig
 from dlgp_control.control_loop import ArmController, ControlOutput
+from dlgp_control.executor_config import ExecutorConfig
 from dlgp_control.limits import TorqueLimiter
 from dlgp_control.osc import OperationalSpaceController, OscGains, orientation_error
 from dlgp_control.panda import PandaModel
@@ -106,7 +106,7 @@ class ClosedLoop:
         self.command(action)
         executor = self.controller.executor
         self.step()
-        self.run(timeout, lambda: executor.state in ("done", "failed") and executor.pending is None)
+        self.run(timeout, lambda: executor.finished)
         status = self.controller.status()
         assert status is not None
         return status

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from dlgp_interfaces.action_status import State
 from dlgp_interfaces.actions import Action, TableTarget
 from dlgp_interfaces.camera import camera_from_problem
 from dlgp_interfaces.problem import Problem
@@ -104,12 +105,12 @@ def _watched_action(loop: ClosedLoop, ev: SimEvaluator, tally: Tally, action: Ac
         if loop.time >= next_frame - 1e-9:
             tally.add(ev.frame())
             next_frame += FRAME_STEPS / 1000.0
-        return executor.state in ("done", "failed") and executor.pending is None
+        return executor.finished
 
     loop.command(action)
     loop.step()
     loop.run(25.0, until)
-    return bool(executor.state == "done")
+    return executor.state == State.DONE
 
 
 def _free_spot(sim: Simulation, rng: np.random.Generator, name: str) -> tuple[float, float]:

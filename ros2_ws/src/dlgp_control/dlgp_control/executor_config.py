@@ -1,0 +1,54 @@
+"""Geometry and timing of the action executor's phases, and when its inputs count as stale.
+
+Lengths in m, angles in rad, times in s of sim time, speeds in m/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """Geometry and timing of the phases (m, rad, s, m/s)."""
+
+    hover: float = 0.08
+    """TCP height above a placed object's top when retreating, and the least above a grasp."""
+    safe_margin: float = 0.06
+    """Clearance between the lowest point of the hand (or what it holds) and the tallest object, in transit."""
+    min_transit_height: float = 0.15
+    grasp_depth: float = 0.02
+    """The pads close this far below a block's top face (at most half its height)."""
+    min_grasp_depth: float = 0.012
+    """A grasp raised to clear the neighbours keeps the TCP at least this far below the block's top."""
+    open_margin: float = 0.012
+    """Opening beyond the object's width while approaching and after releasing."""
+    place_lift: float = 0.004
+    """The object is released this far above its goal height."""
+    tolerance: float = 0.004
+    via_tolerance: float = 0.015
+    angle_tolerance: float = 0.04
+    settle_speed: float = 0.02
+    place_speed: float = 0.08
+    """Speed cap (m/s) for the last 3 cm down onto a goal."""
+    follow_tolerance: float = 0.015
+    """A target that drifts this far sideways during a descent sends the arm back to approach."""
+    grasp_time: float = 0.4
+    release_time: float = 0.3
+    phase_timeout: float = 8.0
+    width_tolerance: float = 0.008
+    pad_below_tcp: float = 0.0095
+    """How far the finger pads reach below the TCP."""
+    tool_droop: float = 0.35
+    """The hook pitches in the grasp (its weight against the pads' torsional friction) by up to this
+    much (rad, 15 degrees measured in MuJoCo): its tip hangs lower than the handle in transit."""
+    hook_gap: float = 0.025
+    """Gap between a block's far face and the hook's foot when the foot comes down."""
+    drag_height: float = 0.003
+    """Height of the hook's underside above the table while dragging."""
+    drag_speed: float = 0.12
+    pull_tolerance: float = 0.01
+    goal_check: float = 0.02
+    """A placed or pulled object further than this from its goal fails the action."""
+    pose_timeout: float = 0.5
+    """Block poses older than this (sim time) are stale: the arm holds still."""

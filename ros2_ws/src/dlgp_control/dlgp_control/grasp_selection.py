@@ -1,0 +1,156 @@
+"""How the hand takes an object from above: the hand's yaw relative to the object, and how much higher
+than usual it closes so that the palm and fingers clear the neighbours.
+
+Pure functions of plain inputs (no executor state). The options are the object's symmetries: 4 yaws
+90 degrees apart for a square block, 2 for the hook's handle. Each is scored by how far the wrist turns
+from the arm's neutral heading (the direction from the base to the object) at the grasp and at the
+goal, by how much the pads' closing axis points at close neighbours as tall as the pads' height, and,
+for a block, by how far it must be raised to clear the neighbours' tops
+(:func:`dlgp_interfaces.hand.lowest_tcp`), with a large penalty when even the highest grasp allowed
+(``min_grasp_depth`` below the top) would not clear them.
+Lengths in m, angles in rad, world frame (x forward, y left, z up).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from dlgp_description.panda import MAX_OPENING
+from dlgp_interfaces.hand import Neighbour, lowest_tcp
+from dlgp_interfaces.transforms import wrap_angle
+
+PAD_REACH_MARGIN = 0.01
+"""A neighbour whose top is within this of the pads' height (below it) still counts as in their way."""
+NEAR = 0.07
+"""A neighbour closer than the object's width plus this (centre to centre) steers the closing axis."""
+NEAR_COST = 3.0
+"""Cost per unit of |cos| between the closing axis and the direction to a near neighbour."""
+RAISE_COST = 10.0
+"""Cost per m of raising the grasp above its usual depth."""
+UNREACHABLE_COST = 100.0
+"""Cost of a grasp axis whose neighbours stay in the way even at the highest grasp allowed."""
+
+
+@dataclass(frozen=True)
+class GraspedObject:
+    """The object to grasp: centre (x, y, z) in world (m), yaw (rad), ``width`` across the pads (m),
+    ``height`` (m), and whether it is the tool (grasped at its frame's origin, never raised)."""
+
+    x: float
+    y: float
+    z: float
+    yaw: float
+    width: float
+    height: float
+    is_tool: bool = False
+
+    @property
+    def top(self) -> float:
+        """Height of the object's top face (m)."""
+        return self.z + self.height / 2.0
+
+
+@dataclass(frozen=True)
+class NearbyObject:
+    """Another block or the tool, as last seen: centre (x, y) in world (m), yaw (rad), ``width`` (m),
+    ``top`` height (m), whether it is the tool (it then steers the closing axis but is not one of the
+    :class:`dlgp_interfaces.hand.Neighbour` the hand must clear)."""
+
+    x: float
+    y: float
+    yaw: float
+    width: float
+    top: float
+    is_tool: bool = False
+
+
+@dataclass(frozen=True)
+class GoalHint:
+    """Where the object goes after the grasp: its yaw there (rad) and centre (x, y) in world (m)."""
+
+    yaw: float
+    x: float
+    y: float
+
+
+@dataclass(frozen=True)
+class GraspDepth:
+    """``grasp_depth``: the pads close this far below a block's top (at most half its height);
+    ``min_grasp_depth``: a raised grasp keeps the TCP at least this far below the top; ``open_margin``:
+    opening beyond the object's width while approaching (m)."""
+
+    grasp_depth: float
+    min_grasp_depth: float
+    open_margin: float
+
+
+@dataclass(frozen=True)
+class GraspChoice:
+    """``yaw``: the hand's yaw relative to the object's (rad, one of its symmetries); ``raise_by``: how
+    much higher than the usual depth the TCP closes (m, >= 0)."""
+
+    yaw: float
+    raise_by: float
+
+
+def grasp_height(height: float, is_tool: bool, grasp_depth: float) -> float:
+    """Height (m) of the TCP above an object's centre for the usual top-down grasp: ``grasp_depth``
+    below a block's top (at most down to its centre), the tool at its frame's origin."""
+    return 0.0 if is_tool else height / 2.0 - min(grasp_depth, height / 2.0)
+
+
+def grasp_options(is_tool: bool) -> list[float]:
+    """Hand yaws relative to the object (rad) that grasp it alike: the symmetries of its cross-section."""
+    return [0.0, math.pi] if is_tool else [k * math.pi / 2.0 for k in range(4)]
+
+
+def wrist_turn(hand_yaw: float, x: float, y: float) -> float:
+    """How far (rad) a hand at ``hand_yaw`` over (x, y) is turned from the arm's neutral wrist there
+    (its x axis pointing away from the base)."""
+    return abs(wrap_angle(hand_yaw - math.atan2(y, x)))
+
+
+def choose_grasp(
+    obj: GraspedObject,
+    nearby: Sequence[NearbyObject],
+    goal: GoalHint | None,
+    depth: GraspDepth,
+) -> GraspChoice:
+    """The grasp of least cost among :func:`grasp_options` (the first one of them on a tie).
+
+    Cost of a hand yaw ``psi = obj.yaw + delta``: the larger wrist turn at the grasp and at ``goal``
+    (:func:`wrist_turn`); plus ``NEAR_COST`` * |cos| of the angle between the closing axis and each
+    nearby object closer than ``obj.width + NEAR`` whose top reaches the pads; plus, for a block,
+    ``RAISE_COST`` * the raise needed to clear the neighbours and ``UNREACHABLE_COST`` if the highest
+    grasp allowed does not clear them (the raise is then capped there)."""
+    centre = np.array([obj.x, obj.y])
+    top = obj.top
+    neighbours = [Neighbour(n.x, n.y, n.yaw, n.width, n.top) for n in nearby if not n.is_tool]
+    nominal = grasp_height(obj.height, obj.is_tool, depth.grasp_depth) + obj.z
+    highest = top - depth.min_grasp_depth
+    opening = min(MAX_OPENING, obj.width + depth.open_margin)
+    best = GraspChoice(grasp_options(obj.is_tool)[0], 0.0)
+    best_cost = math.inf
+    for delta in grasp_options(obj.is_tool):
+        psi = obj.yaw + delta
+        cost = wrist_turn(psi, obj.x, obj.y)
+        if goal is not None:
+            cost = max(cost, wrist_turn(goal.yaw + delta, goal.x, goal.y))
+        axis = np.array([math.sin(psi), -math.cos(psi)])  # the TCP's y axis: where the pads go
+        for n in nearby:
+            offset = np.array([n.x, n.y]) - centre
+            distance = float(np.linalg.norm(offset))
+            reaches_pads = n.top > top - depth.grasp_depth - PAD_REACH_MARGIN
+            if 1e-6 < distance < obj.width + NEAR and reaches_pads:
+                cost += NEAR_COST * abs(float(axis @ offset)) / distance
+        raise_by = 0.0
+        if not obj.is_tool:
+            lowest, _ = lowest_tcp(obj.x, obj.y, psi, opening, neighbours)
+            raise_by = max(0.0, min(lowest, highest) - nominal)
+            cost += RAISE_COST * raise_by + (UNREACHABLE_COST if lowest > highest else 0.0)
+        if cost < best_cost:
+            best, best_cost = GraspChoice(delta, raise_by), cost
+    return best

@@ -1,0 +1,131 @@
+"""What the skills know of the objects: their dimensions, where a target's frame is now, and the
+heights that clear them.
+
+A target frame is ``world``, ``holder`` (the tool's resting pose in its holder) or a block or the tool,
+resolved again at every cycle from the latest poses (a block's frame flattened to its yaw). The transit
+height clears the tallest object by ``safe_margin`` with what the hand holds hanging below the TCP.
+Lengths in m, angles in rad, times in s of sim time, poses in the world frame (x forward, y left, z up).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from dlgp_description.panda import MAX_OPENING
+from dlgp_interfaces.action_command import HOLDER, WORLD, ObjectTarget
+from dlgp_interfaces.hook import HookGeometry
+from dlgp_interfaces.problem import Problem
+from dlgp_interfaces.transforms import Pose, nearest_equivalent, top_down_hand, yaw_rotation
+
+from dlgp_control.executor_config import ExecutorConfig
+from dlgp_control.grasp_selection import GraspChoice, grasp_height
+from dlgp_control.phases import Observation, Tolerance
+from dlgp_control.skills.grip import Grip
+
+
+@dataclass(frozen=True)
+class ObjectDims:
+    """``width`` across the pads when grasped (m), ``height`` (m), whether it is the tool."""
+
+    width: float
+    height: float
+    is_tool: bool = False
+
+
+class UnknownFrameError(LookupError):
+    """A target refers to a block or tool that no pose message has named yet."""
+
+
+class Scene:
+    """The problem's blocks and tool as the skills handle them, with the executor's geometry."""
+
+    def __init__(self, problem: Problem, config: ExecutorConfig, hook: HookGeometry) -> None:
+        self.problem = problem
+        self.config = config
+        self.hook = hook
+        self.dims: dict[str, ObjectDims] = {b.name: ObjectDims(b.size, b.height) for b in problem.blocks}
+        if problem.tool is not None:
+            self.dims[problem.tool.name] = ObjectDims(hook.width, hook.height, True)
+        self.empty_opening = min(MAX_OPENING, max(d.width for d in self.dims.values()) + config.open_margin)
+        """Gripper opening (m) with nothing in the hand: wide enough for any object."""
+
+    @property
+    def tool(self) -> str | None:
+        """Name of the tool, if the problem has one."""
+        return self.problem.tool.name if self.problem.tool is not None else None
+
+    def knows(self, name: str) -> bool:
+        """Whether ``name`` is one of the problem's blocks or its tool."""
+        return name in self.dims
+
+    def opening_for(self, name: str) -> float:
+        """Gripper opening (m) around ``name`` before the grasp and after the release."""
+        return min(MAX_OPENING, self.dims[name].width + self.config.open_margin)
+
+    def frame_pose(self, frame: str, obs: Observation) -> Pose:
+        """World pose of a target frame, from the latest poses (blocks flattened to their yaw)."""
+        if frame == WORLD:
+            return Pose.identity()
+        if frame == HOLDER:
+            if self.problem.tool is None:
+                raise UnknownFrameError(HOLDER)
+            x, y, yaw = self.problem.tool.holder
+            return Pose.from_xyz_yaw(x, y, self.hook.height / 2.0, yaw)
+        pose = obs.poses.get(frame)
+        if pose is None:
+            raise UnknownFrameError(frame)
+        return Pose(pose.position, yaw_rotation(pose.yaw))
+
+    def top(self, name: str, pose: Pose) -> float:
+        """Height (m) of the top face of ``name`` with its centre at ``pose``."""
+        return float(pose.position[2]) + self.dims[name].height / 2.0
+
+    def transit_z(self, obs: Observation, grip: Grip | None) -> float:
+        """TCP height that clears every object by ``safe_margin`` with what ``grip`` holds below the TCP
+        (``None``: judged as if the hand were empty and every object were on the table)."""
+        cfg = self.config
+        held = grip.held if grip is not None else None
+        tops = [self.top(n, p) for n, p in obs.poses.items() if n in self.dims and n != held]
+        below = cfg.pad_below_tcp
+        if held is not None and grip is not None and grip.offset is not None:
+            below = max(below, float(grip.offset.position[2]) + self.dims[held].height / 2.0)
+            if self.dims[held].is_tool and self.problem.tool is not None:
+                below += self.problem.tool.hook_reach * math.sin(cfg.tool_droop)
+        return max(cfg.min_transit_height, max(tops, default=0.0) + cfg.safe_margin + below)
+
+    def grasp_offset(self, name: str, choice: GraspChoice) -> Pose:
+        """TCP pose in the object's frame for a top-down grasp with the hand at yaw ``choice.yaw`` to it,
+        ``choice.raise_by`` (m) above the usual depth (:mod:`dlgp_control.grasp_selection`)."""
+        dims = self.dims[name]
+        z = grasp_height(dims.height, dims.is_tool, self.config.grasp_depth)
+        return Pose(np.array([0.0, 0.0, z + choice.raise_by]), top_down_hand(choice.yaw))
+
+    def goal_pose(self, name: str, goal: ObjectTarget, obs: Observation, grip: Grip) -> Pose:
+        """World pose of the object at its goal, resolved now (a block on a block: the one of 4 yaws
+        nearest to the held block's yaw now)."""
+        pose = self.frame_pose(goal.frame, obs) @ Pose.from_xyz_yaw(*goal.position, goal.yaw)
+        if goal.frame not in (WORLD, HOLDER) and not self.dims[name].is_tool and grip.offset is not None:
+            current = (obs.tcp @ grip.offset.inverse()).yaw
+            yaw = nearest_equivalent(pose.yaw, current, math.pi / 2.0)
+            pose = Pose(pose.position, yaw_rotation(yaw))
+        return pose
+
+    def goal_missed(self, name: str, goal: Pose, obs: Observation, since: float) -> str | None:
+        """Why the action fails if ``name`` was seen since ``since`` (s) further than ``goal_check``
+        from ``goal``; None otherwise (an object not seen since, under the hand say, is not judged)."""
+        pose = obs.poses.get(name)
+        if pose is None or obs.seen.get(name, -math.inf) < since:
+            return None
+        miss = float(np.linalg.norm(pose.position - goal.position))
+        if miss > self.config.goal_check:
+            return f"{name} ended {miss:.3f} m from its goal"
+        return None
+
+    def tolerance(self, precise: bool) -> Tolerance:
+        """When a reach counts as arrived: ``precise`` at a grasp or goal, else at a via point."""
+        cfg = self.config
+        if precise:
+            return Tolerance(cfg.tolerance, cfg.angle_tolerance, cfg.settle_speed)
+        return Tolerance(cfg.via_tolerance, 3.0 * cfg.angle_tolerance, 5.0 * cfg.settle_speed)
