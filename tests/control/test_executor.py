@@ -274,7 +274,7 @@ def test_an_object_never_seen_fails_the_action_with_the_reason() -> None:
     driver.command(Action("pick", "A"))
     driver.step()
     assert driver.executor.state == State.FAILED and driver.executor.reason == "no pose known for 'A'"
-    driver.command(Action("frobnicate", "Q"))  # type: ignore[arg-type]
+    driver.command(Action("pick", "Q"))  # a name the problem does not have
     driver.step()
     assert driver.executor.reason == "unknown object 'Q'"
 
@@ -290,7 +290,10 @@ def test_the_status_key_changes_with_what_the_status_says_and_the_report_is_a_va
     driver.step()
     obs = world.observation()
     assert driver.executor.status_key(obs) == (State.EXECUTING, "approach", None, None, ("p-1", 4))
-    keys = {driver.executor.status_key(world.observation()) for _ in range(3) if driver.step()}
+    keys = set()
+    for _ in range(3):
+        driver.step()
+        keys.add(driver.executor.status_key(world.observation()))
     assert len(keys) == 1  # nothing it reports changed while the TCP moved
     assert driver.run_until_finished() and driver.executor.finished
     status = driver.executor.report(world.observation())

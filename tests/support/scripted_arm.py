@@ -12,6 +12,7 @@ Lengths in m, times in s of sim time, poses in the world frame (z up).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -219,7 +220,7 @@ class Driver:
         self.world.apply(setpoint)
         return cycle
 
-    def run(self, duration: float, until: Any = None) -> bool:
+    def run(self, duration: float, until: Callable[[], bool] | None = None) -> bool:
         """Step for ``duration`` s or until ``until()`` holds after a cycle (then True)."""
         end = self.world.t + duration
         while self.world.t < end - 1e-9:
