@@ -18,10 +18,10 @@ from support.scripted_arm import Driver, ScriptedWorld, distance_xy, scripted_pr
 MOVE_A = Action("move", "A", TableTarget((0.55, -0.05, 0.3)))
 
 
-def two_blocks(**world: float) -> ScriptedWorld:
-    return ScriptedWorld(
-        scripted_problem([("A", 0.5, 0.1, 0.3, 0.05), ("B", 0.45, -0.3, 0.0, 0.04)]), **world
-    )
+def two_blocks(speed: float = 1.0) -> ScriptedWorld:
+    """A at (0.5, 0.1), B at (0.45, -0.3); the scripted TCP moves at ``speed`` (m/s)."""
+    problem = scripted_problem([("A", 0.5, 0.1, 0.3, 0.05), ("B", 0.45, -0.3, 0.0, 0.04)])
+    return ScriptedWorld(problem, speed=speed)
 
 
 def driver_for(world: ScriptedWorld, **config: float) -> Driver:
