@@ -8,6 +8,7 @@
   <license>MIT</license>
 
   <exec_depend>example-robot-data</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -1,0 +1,94 @@
+"""Where the Panda's TCP can go pointing straight down: the arm's reach on the controller's posture branch.
+
+The table (``data/reach.json``, made by ``dlgp-reach-map`` from the URDF, see
+:mod:`dlgp_bench.reach_map`) gives, for a TCP pointing straight down at height ``z`` above the table
+with its x axis at ``rel_yaw`` from the radial direction (the direction from the robot's base to the
+TCP), the interval ``[r_lo, r_hi]`` of horizontal distances from the base at which inverse kinematics
+finds joint values inside the joint limits (less a margin) *by continuation from the home posture*: the
+branch that the operational-space controller stays on, since its null-space posture is the home
+posture. Points of other branches (the elbow folded back over the base) exist but the controller does
+not get there, so they are not in the table. The reach does not depend on the azimuth (joint 1 turns
+the whole arm) within the azimuths of the workspace.
+
+Lengths in m, angles in rad, world frame = robot base frame.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ReachTable:
+    """``r_lo[i, j]``, ``r_hi[i, j]`` (m) at height ``heights[i]`` and relative yaw ``rel_yaws[j]``."""
+
+    heights: tuple[float, ...]
+    rel_yaws: tuple[float, ...]
+    r_lo: np.ndarray
+    r_hi: np.ndarray
+    joint_margin: float
+    """Distance (rad, m) kept from every joint limit by the solutions behind the table."""
+
+    def interval(self, z: float, rel_yaw: float) -> tuple[float, float]:
+        """The reachable radii (m) at height ``z`` (m) and relative yaw ``rel_yaw`` (rad), conservative:
+        the intersection of the intervals of the grid cells around (z, rel_yaw). Empty (lo > hi) outside
+        the table's heights."""
+        heights = np.asarray(self.heights)
+        if not heights[0] - 1e-9 <= z <= heights[-1] + 1e-9:
+            return math.inf, -math.inf
+        idx = int(np.searchsorted(heights, z - 1e-9))
+        rows = [idx] if abs(heights[min(idx, len(heights) - 1)] - z) < 1e-9 else [idx - 1, idx]
+        step = 2.0 * math.pi / len(self.rel_yaws)
+        k = ((rel_yaw - self.rel_yaws[0]) % (2.0 * math.pi)) / step
+        cols = {math.floor(k + 1e-9) % len(self.rel_yaws), math.ceil(k - 1e-9) % len(self.rel_yaws)}
+        lo = max(float(self.r_lo[i, j]) for i in rows for j in cols)
+        hi = min(float(self.r_hi[i, j]) for i in rows for j in cols)
+        return lo, hi
+
+    def annulus(self, z: float, max_rel: float, centre: float = 0.0) -> tuple[float, float]:
+        """The radii (m) reachable at height ``z`` (m) for every relative yaw within ``centre ± max_rel``
+        (rad): the intersection of the intervals of the table's yaws within that range (and of their
+        neighbours), conservative as :meth:`interval`."""
+        step = 2.0 * math.pi / len(self.rel_yaws)
+        count = math.ceil(max_rel / step - 1e-9)
+        los, his = zip(*(self.interval(z, centre + k * step) for k in range(-count, count + 1)), strict=True)
+        return max(los), min(his)
+
+    def reaches(self, r: float, z: float, rel_yaw: float, margin: float = 0.0) -> bool:
+        """Whether a TCP pointing down at radius ``r``, height ``z``, relative yaw ``rel_yaw`` lies at least
+        ``margin`` (m) inside the reachable interval."""
+        lo, hi = self.interval(z, rel_yaw)
+        return lo + margin <= r <= hi - margin
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "format": "dlgp-reach/1",
+            "heights": list(self.heights),
+            "rel_yaws": list(self.rel_yaws),
+            "r_lo": np.round(self.r_lo, 4).tolist(),
+            "r_hi": np.round(self.r_hi, 4).tolist(),
+            "joint_margin": self.joint_margin,
+        }
+
+    @staticmethod
+    def from_dict(doc: dict[str, object]) -> ReachTable:
+        return ReachTable(
+            heights=tuple(float(v) for v in doc["heights"]),  # type: ignore[attr-defined]
+            rel_yaws=tuple(float(v) for v in doc["rel_yaws"]),  # type: ignore[attr-defined]
+            r_lo=np.array(doc["r_lo"], dtype=float),
+            r_hi=np.array(doc["r_hi"], dtype=float),
+            joint_margin=float(doc["joint_margin"]),  # type: ignore[arg-type]
+        )
+
+
+@cache
+def reach_table() -> ReachTable:
+    """The Panda's reach table shipped with this package (``data/reach.json``)."""
+    text = resources.files("dlgp_description").joinpath("data", "reach.json").read_text()
+    return ReachTable.from_dict(json.loads(text))
