@@ -17,10 +17,11 @@ import pytest
 SRC = Path(__file__).resolve().parents[2] / "ros2_ws" / "src"
 PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file())
 
-#: What each package may import of the stack (docs/architecture.md). The contracts and the robot
-#: description are leaves; the runtime packages read only those; the bench reads everything.
+#: What each package may import of the stack (docs/architecture.md). The robot description is the
+#: leaf, the contracts read it (the hand's opening, the arm's reach); the runtime packages read only
+#: those two; the bench reads everything.
 ALLOWED: dict[str, set[str]] = {
-    "dlgp_interfaces": set(),
+    "dlgp_interfaces": {"dlgp_description"},
     "dlgp_description": set(),
     "dlgp_bringup": set(),
     "dlgp_planner": {"dlgp_interfaces", "dlgp_description"},

@@ -1,29 +1,52 @@
-"""Where the Panda hand goes when it grasps top-down: its footprint, and how high it must stay over
-the blocks next to the one it grasps.
+"""The Panda hand as planner and controller both see it: its footprint at each height, and the
+top-down grasp convention (how deep the pads close, how wide the fingers open).
 
-Measured from example-robot-data's collision geometry of ``panda_hand`` and the fingers, in the TCP
-frame (x across the pads, y along the pads' closing axis, z down); ``tests/control`` checks the figures
-against the MuJoCo model. The palm is 0.21 m long along the closing axis, 0.064 m across, and its
-underside is 32 mm above the TCP; the fingers reach 10 mm below the TCP and 26 mm outward from the
-pad faces. So a block 8 cm from the one grasped, taller than the TCP + 32 mm, is hit by the palm if it
-lies along the closing axis, and the hand must either turn (grasp along the other axis) or grasp
-higher. Lengths in m, world frame, angles in rad.
+Dimensions are measured from example-robot-data's collision mesh of ``panda_hand`` and the finger
+boxes, in the TCP frame (x across the pads, y along the pads' closing axis, z down);
+``tests/interfaces/test_hand.py`` checks them against the MuJoCo model. The hand is 0.20 m long along
+the closing axis; its underside is 37 mm above the TCP, where it is 36 mm wide across, widening to
+63 mm at 90 mm above the TCP (the mesh's convex hull, which is what MuJoCo collides, tapers linearly
+in between); the fingers reach 10 mm below the TCP and 26 mm outward from the pad faces. So a block 9
+cm from the one grasped, taller than the TCP + 37 mm, is hit by the hand if it lies along the closing
+axis: the hand must grasp along the other axis, or that neighbour must go first.
+
+A *grasp site* is where the hand goes down: the TCP at (x, y) pointing down with its x axis at the hand
+yaw ψ, at height ``tcp_z``, the fingers ``opening`` apart. What it occupies:
+
+- the **palm** (the hand's body): from ``tcp_z + PALM_ABOVE_TCP`` upward, at height h the rectangle
+  ``±palm_half_across(h)`` (TCP x) by ``±PALM_HALF_ALONG`` (TCP y), widest at its top (the arm
+  above it is narrower than the hand);
+- the **fingers**: ``±FINGER_HALF_ACROSS`` by ``±(opening / 2 + FINGER_OUTSIDE)``, from
+  ``tcp_z - FINGER_BELOW_TCP`` up to the palm.
+
+A neighbour (a column: square footprint, top height) *blocks* the site when its footprint comes within
+:data:`CLEARANCE` of the palm's cross-section at the neighbour's top (plus :data:`CLEARANCE`), its top
+being within :data:`CLEARANCE` of the palm's underside or higher, or the same for the fingers. Both rectangles are symmetric under a half turn, so a square block has two
+distinct grasp *axes*: ψ = yaw and ψ = yaw + π/2 (:func:`axis_yaw`).
+
+Lengths in m, angles in rad, world frame (x forward, y left, z up, table at z = 0).
 """
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from dlgp_description.panda import MAX_OPENING
+from dlgp_description.reach import reach_table
 
-PALM_HALF_ALONG = 0.106
+from dlgp_interfaces.transforms import wrap_angle
+
+PALM_HALF_ALONG = 0.101
 """Half length of the palm along the TCP's y (the axis the pads close along)."""
-PALM_HALF_ACROSS = 0.032
-"""Half width of the palm along the TCP's x."""
-PALM_ABOVE_TCP = 0.032
+PALM_ABOVE_TCP = 0.037
 """Height of the palm's underside above the TCP."""
+PALM_PROFILE: tuple[tuple[float, float], ...] = ((0.037, 0.018), (0.090, 0.032))
+"""Half width of the palm across (TCP x, m) at heights above the TCP (m): linear in between, constant
+above the last."""
 FINGER_BELOW_TCP = 0.010
 """How far the fingertips reach below the TCP."""
 FINGER_HALF_ACROSS = 0.011
@@ -33,10 +56,30 @@ FINGER_OUTSIDE = 0.026
 CLEARANCE = 0.008
 """Margin kept between the hand and a neighbour, sideways and vertically."""
 
+GRASP_DEPTH = 0.02
+"""The pads close this far below a block's top face (at most half its height)."""
+MIN_GRASP_DEPTH = 0.012
+"""A grasp raised to clear the neighbours keeps the TCP at least this far below the block's top."""
+OPEN_MARGIN = 0.012
+"""Opening beyond the object's width while approaching and after releasing."""
+TOUCH_TOL = 1e-6
+"""A neighbour that only touches the hand's clearance-grown rectangle (within this, m) does not block
+it: the clearance is already there, and the planner places blocks on those boundaries."""
+PICK_REL_MAX = math.pi / 2.0
+"""Largest angle (rad) between the hand's x axis and the radial direction (from the robot's base to
+the grasp) at a pick: of a square block's four hand yaws, those within it (two or three)."""
+PLACE_REL_MAX = 3.0 * math.pi / 4.0
+"""Largest angle (rad) between the hand's x axis and the radial direction at a place: the hand keeps
+the yaw it picked with, and the place may lie at another azimuth."""
+REACH_MARGIN = 0.005
+"""A grasp's TCP stays this far (m) inside the arm's reachable radii (:mod:`dlgp_description.reach`)."""
+AXES = (0, 1)
+"""The two grasp axes of a square block: 0 = hand yaw along the block's yaw, 1 = a quarter turn."""
+
 
 @dataclass(frozen=True)
 class Neighbour:
-    """A block near the grasped one: centre (x, y), yaw, side ``size`` and top height."""
+    """A column near a grasp site: centre (x, y), yaw, side ``size`` and top height (m, rad)."""
 
     x: float
     y: float
@@ -45,22 +88,176 @@ class Neighbour:
     top: float
 
 
-def _corners(cx: float, cy: float, yaw: float, half_x: float, half_y: float) -> np.ndarray:
+@dataclass(frozen=True)
+class GraspSite:
+    """Where the hand goes down: TCP at (``x``, ``y``, ``tcp_z``), its x axis at ``hand_yaw``, the fingers
+    ``opening`` apart (m, rad)."""
+
+    x: float
+    y: float
+    hand_yaw: float
+    tcp_z: float
+    opening: float
+
+    def palm(self, top: float) -> np.ndarray:
+        """The palm's rectangle that a neighbour whose top is at ``top`` (m) can meet: its cross-section
+        :data:`CLEARANCE` above that top, grown by :data:`CLEARANCE` (4 x 2 corners, ccw)."""
+        half = palm_half_across(top + CLEARANCE - self.tcp_z)
+        return rectangle(self.x, self.y, self.hand_yaw, half + CLEARANCE, PALM_HALF_ALONG + CLEARANCE)
+
+    def fingers(self) -> np.ndarray:
+        """The open fingers' rectangle grown by :data:`CLEARANCE` (4 x 2 corners, ccw)."""
+        return rectangle(self.x, self.y, self.hand_yaw, *finger_half_extents(self.opening))
+
+    @property
+    def palm_floor(self) -> float:
+        """A neighbour whose top is above this height (m) and that comes near the palm's rectangle is hit."""
+        return self.tcp_z + PALM_ABOVE_TCP - CLEARANCE
+
+    @property
+    def finger_floor(self) -> float:
+        """A neighbour whose top is above this height (m) and that comes near the fingers is hit."""
+        return self.tcp_z - FINGER_BELOW_TCP - CLEARANCE
+
+    def blocked_by(self, neighbour: Neighbour) -> bool:
+        """Whether the palm or the fingers at this site would touch ``neighbour``."""
+        reach = math.hypot(PALM_HALF_ALONG + CLEARANCE, PALM_PROFILE[-1][1] + CLEARANCE)
+        if math.hypot(neighbour.x - self.x, neighbour.y - self.y) > reach + neighbour.size / math.sqrt(2.0):
+            return False  # further than the hand's circumscribed circle reaches
+        rect = self.reach_of(neighbour.top)
+        if rect is None:
+            return False
+        square = rectangle(
+            neighbour.x, neighbour.y, neighbour.yaw, neighbour.size / 2.0, neighbour.size / 2.0
+        )
+        return rectangles_overlap(rect, square, TOUCH_TOL)
+
+    def reach_of(self, top: float) -> np.ndarray | None:
+        """The part of the hand that a neighbour whose top is at ``top`` (m) can meet: the palm's
+        cross-section (:meth:`palm`) if the top is above the palm's floor, else the fingers' rectangle if
+        above theirs, else None (it passes under the hand)."""
+        if top > self.palm_floor:
+            return self.palm(top)
+        if top > self.finger_floor:
+            return self.fingers()
+        return None
+
+
+def palm_half_across(height: float) -> float:
+    """Half width (m) of the palm across the pads at ``height`` (m) above the TCP (:data:`PALM_PROFILE`)."""
+    heights = [h for h, _ in PALM_PROFILE]
+    halves = [w for _, w in PALM_PROFILE]
+    return float(np.interp(height, heights, halves))
+
+
+def finger_half_extents(opening: float) -> tuple[float, float]:
+    """Half extents (across, along) of the open fingers' rectangle, grown by :data:`CLEARANCE` (m)."""
+    return FINGER_HALF_ACROSS + CLEARANCE, opening / 2.0 + FINGER_OUTSIDE + CLEARANCE
+
+
+def grasp_opening(width: float) -> float:
+    """The opening (m) of the fingers around an object ``width`` wide while approaching and releasing."""
+    return min(MAX_OPENING, width + OPEN_MARGIN)
+
+
+def grasp_depth(height: float) -> float:
+    """How far below a block's top face (m) the TCP goes to grasp a block ``height`` tall."""
+    return min(GRASP_DEPTH, height / 2.0)
+
+
+def axis_yaw(object_yaw: float, axis: int) -> float:
+    """Hand yaw (rad) of grasp ``axis`` (0 or 1) on a square object turned by ``object_yaw``."""
+    return object_yaw + axis * math.pi / 2.0
+
+
+def radial_angle(site: GraspSite) -> float:
+    """Angle (rad, wrapped) between the site's hand yaw and the radial direction at the site."""
+    return wrap_angle(site.hand_yaw - math.atan2(site.y, site.x))
+
+
+def reach_annulus(tcp_z: float, max_rel: float = PLACE_REL_MAX) -> tuple[float, float]:
+    """Radii (m) at which the arm reaches a TCP pointing down at ``tcp_z`` (m) for every hand yaw within
+    ``max_rel`` of radial, :data:`REACH_MARGIN` inside (empty: lo > hi)."""
+    return _annulus(round(tcp_z, 7), max_rel)
+
+
+@functools.lru_cache(maxsize=4096)
+def _annulus(tcp_z: float, max_rel: float) -> tuple[float, float]:
+    lo, hi = reach_table().annulus(tcp_z, max_rel)
+    return lo + REACH_MARGIN, hi - REACH_MARGIN
+
+
+def grasp_reachable(site: GraspSite, max_rel: float) -> bool:
+    """Whether the arm reaches the TCP of ``site``: its hand yaw within ``max_rel`` of radial and its
+    radius within the reach annulus at its height (:func:`reach_annulus`)."""
+    if abs(radial_angle(site)) > max_rel + 1e-9:
+        return False
+    lo, hi = reach_annulus(site.tcp_z)
+    return lo <= math.hypot(site.x, site.y) <= hi
+
+
+def site_usable(site: GraspSite, neighbours: Sequence[Neighbour], max_rel: float) -> bool:
+    """Whether the hand can go down at ``site``: within reach and touching none of ``neighbours``."""
+    return grasp_reachable(site, max_rel) and not any(site.blocked_by(n) for n in neighbours)
+
+
+def blockers(site: GraspSite, neighbours: Sequence[Neighbour]) -> list[int]:
+    """Indices of the ``neighbours`` that the hand at ``site`` would touch."""
+    return [i for i, n in enumerate(neighbours) if site.blocked_by(n)]
+
+
+def rectangle(cx: float, cy: float, yaw: float, half_x: float, half_y: float) -> np.ndarray:
+    """Corners (4 x 2, ccw) of the rectangle centred at (cx, cy) with half extents ``half_x`` along the
+    direction ``yaw`` and ``half_y`` across it."""
     c, s = math.cos(yaw), math.sin(yaw)
     local = np.array([[-half_x, -half_y], [half_x, -half_y], [half_x, half_y], [-half_x, half_y]])
-    return local @ np.array([[c, s], [-s, c]]) + np.array([cx, cy])
+    return np.asarray(local @ np.array([[c, s], [-s, c]]) + np.array([cx, cy]))
 
 
-def rectangles_overlap(a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether two convex quadrilaterals (4 x 2 corners, in order) overlap (separating axis test)."""
+def rectangles_overlap(a: np.ndarray, b: np.ndarray, tol: float = 0.0) -> bool:
+    """Whether two convex polygons (k x 2 corners, in order) overlap (separating axis test). With
+    ``tol`` = 0 they are closed sets (touching counts as overlap); with ``tol`` > 0 (m) polygons that
+    overlap by less than ``tol`` along some axis do not count (touching, within rounding)."""
     for poly in (a, b):
-        for k in range(4):
-            edge = poly[(k + 1) % 4] - poly[k]
+        for k in range(len(poly)):
+            edge = poly[(k + 1) % len(poly)] - poly[k]
             normal = np.array([-edge[1], edge[0]])
+            normal /= max(float(np.linalg.norm(normal)), 1e-300)
             pa, pb = a @ normal, b @ normal
-            if pa.max() < pb.min() or pb.max() < pa.min():
+            if pa.max() < pb.min() + tol or pb.max() < pa.min() + tol:
                 return False
     return True
+
+
+def minkowski_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The Minkowski sum of two convex polygons (ccw corners), as a ccw convex polygon.
+
+    The set of centres c at which a copy of ``b`` centred at c overlaps ``a`` is ``a ⊕ (-b)``: for the
+    hand's rectangles and squares, which are symmetric about their centres, ``a ⊕ b`` (translated)."""
+    points = (a[:, None, :] + b[None, :, :]).reshape(-1, 2)
+    return convex_hull(points)
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Convex hull (ccw, no collinear points) of a set of planar points (Andrew's monotone chain)."""
+    pts = sorted({(float(p[0]), float(p[1])) for p in points})
+    if len(pts) < 3:
+        return np.array(pts, dtype=float)
+
+    def cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[tuple[float, float]] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
+            lower.pop()
+        lower.append(p)
+    upper: list[tuple[float, float]] = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
 
 
 def lowest_tcp(
@@ -70,14 +267,13 @@ def lowest_tcp(
     that angle), fingers ``opening`` apart, touches none of ``neighbours``; and whether a neighbour is
     in the fingers' own way (then no height above the grasped block's top helps much: turn the hand).
 
-    Returns ``(-inf, False)`` when nothing is near."""
-    # The TCP frame's x axis is at hand_yaw; its y axis (closing axis) at hand_yaw - pi/2.
-    palm = _corners(x, y, hand_yaw, PALM_HALF_ACROSS + CLEARANCE, PALM_HALF_ALONG + CLEARANCE)
-    along = opening / 2.0 + FINGER_OUTSIDE + CLEARANCE
-    fingers = _corners(x, y, hand_yaw, FINGER_HALF_ACROSS + CLEARANCE, along)
+    Returns ``(-inf, False)`` when nothing is near. The palm's cross-section is taken at its widest
+    (conservative: a raised hand meets a neighbour lower on its body)."""
+    site = GraspSite(x, y, hand_yaw, 0.0, opening)
+    palm, fingers = site.palm(math.inf), site.fingers()
     lowest, in_fingers = -math.inf, False
     for n in neighbours:
-        square = _corners(n.x, n.y, n.yaw, n.size / 2.0, n.size / 2.0)
+        square = rectangle(n.x, n.y, n.yaw, n.size / 2.0, n.size / 2.0)
         if rectangles_overlap(fingers, square):
             lowest = max(lowest, n.top + CLEARANCE + FINGER_BELOW_TCP)
             in_fingers = True

@@ -9,12 +9,13 @@ holder the tool frame sits at the holder's (x, y, yaw).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from dlgp_interfaces.problem import ToolSpec
-from dlgp_interfaces.transforms import rotation_2d
+from dlgp_interfaces.transforms import rotation_2d, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,24 @@ class HookGeometry:
     rail_height: float = 0.015
     rail_start: float = 0.08
     """Rails begin this far along x from the grasp point, clear of the fingers."""
+
+
+DRAG_HEIGHT = 0.003
+"""Height (m) of the hook's underside above the table while it drags a block."""
+HOOK_GAP = 0.025
+"""Gap (m) between a block's far face and the hook's foot when the foot comes down behind it."""
+
+
+def tool_grasp_delta(tool: ToolSpec) -> float:
+    """How the hand holds the hook: its TCP x axis turned by this (0 or π, rad) from the tool's x axis.
+
+    The one of the two nearer the radial direction at the holder (the arm's neutral wrist), 0 on a tie;
+    the hand keeps it for the whole tool episode, so pulls are made with it too."""
+    x, y, yaw = tool.holder
+    radial = math.atan2(y, x)
+    return (
+        0.0 if abs(wrap_angle(yaw - radial)) <= abs(wrap_angle(yaw + math.pi - radial)) + 1e-12 else math.pi
+    )
 
 
 def resting_footprint(
