@@ -207,9 +207,9 @@ def _conditions_hold(problem: Problem) -> bool:
 
 
 def generate(family: str, x: int, seed: int, max_draws: int = 200) -> Problem:
-    """A solvable problem of ``family`` with ``x`` blocks, deterministic in ``seed``."""
-    from dlgp_planner.dts import dynamic_tree_search
-
+    """A problem of ``family`` with ``x`` blocks, deterministic in ``seed``: the first draw that meets
+    the family's rules (:func:`_conditions_hold`). No planner is asked: whether it can be solved is
+    for the planners to say."""
     if family not in FAMILIES:
         raise ValueError(f"unknown family {family!r} (choose from {', '.join(FAMILIES)})")
     if x < MIN_SIZE[family]:
@@ -229,8 +229,8 @@ def generate(family: str, x: int, seed: int, max_draws: int = 200) -> Problem:
         except GenerationError:
             continue
         problem = parse_problem(doc)
-        if not _conditions_hold(problem):
-            continue
-        if dynamic_tree_search(problem, timeout=30.0).solved:
+        if _conditions_hold(problem):
             return problem
-    raise GenerationError(f"no solvable {family}-{x} problem in {max_draws} draws (seed {seed})")
+    raise GenerationError(
+        f"no {family}-{x} problem met the family's rules in {max_draws} draws (seed {seed})"
+    )
