@@ -28,11 +28,11 @@ def test_plan_with_a_baseline(tmp_path: Path, fig3_path: Path, planner: str, pla
     assert _run("dlgp-validate", str(fig3_path), str(plan)).returncode == 0
 
 
-def test_mbts_timeout_exits_1(tmp_path: Path) -> None:
+def test_mbts_timeout_exits_4(tmp_path: Path) -> None:
     prob, plan = tmp_path / "p.json", tmp_path / "plan.json"
     assert _run("dlgp-gen", "tower", "12", "--seed", "0", "-o", str(prob)).returncode == 0
-    r = _run("dlgp-plan", str(prob), "-o", str(plan), "--planner", "mbts1", "--timeout", "0.5")
-    assert r.returncode == 1
+    r = _run("dlgp-plan", str(prob), "-o", str(plan), "--planner", "mbts1", "--timeout", "0.5", "--rules", "spec")
+    assert r.returncode == 4
     assert json.loads(plan.read_text())["status"] == "timeout"
 
 

@@ -13,6 +13,8 @@ from dlgp_interfaces.actions import BlockTarget, TableTarget
 from dlgp_interfaces.problem import load_problem, parse_problem
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.generators import generate
+from dlgp_planner.grasps import hand_violations
+from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
 
 
@@ -38,15 +40,34 @@ SIZES = {"op": range(2, 13), "tower": range(2, 13), "tower_tool": range(3, 13)}
 
 
 @pytest.mark.parametrize("family", sorted(SIZES))
-def test_every_generated_problem_is_solved_and_valid(family: str) -> None:
+def test_every_generated_problem_is_solved_and_valid_under_the_specs_rules(family: str) -> None:
     for x in SIZES[family]:
         for seed in range(3):
             p = generate(family, x, seed)
-            r = dynamic_tree_search(p)
+            r = dynamic_tree_search(p, rules="spec")
             assert r.solved, (p.name, r.reason)
             report = validate_plan(p, r.actions)
             assert report.ok, (p.name, report.errors)
             assert report.ee_displacement == pytest.approx(r.ee_displacement)
+
+
+@pytest.mark.parametrize("family", sorted(SIZES))
+def test_under_the_pandas_rules_a_plan_keeps_them_and_no_plan_is_proved_or_exhausted(family: str) -> None:
+    """A plan satisfies the spec and the hand's rules; without a plan the status says why (infeasible
+    with its proof, or exhausted), never a timeout on these small problems."""
+    solved = 0
+    for x in SIZES[family]:
+        for seed in range(3):
+            p = generate(family, x, seed)
+            r = dynamic_tree_search(p, timeout=60.0)
+            assert r.status in ("solved", "infeasible", "exhausted"), (p.name, r.status, r.reason)
+            if r.solved:
+                solved += 1
+                assert validate_plan(p, r.actions).ok
+                assert hand_violations(WorldState.initial(p), r.actions) == [], p.name
+            elif r.status == "infeasible":
+                assert r.reason.startswith("proof"), r.reason
+    assert solved >= len(SIZES[family])  # most of these small problems have a plan
 
 
 def _random_tower(seed: int) -> dict[str, Any]:
@@ -85,7 +106,7 @@ def _random_tower(seed: int) -> dict[str, Any]:
 @pytest.mark.parametrize("seed", range(5))
 def test_other_distribution_solved(seed: int) -> None:
     p = parse_problem(_random_tower(seed))
-    r = dynamic_tree_search(p)
+    r = dynamic_tree_search(p, rules="spec")
     assert r.solved, r.reason
     assert validate_plan(p, r.actions).ok
 

@@ -96,8 +96,8 @@ def test_inside_dts_plans_are_valid(name: str, fig3_path) -> None:  # type: igno
 def test_a_failed_placement_ends_dts_as_a_dead_end_not_a_crash() -> None:
     # Tower-8 seed 0: u0 of a placement lies where the smooth NLP from the documented start stalls.
     problem = generate("tower", 8, 0)
-    exact = dynamic_tree_search(problem)
+    exact = dynamic_tree_search(problem, rules="spec")
     assert exact.solved
-    res = dynamic_tree_search(problem, placement="slsqp")
-    assert res.status == "timeout" and res.to_dict(problem.name)["actions"] == []
+    res = dynamic_tree_search(problem, placement="slsqp", rules="spec", search="greedy")
+    assert res.status == "exhausted" and res.to_dict(problem.name)["actions"] == []
     assert "no_placement" in res.reason and "failed" in res.reason

@@ -14,7 +14,8 @@ PLAN_FORMAT = "dlgp-plan/1"
 
 @dataclass
 class PlanResult:
-    """Outcome of a planner run. ``status``: ``solved``, ``infeasible`` (proved) or ``timeout``."""
+    """Outcome of a planner run. ``status``: ``solved``, ``infeasible`` (proved: ``reason`` is the proof),
+    ``exhausted`` (every alternative tried, no proof) or ``timeout`` (the time limit ran out)."""
 
     status: str
     actions: list[Action]

@@ -1,9 +1,21 @@
-"""Dynamic Tree Search (the paper's Algorithm 2, level 1).
+"""Dynamic Tree Search (the paper's Algorithm 2, level 1), as a tree search that stays target-centric.
 
-Starting from x(0), s_0: call the TaskGraph, execute the feasible action at the end of its skeleton
-(with the placement its MIQP chose), update the state with succ, and call the TaskGraph again from the
-new state, until the target configuration holds. Because the search restarts from the target at every
-step, it is the same computation that the closed loop runs at 10 Hz on perceived states.
+A search node is a world state. Expanding it asks the TaskGraph (Algorithm 1) for the skeletons from
+the state's goal action down to a feasible first action (:meth:`TaskGraph.chains`): the paper's chain
+first (first sub-goal, optimal placement at every choice), then the alternatives at its choice points
+(which column in the way goes first, which grasp option to clear, the next-best placements). Each
+skeleton's feasible action leads to a child state; the search goes depth first, the paper's chain
+first, so on a problem the greedy chain solves it makes exactly the greedy plan, at its cost. When a
+child leads nowhere (a dead end below it, or a state met before: the search would loop) it backtracks
+to the next alternative, within the time budget. ``search="greedy"`` is the paper's DTS: the first
+skeleton only, never reconsidered.
+
+Outcomes: ``solved``; ``infeasible`` only with a proof (a fact no action can change: a block beyond
+every reach, the tower base outside the workspace, or a block the goal needs that the hand can never
+take, :mod:`dlgp_planner.hand_relaxation`; the proof is the reason); ``exhausted`` when every
+alternative was tried without a plan and without a proof; ``timeout`` when the clock ran out. Because
+every search restarts from the target at every state, it is the same computation that the closed loop
+runs at 10 Hz on perceived states.
 """
 
 from __future__ import annotations
@@ -16,11 +28,12 @@ from dlgp_interfaces.plan import PlanResult
 from dlgp_interfaces.problem import Problem
 
 from dlgp_planner.feasibility import goal_conflicts
+from dlgp_planner.hand_relaxation import relaxation_proof
 from dlgp_planner.metrics import ee_displacement
 from dlgp_planner.placement import PlacementProblem, PlacementResult
 from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.state import WorldState
-from dlgp_planner.task_graph import TaskGraph
+from dlgp_planner.task_graph import Expansion, TaskGraph
 
 
 def placement_solver(
@@ -46,6 +59,13 @@ def _state_key(state: WorldState) -> tuple[object, ...]:
     return (tuple(sorted(state.support.items())), poses, state.held, state.tool_in_holder)
 
 
+SEARCHES = ("tree", "greedy")
+
+
+class _TimeoutError(Exception):
+    pass
+
+
 def dynamic_tree_search(
     problem: Problem,
     placement: str | Callable[[PlacementProblem], PlacementResult] = "planar",
@@ -54,50 +74,111 @@ def dynamic_tree_search(
     initial: WorldState | None = None,
     max_steps: int | None = None,
     clock: Callable[[], float] = time.perf_counter,
+    search: str = "tree",
+    branching: int = 3,
+    placements: int = 3,
+    rules: str = "panda",
 ) -> PlanResult:
-    """Plan ``problem`` with DTS. Returns a solved plan, a proof of infeasibility, or a timeout.
+    """Plan ``problem`` with DTS: a solved plan, a proof of infeasibility, ``exhausted`` or ``timeout``.
 
-    ``timeout`` (s) and the reported ``time_s`` are read from ``clock``: wall time by default;
+    ``rules`` (:data:`~dlgp_planner.task_graph.RULES`): ``panda`` for plans the robot carries out
+    (the hand's and the arm's rules too), ``spec`` for the spec's abstract domain (the paper's tables).
+    ``search`` is ``tree`` (backtracking over the TaskGraph's alternatives, up to ``branching``
+    sub-goals and ``placements`` placements per choice) or ``greedy`` (the paper's: the first chain
+    only). ``timeout`` (s) and the reported ``time_s`` are read from ``clock``: wall time by default;
     ``time.process_time`` makes both this process's CPU time (benchmarks on a shared machine).
+    ``max_steps`` bounds the plan's length (default 6 per block + 20).
     """
+    if search not in SEARCHES:
+        raise ValueError(f"unknown search {search!r} ({', '.join(SEARCHES)})")
     start = clock()
     solve = placement_solver(placement, solver) if isinstance(placement, str) else placement
-    graph = TaskGraph(solve)
-    state = initial if initial is not None else WorldState.initial(problem)
-    first = state
-    actions: list[Action] = []
-    nodes = 0
-    placements = 0
-    seen = {_state_key(state)}
+    graph = TaskGraph(solve, rules=rules)
+    first = initial if initial is not None else WorldState.initial(problem)
     limit = max_steps if max_steps is not None else 6 * len(problem.blocks) + 20
     planner = "dts" if placement == "planar" else f"dts-{placement}"
+    if search == "greedy":
+        planner += "-greedy"
+    if rules == "spec":
+        planner += "-spec"
+    counts = {"nodes": 0, "placements": 0, "states": 0, "backtracks": 0}
+    visited: set[tuple[object, ...]] = set()
+    proof = ""
+    last_reason = ""
 
-    def result(status: str, reason: str = "") -> PlanResult:
+    def result(status: str, actions: list[Action], reason: str = "") -> PlanResult:
         disp = ee_displacement(first, actions) if status == "solved" else None
         return PlanResult(
             status=status,
             actions=actions,
             planner=planner,
             time_s=clock() - start,
-            nodes=nodes,
+            nodes=counts["nodes"],
             ee_displacement=disp,
             reason=reason,
-            extra={"placements_solved": placements},
+            extra={
+                "placements_solved": counts["placements"],
+                "states": counts["states"],
+                "backtracks": counts["backtracks"],
+            },
         )
 
-    while goal_conflicts(state):
-        if clock() - start > timeout:
-            return result("timeout", f"time limit {timeout} s reached after {len(actions)} actions")
-        exp = graph.expand(state)
-        nodes += exp.nodes
-        placements += len(exp.placements)
-        if not exp.feasible:
-            return result("infeasible" if exp.proved_infeasible else "timeout", exp.reason)
-        action = exp.action
-        state = state.apply(action)
-        actions.append(action)
+    def plan_from(state: WorldState, depth: int) -> list[Action] | None:
+        nonlocal proof, last_reason
+        if not goal_conflicts(state):
+            return []
         key = _state_key(state)
-        if key in seen or len(actions) > limit:
-            return result("timeout", f"search loops after {len(actions)} actions (last {action})")
-        seen.add(key)
-    return result("solved")
+        if key in visited:
+            last_reason = last_reason or f"the search comes back to a state after {depth} actions"
+            return None
+        if depth >= limit:
+            last_reason = f"plan longer than {limit} actions"
+            return None
+        visited.add(key)
+        counts["states"] += 1
+        exp = Expansion()
+        chains = graph.chains(
+            state,
+            exp,
+            branching=1 if search == "greedy" else branching,
+            placements=1 if search == "greedy" else placements,
+        )
+        tried = 0
+        try:
+            for chain in chains:
+                if clock() - start > timeout:
+                    raise _TimeoutError
+                action = chain[-1].action()
+                tried += 1
+                if tried > 1:
+                    counts["backtracks"] += 1
+                rest = plan_from(state.apply(action), depth + 1)
+                if rest is not None:
+                    return [action, *rest]
+                if proof or search == "greedy":
+                    return None
+        finally:
+            counts["nodes"] += exp.nodes
+            counts["placements"] += len(exp.placements)
+        if exp.proved_infeasible:
+            proof = exp.reason
+        elif exp.reason:
+            last_reason = exp.reason
+        return None
+
+    hand_proof = relaxation_proof(first) if rules == "panda" else None
+    if hand_proof is not None:
+        return result("infeasible", [], hand_proof)
+    try:
+        actions = plan_from(first, 0)
+    except _TimeoutError:
+        return result("timeout", [], f"time limit {timeout} s reached ({counts['states']} states searched)")
+    except RecursionError:
+        return result("exhausted", [], "the search went deeper than Python's recursion limit")
+    if actions is not None:
+        return result("solved", actions)
+    if proof:
+        return result("infeasible", [], proof)
+    if search == "greedy":
+        return result("exhausted", [], f"the greedy chain stops: {last_reason}")
+    return result("exhausted", [], f"no alternative left after {counts['states']} states: {last_reason}")

@@ -125,9 +125,10 @@ class MBTS:
     rollout_tries: int = ROLLOUT_TRIES
     nodes: int = 0
     iterations: int = 0
+    rules: str = "spec"
 
     def __post_init__(self) -> None:
-        self.graph = TaskGraph(self.solve)
+        self.graph = TaskGraph(self.solve, rules=self.rules)
         self.rng = random.Random(self.seed)
         self.seen: set[tuple[object, ...]] = set()
 
@@ -274,16 +275,18 @@ def multi_bound_tree_search(
     exploration: float | None = None,
     rollout_depth: int = ROLLOUT_DEPTH,
     clock: Callable[[], float] = time.perf_counter,
+    rules: str = "spec",
 ) -> PlanResult:
     """Plan ``problem`` with MBTS-0/1/2 (``variant`` mbts0|mbts1|mbts2, or an explicit ``exploration``).
 
-    ``timeout`` (s) is read from ``clock`` (wall time by default), as in :func:`dynamic_tree_search`.
+    ``timeout`` (s) is read from ``clock`` (wall time by default), as in :func:`dynamic_tree_search`;
+    ``rules`` as there (the spec's by default: MBTS is the baseline of the paper's abstract tables).
     """
     if variant not in VARIANTS:
         raise ValueError(f"unknown MBTS variant {variant!r} ({', '.join(VARIANTS)})")
     c = VARIANTS[variant] if exploration is None else exploration
     solve = placement_solver(placement, solver) if isinstance(placement, str) else placement
-    run = MBTS(problem, c, solve, seed=seed, rollout_depth=rollout_depth)
+    run = MBTS(problem, c, solve, seed=seed, rollout_depth=rollout_depth, rules=rules)
     res = run.search(timeout=timeout, max_nodes=max_nodes, clock=clock)
     res.planner = variant if exploration is None else res.planner
     return res

@@ -17,14 +17,16 @@ Every feasibility evaluation of an action is one search node (the paper's node c
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarget, Target
+from dlgp_interfaces.hand import AXES
 from dlgp_interfaces.problem import HoldingGoal, TowerGoal
 
 from dlgp_planner import geometry as geo
+from dlgp_planner import polygons as pg
 from dlgp_planner.feasibility import (
     Conflict,
     action_conflicts,
@@ -32,6 +34,8 @@ from dlgp_planner.feasibility import (
     pick_conflicts,
     pull_conflicts,
 )
+from dlgp_planner.grasps import grasp_conflicts, option_checks, pick_options
+from dlgp_planner.hand_regions import placement_options
 from dlgp_planner.placement import (
     ForbiddenRegion,
     PlacementProblem,
@@ -40,6 +44,7 @@ from dlgp_planner.placement import (
     pull_placement_problem,
     table_placement_problem,
 )
+from dlgp_planner.pull_reach import pull_hand_conflicts, restrict_pull
 from dlgp_planner.state import TABLE, WorldState
 
 PlacementSolver = Callable[[PlacementProblem], PlacementResult]
@@ -83,12 +88,21 @@ class Expansion:
         return self.steps[-1].action()
 
 
-class TaskGraph:
-    """Algorithm 1 over a problem, with a pluggable placement solver."""
+RULES = ("panda", "spec")
+"""``panda``: the spec's rules and the hand's and arm's (:mod:`dlgp_planner.grasps`,
+:mod:`dlgp_planner.pull_reach`), for plans the robot carries out; ``spec``: the spec's rules alone, the
+paper's abstract domain (its benchmark tables)."""
 
-    def __init__(self, solve_placement: PlacementSolver, max_depth: int = 64) -> None:
+
+class TaskGraph:
+    """Algorithm 1 over a problem, with a pluggable placement solver, under ``rules`` (:data:`RULES`)."""
+
+    def __init__(self, solve_placement: PlacementSolver, max_depth: int = 64, rules: str = "panda") -> None:
+        if rules not in RULES:
+            raise ValueError(f"unknown rules {rules!r} ({', '.join(RULES)})")
         self.solve_placement = solve_placement
         self.max_depth = max_depth
+        self.hand = rules == "panda"
 
     # --- succ-dagger ---------------------------------------------------------------------------
     def succ_dagger(self, state: WorldState) -> Step | None:
@@ -128,34 +142,103 @@ class TaskGraph:
 
     # --- feasibility of one node ----------------------------------------------------------------
     def evaluate(self, state: WorldState, step: Step, exp: Expansion) -> list[Conflict]:
-        """Feasibility of ``step`` in ``state``; chooses the placement of open table targets (MIQP)."""
+        """Feasibility of ``step`` in ``state``; an open table target gets its best placement (MIQP)."""
+        variant, conflicts = self.candidates(state, step, exp, limit=1)[0]
+        step.to = variant.to
+        return conflicts
+
+    def candidates(
+        self, state: WorldState, step: Step, exp: Expansion, limit: int = 1
+    ) -> list[tuple[Step, list[Conflict]]]:
+        """``step`` made concrete, each with its conflicts under the spec's rules and the hand's
+        (:mod:`dlgp_planner.grasps`), best first. A step whose target is fixed has one candidate; an
+        open table target (a place or a pull's end) has up to ``limit``: the optimal placement for
+        each grasp option usable at the pick (best first), then, while fewer than ``limit``, the optimum
+        of the best option away from those found (a disk of two block sides around each is forbidden):
+        the next-best placement regions. One evaluation is one search node."""
         exp.nodes += 1
         if step.to is not None or step.kind == "pick":
-            return action_conflicts(state, step.action())
+            return [(step, self._conflicts(state, step.action()))]
         if step.kind == "pull":
             pre = [c for c in pull_conflicts(state, step.object, None) if c.kind != "pull_needs_table_target"]
+            if not pre and self.hand:
+                pre = pull_hand_conflicts(state, step.object)
             if pre:
-                return pre
-            prob = pull_placement_problem(state, step.object, self._pull_anchors(state, step))
+                return [(step, pre)]
+            base = pull_placement_problem(state, step.object, self._pull_anchors(state, step))
+            if self.hand:
+                base = restrict_pull(base, state.problem)
+                problems = placement_options(state, step.object, base, list(AXES), held_yaw=False)
+            else:
+                problems = [(None, base)]
         else:
             pre = pick_conflicts(state, step.object) if step.kind == "move" else []
             if step.kind == "place" and state.held != step.object:
                 pre = [Conflict("not_held", step.object, state.held)]
+            if not pre and step.kind == "move" and self.hand:
+                pre = grasp_conflicts(state, Action("pick", step.object))
             if pre:
-                return pre
+                return [(step, pre)]
             anchors = [state.xy(step.object)]
             if step.next_xy is not None:
                 anchors.append(step.next_xy)
-            prob = table_placement_problem(
+            base = table_placement_problem(
                 state, step.object, anchors, reserved=self._reserved(state, step.object)
             )
-        result = self.solve_placement(prob)
-        exp.placements.append(result)
-        if not result.ok:
-            return [Conflict("no_placement", step.object, detail=f"{prob.label}: {result.status}")]
-        assert result.u is not None
-        step.to = TableTarget((float(result.u[0]), float(result.u[1]), state.yaw(step.object)))
-        return action_conflicts(state, step.action())
+            options: list[int] | None = None
+            if not self.hand:
+                problems = [(None, base)]
+            else:
+                if step.kind == "move":
+                    checks = option_checks(state, step.object, None, pick_options(state, step.object))
+                    options = [c.option for c in checks if c.usable]
+                problems = placement_options(state, step.object, base, options)
+        found: list[tuple[float, PlacementProblem, PlacementResult]] = []
+        status = "infeasible"
+        for _, prob in problems:
+            result = self.solve_placement(prob)
+            exp.placements.append(result)
+            status = result.status
+            if result.ok:
+                found.append((result.cost, prob, result))
+        found.sort(key=lambda item: item[0])
+        if found and len(found) < limit:
+            _, best_prob, _ = found[0]
+            for _ in range(limit - len(found)):
+                away = [
+                    ForbiddenRegion.from_polygon(
+                        "elsewhere", pg.circumscribed_polygon(r.u, 2.0 * state.problem.size, 8)
+                    )
+                    for _, _, r in found
+                    if r.u is not None
+                ]
+                prob = replace(best_prob, forbidden=best_prob.forbidden + away, _halfplanes=None)
+                result = self.solve_placement(prob)
+                exp.placements.append(result)
+                if not result.ok:
+                    break
+                found.append((result.cost, prob, result))
+        if not found:
+            label = problems[0][1].label if problems else step.object
+            return [(step, [Conflict("no_placement", step.object, detail=f"{label}: {status}")])]
+        out = []
+        for _, _, result in found[: max(1, limit)]:
+            assert result.u is not None
+            variant = replace(
+                step, to=TableTarget((float(result.u[0]), float(result.u[1]), state.yaw(step.object)))
+            )
+            out.append((variant, self._conflicts(state, variant.action())))
+        return out
+
+    def _conflicts(self, state: WorldState, action: Action) -> list[Conflict]:
+        """The spec's conflicts of ``action``, then (when it has none, under the panda rules) the hand's
+        and the pull's."""
+        spec = action_conflicts(state, action)
+        if spec or not self.hand:
+            return spec
+        if action.kind == "pull":
+            return pull_hand_conflicts(state, action.object, action.to)
+        return grasp_conflicts(state, action)
 
     def _pull_anchors(self, state: WorldState, step: Step) -> list[np.ndarray]:
         p = state.problem
@@ -180,8 +263,15 @@ class TaskGraph:
 
     # --- sub-goal reasoning ---------------------------------------------------------------------
     def sub_goal(self, state: WorldState, step: Step, conflicts: list[Conflict]) -> Step | str:
-        """The step that achieves the sub-goal making ``step`` feasible, or a proof string ("proof: ...")
-        or a dead-end string when no sub-goal can fix the conflicts."""
+        """The first of :meth:`sub_goals`: the paper's single sub-goal."""
+        options = self.sub_goals(state, step, conflicts)
+        return options if isinstance(options, str) else options[0]
+
+    def sub_goals(self, state: WorldState, step: Step, conflicts: list[Conflict]) -> list[Step] | str:
+        """The steps that achieve a sub-goal making ``step`` feasible, the preferred first (the paper's
+        choice), or a proof string ("proof: ...") or a dead-end string when no sub-goal can fix the
+        conflicts. Alternatives: which of the columns in the way goes first (the tallest first), and
+        for the hand, which grasp option to clear (the one with the fewest columns in its way first)."""
         p = state.problem
         here = (
             state.xy(step.object) if not (state.is_tool(step.object) and not state.tool_in_holder) else None
@@ -193,7 +283,15 @@ class TaskGraph:
         def clear_step(block: str, why: str) -> Step:
             return Step("move", block, None, why, here)
 
-        for kind in ("too_close", "target_too_close", "pull_too_far"):
+        def clear_steps(blockers: list[str], why: str) -> list[Step]:
+            tops: list[str] = []
+            for b in blockers:
+                top = state.top_of(b)
+                if top not in tops:
+                    tops.append(top)
+            return [clear_step(top, why.format(b=top)) for top in tops]
+
+        for kind in ("too_close", "target_too_close", "pull_too_far", "pull_hand_unreachable"):
             if kind in by_kind:
                 c = by_kind[kind][0]
                 return f"proof: {c.object} can never be reached ({c.detail})"
@@ -211,7 +309,7 @@ class TaskGraph:
         if "not_clear" in by_kind:
             c = by_kind["not_clear"][0]
             assert c.blocker is not None
-            return clear_step(c.blocker, f"clear {c.object}")
+            return [clear_step(c.blocker, f"clear {c.object}")]
         if "too_far" in by_kind or "target_too_far" in by_kind:
             c = (by_kind.get("too_far") or by_kind["target_too_far"])[0]
             assert c.object is not None
@@ -220,57 +318,111 @@ class TaskGraph:
                 return f"proof: {obj} is beyond r_max and there is no tool ({c.detail})"
             if geo.radius(state.xy(obj)) > p.r_max + p.tool.hook_reach + geo.CHECK_TOL:
                 return f"proof: {obj} is beyond the hook's reach ({c.detail})"
-            return Step("pull", obj, None, f"{obj} into reach", here)
-        if "obstructed" in by_kind:
-            base_xy = state.xy(state.column_base(step.object))
-            blockers = sorted(
-                (c.blocker for c in by_kind["obstructed"] if c.blocker is not None),
-                key=lambda b: (-state.column_height(b), float(np.linalg.norm(state.xy(b) - base_xy))),
-            )
-            top = state.top_of(blockers[0])
-            return clear_step(top, f"{blockers[0]} no longer obstructs {step.object}")
+            return [Step("pull", obj, None, f"{obj} into reach", here)]
+        if "obstructed" in by_kind or "hand_blocked" in by_kind or "target_hand_blocked" in by_kind:
+            base_xy = state.xy(state.column_base(step.object)) if state.is_block(step.object) else np.zeros(2)
+
+            def key(b: str) -> tuple[float, float]:
+                return (-state.column_height(b), float(np.linalg.norm(state.xy(b) - base_xy)))
+
+            # the spec's obstructions must all go; then one grasp option's columns, fewest first
+            must = sorted({c.blocker for c in by_kind.get("obstructed", []) if c.blocker}, key=key)
+            by_option: dict[str, list[str]] = {}
+            for c in by_kind.get("hand_blocked", []) + by_kind.get("target_hand_blocked", []):
+                if c.blocker:
+                    by_option.setdefault(c.detail, []).append(c.blocker)
+            order = list(must)
+            for blockers in by_option.values():
+                for b in sorted(blockers, key=key):
+                    if b not in order:
+                        order.append(b)
+                        break
+            for blockers in by_option.values():
+                for b in sorted(blockers, key=key):
+                    if b not in order:
+                        order.append(b)
+            steps = clear_steps(order, f"{{b}} out of the way of {step.object}")
+            if p.tool is not None:
+                # with the hook, a column can also be pulled apart from its neighbours, last resort
+                for b in [*order, step.object]:
+                    if state.is_block(b) and state.support.get(b) == TABLE and state.is_clear(b):
+                        steps.append(Step("pull", b, None, f"pull {b} apart for {step.object}", here))
+            return steps
         if "target_not_clear" in by_kind:
             c = by_kind["target_not_clear"][0]
             assert c.blocker is not None
-            return clear_step(c.blocker, f"clear target {c.object}")
+            return [clear_step(c.blocker, f"clear target {c.object}")]
         if "target_in_keepout" in by_kind:
-            c = by_kind["target_in_keepout"][0]
-            assert c.blocker is not None
-            return clear_step(state.top_of(c.blocker), f"free the target of {step.object}")
+            blockers = [c.blocker for c in by_kind["target_in_keepout"] if c.blocker]
+            return clear_steps(blockers, f"{{b}} off the target of {step.object}")
         if "pull_sweep_blocked" in by_kind:
-            c = by_kind["pull_sweep_blocked"][0]
-            assert c.blocker is not None
-            return clear_step(state.top_of(c.blocker), f"free the pull corridor of {step.object}")
+            blockers = [c.blocker for c in by_kind["pull_sweep_blocked"] if c.blocker]
+            return clear_steps(blockers, f"{{b}} out of the pull corridor of {step.object}")
         if "not_holding_tool" in by_kind:
             assert p.tool is not None
-            return Step("pick", p.tool.name, None, f"hold the tool to pull {step.object}", here)
+            return [Step("pick", p.tool.name, None, f"hold the tool to pull {step.object}", here)]
         if "hand_not_empty" in by_kind:
-            return self._free_hand(state, f"free the hand for {step.object}", here)
+            return [self._free_hand(state, f"free the hand for {step.object}", here)]
         return "dead end: " + "; ".join(str(c) for c in conflicts)
 
     # --- Algorithm 1 ------------------------------------------------------------------------------
     def expand(self, state: WorldState) -> Expansion:
-        """B_a, B_g from ``state``: the chain from the goal action down to a feasible action."""
+        """B_a, B_g from ``state``: the chain from the goal action down to a feasible action, taking the
+        first sub-goal and the best placement at every choice (the paper's greedy Algorithm 1)."""
         exp = Expansion()
+        for chain in self.chains(state, exp, branching=1, placements=1):
+            exp.steps, exp.feasible = chain, True
+            return exp
+        return exp
+
+    def chains(
+        self, state: WorldState, exp: Expansion, branching: int = 3, placements: int = 3
+    ) -> Iterator[list[Step]]:
+        """Every skeleton from ``state``'s goal action down to a feasible action, preferred first: a
+        depth-first walk of the sub-goal choices (up to ``branching`` sub-goals and ``placements``
+        placements at each). Yields nothing when the goal holds. A walk that meets a proof records it
+        in ``exp`` (``proved_infeasible``, ``reason``); dead ends are recorded as the reason too."""
         step = self.succ_dagger(state)
         if step is None:
             exp.feasible = True
-            return exp
-        seen: set[tuple[str, str]] = set()
-        while True:
-            exp.steps.append(step)
-            conflicts = self.evaluate(state, step, exp)
+            yield []
+            return
+        yield from self._walk(state, [step], {_chain_key(step)}, exp, branching, placements)
+
+    def _walk(
+        self,
+        state: WorldState,
+        chain: list[Step],
+        seen: set[tuple[str, str, str]],
+        exp: Expansion,
+        branching: int,
+        placements: int,
+    ) -> Iterator[list[Step]]:
+        step = chain[-1]
+        for variant, conflicts in self.candidates(state, step, exp, placements):
+            here = [*chain[:-1], variant]
             if not conflicts:
-                exp.feasible = True
-                return exp
-            nxt = self.sub_goal(state, step, conflicts)
-            if isinstance(nxt, str):
-                exp.proved_infeasible = nxt.startswith("proof:")
-                exp.reason = nxt
-                return exp
-            key = (nxt.kind, nxt.object)
-            if key in seen or len(exp.steps) >= self.max_depth:
-                exp.reason = f"dead end: sub-goal cycle at {nxt}"
-                return exp
-            seen.add(key)
-            step = replace(nxt)
+                yield here
+                continue
+            subs = self.sub_goals(state, variant, conflicts)
+            if isinstance(subs, str):
+                if subs.startswith("proof:"):
+                    exp.proved_infeasible = True
+                    exp.reason = subs
+                    return
+                exp.reason = exp.reason or subs
+                continue
+            for sub in subs[:branching]:
+                key = _chain_key(sub)
+                if key in seen or len(here) >= self.max_depth:
+                    exp.reason = exp.reason or f"dead end: sub-goal cycle at {sub}"
+                    continue
+                yield from self._walk(state, [*here, replace(sub)], seen | {key}, exp, branching, placements)
+                if exp.proved_infeasible:
+                    return
+
+
+def _chain_key(step: Step) -> tuple[str, str, str]:
+    """What makes a step of a chain the same as another: kind, object and target (an open target is
+    one: a block may be parked on its way to the goal target, but not parked twice)."""
+    return (step.kind, step.object, "" if step.to is None else str(step.to))

@@ -9,7 +9,18 @@ from dlgp_interfaces.documents import DocumentError
 
 EXIT_OK = 0
 EXIT_FAILED = 1
+"""The planner proved that no plan exists (``infeasible``); for ``dlgp-validate``: the plan is invalid."""
 EXIT_BAD_INPUT = 2
+EXIT_EXHAUSTED = 3
+"""The planner tried every alternative it has, without a plan and without a proof."""
+EXIT_TIMEOUT = 4
+"""The planner's time limit ran out."""
+EXIT_OF_STATUS = {
+    "solved": EXIT_OK,
+    "infeasible": EXIT_FAILED,
+    "exhausted": EXIT_EXHAUSTED,
+    "timeout": EXIT_TIMEOUT,
+}
 
 
 def run(main: Callable[[], int]) -> int:

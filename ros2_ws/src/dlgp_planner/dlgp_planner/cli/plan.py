@@ -1,4 +1,8 @@
-"""``dlgp-plan PROBLEM -o PLAN``: plan with D-LGP (exit 0 solved, 1 infeasible or timeout, 2 bad input)."""
+"""``dlgp-plan PROBLEM -o PLAN``: plan with D-LGP.
+
+Exit status: 0 solved, 1 infeasible (proved; the proof is the plan's reason), 2 bad input (nothing
+written), 3 exhausted (every alternative tried, no proof), 4 timeout.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +12,7 @@ import sys
 from dlgp_interfaces.plan import save_plan
 from dlgp_interfaces.problem import load_problem
 
-from dlgp_planner.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, run
+from dlgp_planner.cli.common import EXIT_BAD_INPUT, EXIT_OF_STATUS, run
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.mip_backends import MipSolverError
 from dlgp_planner.miqp_solver import SolverUnavailableError
@@ -35,6 +39,19 @@ def _main() -> int:
         help="task planner: Dynamic Tree Search (default) or the MBTS baselines (greedy, medium, lazy)",
     )
     parser.add_argument(
+        "--search",
+        choices=("tree", "greedy"),
+        default="tree",
+        help="DTS's search: backtracking over the TaskGraph's alternatives (default) or the paper's greedy chain",
+    )
+    parser.add_argument(
+        "--rules",
+        choices=("panda", "spec"),
+        default="panda",
+        help="feasibility: the spec's rules and the Panda's hand and reach (default: plans the robot carries "
+        "out), or the spec's rules alone (the paper's abstract domain)",
+    )
+    parser.add_argument(
         "--placement",
         choices=("planar", "miqp", "ipopt", "slsqp"),
         default="planar",
@@ -54,7 +71,12 @@ def _main() -> int:
     try:
         if args.planner == "dts":
             result = dynamic_tree_search(
-                problem, placement=args.placement, solver=args.solver, timeout=args.timeout
+                problem,
+                placement=args.placement,
+                solver=args.solver,
+                timeout=args.timeout,
+                search=args.search,
+                rules=args.rules,
             )
         else:
             from dlgp_planner.mbts import multi_bound_tree_search
@@ -66,6 +88,7 @@ def _main() -> int:
                 solver=args.solver,
                 timeout=args.timeout,
                 seed=args.seed,
+                rules=args.rules,
             )
         if result.solved and args.full_opt:
             from dlgp_planner.full_optimization import full_optimization
@@ -103,7 +126,7 @@ def _main() -> int:
 
         plot_plan(problem, result.actions if result.solved else [], args.plot, title=line)
         print(f"picture: {args.plot}")
-    return EXIT_OK if result.solved else EXIT_FAILED
+    return EXIT_OF_STATUS[result.status]
 
 
 def main() -> int:

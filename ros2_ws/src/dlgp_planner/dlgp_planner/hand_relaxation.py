@@ -1,0 +1,169 @@
+"""A proof that the hand can never carry out a problem: the removal relaxation.
+
+Relax the problem: a block that can be taken (picked with a usable grasp option, :mod:`dlgp_planner.grasps`,
+and not obstructed under the spec's rule) or pulled (a clear table-level block the hand holding the
+hook reaches, far enough out for a pull to end where the hand follows, :mod:`dlgp_planner.pull_reach`,
+while the hook can be taken) vanishes from the table for good. Vanishing is more than any
+plan can do: a plan puts every block it takes somewhere, where it can only get in the way. And the hand's
+rules are monotone: removing a column never blocks a grasp (it only frees sites and lowers columns).
+So the set of blocks that the relaxation removes, by repeating this until nothing changes, contains
+every block that any plan can ever take or pull. If a block that the goal must take is not in it, no
+plan exists: :func:`relaxation_proof` says which block and what holds it.
+
+Which blocks the goal must take: for a holding goal, the held block; for a tower, every block of the
+order that is not already stacked in place from the base up (an already built prefix may stay).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from dlgp_interfaces.actions import Action
+from dlgp_interfaces.hand import PICK_REL_MAX, PLACE_REL_MAX, grasp_depth, grasp_reachable, reach_annulus
+from dlgp_interfaces.problem import HoldingGoal, TowerGoal
+
+from dlgp_planner import geometry as geo
+from dlgp_planner.feasibility import obstructing_neighbours
+from dlgp_planner.grasps import (
+    blockers,
+    option_checks,
+    pick_options,
+    tool_site,
+)
+from dlgp_planner.pull_reach import pull_reach
+from dlgp_planner.state import HAND, TABLE, WorldState
+
+
+@dataclass(frozen=True)
+class Relaxation:
+    """The blocks the relaxation removes, in order, and what is left standing."""
+
+    removed: tuple[str, ...]
+    stuck: WorldState
+
+    def why(self, block: str) -> str:
+        """Why ``block`` cannot be taken in the relaxation's final scene."""
+        scene = self.stuck
+        if block not in scene.support or scene.support[block] == HAND:
+            return f"{block} is not on the table"
+        if not scene.is_clear(block):
+            return f"{scene.top_of(block)} stays on top of it"
+        obstructing = obstructing_neighbours(scene, block)
+        if obstructing:
+            return f"{', '.join(obstructing)} obstruct{'s' if len(obstructing) == 1 else ''} it"
+        checks = option_checks(scene, block, None, pick_options(scene, block))
+        reachable = [c for c in checks if c.reachable]
+        if not reachable:
+            return "the arm reaches no top-down grasp of it"
+        parts = [f"grasp {c.option} is blocked by {', '.join(c.at_pick)}" for c in reachable]
+        return "; ".join(parts)
+
+
+def _tool_available(scene: WorldState) -> bool:
+    p = scene.problem
+    if p.tool is None:
+        return False
+    if scene.held == p.tool.name:
+        return True
+    site = tool_site(scene)
+    return scene.tool_in_holder and grasp_reachable(site, PICK_REL_MAX) and not blockers(scene, site, ())
+
+
+def _takeable(scene: WorldState, block: str) -> bool:
+    if obstructing_neighbours(scene, block):
+        return False
+    return any(c.usable for c in option_checks(scene, block, None, pick_options(scene, block)))
+
+
+def _pullable(scene: WorldState, block: str) -> bool:
+    if scene.support.get(block) != TABLE or not scene.is_clear(block) or not _tool_available(scene):
+        return False
+    p = scene.problem
+    assert p.tool is not None
+    r = geo.radius(scene.xy(block))
+    limits = pull_reach(p)
+    # a pull moves the block toward the base and must end where the hand still follows
+    return (
+        limits.r_to_min - geo.CHECK_TOL
+        <= r
+        <= min(p.r_max + p.tool.hook_reach, limits.r_start_max) + geo.CHECK_TOL
+    )
+
+
+def relax(state: WorldState) -> Relaxation:
+    """Remove every block that can be taken or pulled, until nothing changes."""
+    scene = state.copy()
+    if scene.held is not None and not scene.is_tool(scene.held):
+        scene.support.pop(scene.held, None)  # a block in the hand is as good as removed
+        scene.held = None
+    removed: list[str] = []
+    changed = True
+    while changed:
+        changed = False
+        for base in list(scene.columns()):
+            top = scene.top_of(base)
+            if _takeable(scene, top) or _pullable(scene, top):
+                removed.append(top)
+                scene = scene.apply(Action("pick", top))
+                scene.support.pop(top, None)
+                scene.held = None
+                changed = True
+    return Relaxation(tuple(removed), scene)
+
+
+def needed_blocks(state: WorldState) -> list[str]:
+    """The blocks that every plan of ``state``'s goal must take."""
+    p = state.problem
+    if isinstance(p.goal, HoldingGoal):
+        return [] if state.held == p.goal.block else [p.goal.block]
+    assert isinstance(p.goal, TowerGoal)
+    order = p.goal.order
+    settled = 0
+    for i, name in enumerate(order):
+        if i == 0:
+            ok = state.support.get(name) == TABLE and (
+                float(np.linalg.norm(state.xy(name) - np.asarray(p.goal.base))) <= geo.BASE_TOL
+            )
+        else:
+            ok = state.support.get(name) == order[i - 1]
+        if not ok:
+            break
+        settled = i + 1
+    return [b for b in order[settled:] if state.held != b]
+
+
+def tower_reach_proof(state: WorldState) -> str | None:
+    """A proof that the arm cannot build the goal's tower: a level whose place puts the TCP where the
+    arm reaches no top-down pose at the base (heights are fixed by the order), or None."""
+    p = state.problem
+    if not isinstance(p.goal, TowerGoal):
+        return None
+    r = geo.radius(p.goal.base)
+    below = 0.0
+    for name in p.goal.order:
+        spec = p.block(name)
+        tcp_z = below + spec.height - grasp_depth(spec.height)
+        lo, hi = reach_annulus(tcp_z, PLACE_REL_MAX)
+        if not lo <= r <= hi:
+            return (
+                f"proof (the arm's reach): placing {name} on the tower puts the TCP {tcp_z:.3f} m high at "
+                f"r = {r:.3f} m from the base, where the arm reaches r in [{lo:.3f}, {hi:.3f}] m"
+            )
+        below += spec.height
+    return None
+
+
+def relaxation_proof(state: WorldState) -> str | None:
+    """A proof that no plan exists for the hand from ``state``, or None if the relaxation allows one."""
+    reach = tower_reach_proof(state)
+    if reach is not None:
+        return reach
+    relaxation = relax(state)
+    for block in needed_blocks(state):
+        if block not in relaxation.removed:
+            return (
+                f"proof (the hand's rules): {block} can never be taken, even with every block that can be "
+                f"taken or pulled gone: {relaxation.why(block)}"
+            )
+    return None
