@@ -88,21 +88,39 @@ def test_a_tall_neighbour_along_the_closing_axis_turns_the_hand() -> None:
     assert lowest_for(obj, 0.0, tall) > obj.top - DEPTH.min_grasp_depth
 
 
-def test_neighbours_on_both_axes_raise_the_grasp_just_enough() -> None:
-    """A block 1 cm taller on each side, 10 cm away (beyond the fingers, under the palm): turning does
-    not help, so the TCP closes higher, exactly where lowest_tcp says the palm clears them (and within
-    min_grasp_depth of the top)."""
+def test_neighbours_on_both_axes_leave_no_grasp_and_say_which() -> None:
+    """A block 1 cm taller on each side, 10 cm away (beyond the fingers, under the palm): every grasp
+    the hand's rules allow would put the palm on a neighbour, so the choice says so, naming them (the
+    planner's rule, dlgp_interfaces.hand.GraspSite.blocked_by, which the pick then refuses at once)."""
     obj = block()
-    around = [neighbour(0.5, 0.10, top=0.06), neighbour(0.60, 0.0, top=0.06)]
+    around = [
+        NearbyObject(0.5, 0.10, 0.0, SIZE, 0.06, name="N"),
+        NearbyObject(0.60, 0.0, 0.0, SIZE, 0.06, name="E"),
+    ]
     choice = choose_grasp(obj, around, None, DEPTH)
-    psi = obj.yaw + choice.yaw
+    assert choice.blocked is not None
+    assert "N" in choice.blocked and "E" in choice.blocked
+    # one of them gone: the other axis is usable, and chosen whatever the wrist turn
+    alone = choose_grasp(obj, around[:1], None, DEPTH)
+    assert alone.blocked is None
+    ax, ay = closing_axis(obj.yaw + alone.yaw)
+    assert (
+        abs(ay) < 1e-9 and abs(abs(ax) - 1.0) < 1e-9
+    )  # closing along x: the neighbour at +y is across the palm
+
+
+def test_a_usable_grasp_is_still_raised_where_the_widest_palm_would_touch() -> None:
+    """A neighbour just outside the palm's lower, narrower part but inside its widest part (a raised
+    hand meets it higher up): the grasp stays usable and is raised as lowest_tcp says."""
+    obj = block()
     nominal = obj.z + grasp_height(obj.height, False, DEPTH.grasp_depth)
-    lowest = lowest_for(obj, psi, around)
-    assert lowest > nominal  # the usual depth would put the palm on a neighbour
-    assert choice.raise_by == pytest.approx(lowest - nominal, abs=1e-12)
-    assert choice.raise_by == pytest.approx(0.06 + 0.008 - 0.032 - nominal)  # palm underside + clearance
-    assert nominal + choice.raise_by <= obj.top - DEPTH.min_grasp_depth
-    assert choice.yaw == 0.0  # every axis needs the same raise: the wrist decides
+    # across the palm (world x for psi = 0), 5.6 cm away: its face 3.1 cm from the centre
+    side = [NearbyObject(0.556, 0.0, 0.0, SIZE, 0.075, name="S")]
+    choice = choose_grasp(obj, side, None, DEPTH)
+    assert choice.blocked is None
+    psi = obj.yaw + choice.yaw
+    lowest = lowest_for(obj, psi, side)
+    assert choice.raise_by == pytest.approx(max(0.0, min(lowest, obj.top - DEPTH.min_grasp_depth) - nominal))
 
 
 def test_a_neighbour_too_tall_to_clear_on_the_wrists_axis_wins_over_the_wrist_turn() -> None:

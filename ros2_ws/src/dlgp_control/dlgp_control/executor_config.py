@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from dlgp_interfaces.hand import GRASP_DEPTH, MIN_GRASP_DEPTH, OPEN_MARGIN
+
 
 @dataclass(frozen=True)
 class ExecutorConfig:
@@ -17,11 +19,11 @@ class ExecutorConfig:
     safe_margin: float = 0.06
     """Clearance between the lowest point of the hand (or what it holds) and the tallest object, in transit."""
     min_transit_height: float = 0.15
-    grasp_depth: float = 0.02
+    grasp_depth: float = GRASP_DEPTH
     """The pads close this far below a block's top face (at most half its height)."""
-    min_grasp_depth: float = 0.012
+    min_grasp_depth: float = MIN_GRASP_DEPTH
     """A grasp raised to clear the neighbours keeps the TCP at least this far below the block's top."""
-    open_margin: float = 0.012
+    open_margin: float = OPEN_MARGIN
     """Opening beyond the object's width while approaching and after releasing."""
     place_lift: float = 0.004
     """The object is released this far above its goal height."""

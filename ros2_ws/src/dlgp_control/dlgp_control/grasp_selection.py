@@ -1,13 +1,17 @@
 """How the hand takes an object from above: the hand's yaw relative to the object, and how much higher
 than usual it closes so that the palm and fingers clear the neighbours.
 
-Pure functions of plain inputs (no executor state). The options are the object's symmetries: 4 yaws
-90 degrees apart for a square block, 2 for the hook's handle. Each is scored by how far the wrist turns
-from the arm's neutral heading (the direction from the base to the object) at the grasp and at the
-goal, by how much the pads' closing axis points at close neighbours as tall as the pads' height, and,
-for a block, by how far it must be raised to clear the neighbours' tops
-(:func:`dlgp_interfaces.hand.lowest_tcp`), with a large penalty when even the highest grasp allowed
-(``min_grasp_depth`` below the top) would not clear them.
+Pure functions of plain inputs (no executor state). The options are the object's symmetries: for a
+square block the yaws 90 degrees apart within :data:`~dlgp_interfaces.hand.PICK_REL_MAX` of the arm's
+neutral heading (the direction from the base to the object), for the hook the one turn the planner
+assumes too (:func:`dlgp_interfaces.hook.tool_grasp_delta`). An option is *usable* when the hand's rules
+that the planner plans with hold (:func:`dlgp_interfaces.hand.site_usable`): at the usual grasp depth
+no neighbour meets the palm or the fingers and the arm reaches the TCP, at the grasp and, when the
+goal is known, at the goal. The usable options are scored by how far the wrist turns from neutral at
+the grasp and at the goal, by how much the pads' closing axis points at close neighbours as tall as
+the pads' height, and, for a block, by how far it must be raised to clear the neighbours' tops
+(:func:`dlgp_interfaces.hand.lowest_tcp`). When no option is usable the choice says why
+(:attr:`GraspChoice.blocked`) and the pick is refused at once rather than tried.
 Lengths in m, angles in rad, world frame (x forward, y left, z up).
 """
 
@@ -19,7 +23,15 @@ from dataclasses import dataclass
 
 import numpy as np
 from dlgp_description.panda import MAX_OPENING
-from dlgp_interfaces.hand import Neighbour, lowest_tcp
+from dlgp_interfaces.hand import (
+    PICK_REL_MAX,
+    PLACE_REL_MAX,
+    GraspSite,
+    Neighbour,
+    blockers,
+    grasp_reachable,
+    lowest_tcp,
+)
 from dlgp_interfaces.transforms import wrap_angle
 
 PAD_REACH_MARGIN = 0.01
@@ -65,15 +77,19 @@ class NearbyObject:
     width: float
     top: float
     is_tool: bool = False
+    name: str = ""
 
 
 @dataclass(frozen=True)
 class GoalHint:
-    """Where the object goes after the grasp: its yaw there (rad) and centre (x, y) in world (m)."""
+    """Where the object goes after the grasp: its yaw there (rad), centre (x, y) in world (m), and, when
+    known, the height of its centre there (m) and the objects it will stand on (not neighbours there)."""
 
     yaw: float
     x: float
     y: float
+    z: float | None = None
+    below: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -90,10 +106,12 @@ class GraspDepth:
 @dataclass(frozen=True)
 class GraspChoice:
     """``yaw``: the hand's yaw relative to the object's (rad, one of its symmetries); ``raise_by``: how
-    much higher than the usual depth the TCP closes (m, >= 0)."""
+    much higher than the usual depth the TCP closes (m, >= 0); ``blocked``: why no option is usable
+    (None when the choice is one)."""
 
     yaw: float
     raise_by: float
+    blocked: str | None = None
 
 
 def grasp_height(height: float, is_tool: bool, grasp_depth: float) -> float:
@@ -113,13 +131,48 @@ def wrist_turn(hand_yaw: float, x: float, y: float) -> float:
     return abs(wrap_angle(hand_yaw - math.atan2(y, x)))
 
 
+def _usability(
+    obj: GraspedObject,
+    psi: float,
+    neighbours: Sequence[Neighbour],
+    names: Sequence[str],
+    goal: GoalHint | None,
+    delta: float,
+    depth: GraspDepth,
+    opening: float,
+) -> str | None:
+    """None if the hand's rules hold for the hand yaw ``psi`` at the grasp and at ``goal``; else why not."""
+    tcp_z = obj.z + grasp_height(obj.height, obj.is_tool, depth.grasp_depth)
+    site = GraspSite(obj.x, obj.y, psi, tcp_z, opening)
+    if not grasp_reachable(site, PICK_REL_MAX):
+        return "out of the arm's reach"
+    hit = blockers(site, neighbours)
+    if hit and not obj.is_tool:
+        return f"the hand would touch {', '.join(names[i] for i in hit)}"
+    if goal is None or goal.z is None or obj.is_tool:
+        return None
+    place = GraspSite(
+        goal.x, goal.y, goal.yaw + delta, goal.z + grasp_height(obj.height, False, depth.grasp_depth), opening
+    )
+    if not grasp_reachable(place, PLACE_REL_MAX):
+        return "its place is out of the arm's reach"
+    there = [(n, name) for n, name in zip(neighbours, names, strict=True) if name not in goal.below]
+    hit = blockers(place, [n for n, _ in there])
+    if hit:
+        return f"the hand would touch {', '.join(there[i][1] for i in hit)} at its place"
+    return None
+
+
 def choose_grasp(
     obj: GraspedObject,
     nearby: Sequence[NearbyObject],
     goal: GoalHint | None,
     depth: GraspDepth,
+    options: Sequence[float] | None = None,
 ) -> GraspChoice:
-    """The grasp of least cost among :func:`grasp_options` (the first one of them on a tie).
+    """The grasp of least cost among the usable ``options`` (default: :func:`grasp_options` within
+    :data:`~dlgp_interfaces.hand.PICK_REL_MAX` of the neutral wrist for a block), the first one of them
+    on a tie; if none is usable, the least cost of all, with :attr:`GraspChoice.blocked` saying why.
 
     Cost of a hand yaw ``psi = obj.yaw + delta``: the larger wrist turn at the grasp and at ``goal``
     (:func:`wrist_turn`); plus ``NEAR_COST`` * |cos| of the angle between the closing axis and each
@@ -128,13 +181,21 @@ def choose_grasp(
     grasp allowed does not clear them (the raise is then capped there)."""
     centre = np.array([obj.x, obj.y])
     top = obj.top
-    neighbours = [Neighbour(n.x, n.y, n.yaw, n.width, n.top) for n in nearby if not n.is_tool]
+    solid = [n for n in nearby if not n.is_tool]
+    neighbours = [Neighbour(n.x, n.y, n.yaw, n.width, n.top) for n in solid]
+    names = [n.name for n in solid]
     nominal = grasp_height(obj.height, obj.is_tool, depth.grasp_depth) + obj.z
     highest = top - depth.min_grasp_depth
     opening = min(MAX_OPENING, obj.width + depth.open_margin)
-    best = GraspChoice(grasp_options(obj.is_tool)[0], 0.0)
-    best_cost = math.inf
-    for delta in grasp_options(obj.is_tool):
+    if options is None:
+        options = [
+            d
+            for d in grasp_options(obj.is_tool)
+            if obj.is_tool or wrist_turn(obj.yaw + d, obj.x, obj.y) <= PICK_REL_MAX + 1e-9
+        ]
+    scored: list[tuple[bool, float, GraspChoice]] = []
+    reasons: list[str] = []
+    for delta in options:
         psi = obj.yaw + delta
         cost = wrist_turn(psi, obj.x, obj.y)
         if goal is not None:
@@ -151,6 +212,12 @@ def choose_grasp(
             lowest, _ = lowest_tcp(obj.x, obj.y, psi, opening, neighbours)
             raise_by = max(0.0, min(lowest, highest) - nominal)
             cost += RAISE_COST * raise_by + (UNREACHABLE_COST if lowest > highest else 0.0)
-        if cost < best_cost:
-            best, best_cost = GraspChoice(delta, raise_by), cost
-    return best
+        why = _usability(obj, psi, neighbours, names, goal, delta, depth, opening)
+        if why is not None:
+            reasons.append(f"yaw {math.degrees(delta):+.0f} deg: {why}")
+        scored.append((why is None, cost, GraspChoice(delta, raise_by)))
+    usable = [(cost, choice) for ok, cost, choice in scored if ok]
+    if usable:
+        return min(usable, key=lambda item: item[0])[1]
+    _, choice = min(((cost, choice) for _, cost, choice in scored), key=lambda item: item[0])
+    return GraspChoice(choice.yaw, choice.raise_by, "; ".join(reasons))

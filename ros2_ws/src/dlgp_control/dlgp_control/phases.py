@@ -124,9 +124,20 @@ class Phase:
             self.started += dt
 
 
+STALL_TIME = 2.0
+"""A reach whose TCP has stood still this long (s) far from its target fails at once, with the cause."""
+STALL_SPEED = 0.005
+"""Standing still: the TCP slower than this (m/s)."""
+STALL_DISTANCE = 0.015
+"""Far from the target: further than this (m)."""
+
+
 class Reach(Phase):
     """Move the TCP to ``target`` (re-resolved every cycle) with the gripper at ``opening``; finished
-    at ``tolerance`` or as soon as ``done_when`` holds."""
+    at ``tolerance`` or as soon as ``done_when`` holds. A TCP that stands still (slower than
+    :data:`STALL_SPEED`) further than :data:`STALL_DISTANCE` from the target for :data:`STALL_TIME`
+    fails the action at once, saying where it stopped: something holds the hand (a neighbour under the
+    palm, the arm at the edge of its reach), and the planner should know now, not at the time limit."""
 
     def __init__(
         self,
@@ -156,9 +167,12 @@ class Reach(Phase):
         self.slow_within = slow_within
         """``max_speed`` applies only within this distance (m) of the target (a gentle touch-down)."""
         self._slow_since: float | None = None
+        self._still_since: float | None = None
+        self._last_target: Pose | None = None
 
     def setpoint(self, obs: Observation) -> Setpoint:
         target = self.target(obs)
+        self._last_target = target
         near = float(np.linalg.norm(target.position - obs.tcp.position)) < self.slow_within
         return Setpoint(target, self.opening, self.max_speed if near else None, self.follows_object)
 
@@ -181,7 +195,35 @@ class Reach(Phase):
         return False
 
     def failure(self, obs: Observation) -> str | None:
-        return None if self.check is None else self.check(obs)
+        reason = None if self.check is None else self.check(obs)
+        return reason if reason is not None else self._stalled(obs)
+
+    def _stalled(self, obs: Observation) -> str | None:
+        if self._last_target is None:
+            return None
+        offset = self._last_target.position - obs.tcp.position
+        distance = float(np.linalg.norm(offset))
+        if obs.tcp_speed >= STALL_SPEED or distance <= STALL_DISTANCE:
+            self._still_since = None
+            return None
+        if self._still_since is None:
+            self._still_since = obs.t
+            return None
+        if obs.t - self._still_since < STALL_TIME:
+            return None
+        return (
+            f"{self.name} stalled {1000 * distance:.0f} mm from its target "
+            f"({1000 * float(offset[2]):+.0f} mm in height, {1000 * float(np.linalg.norm(offset[:2])):.0f} mm "
+            f"sideways) with the TCP still for {STALL_TIME:.1f} s: the hand is held"
+        )
+
+    def start(self, obs: Observation) -> None:
+        super().start(obs)
+        self._still_since = None
+
+    def shift(self, dt: float) -> None:
+        super().shift(dt)
+        self._still_since = None
 
     def goes_back(self, obs: Observation) -> bool:
         return self.back_when is not None and self.back_when(obs)

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 from dlgp_interfaces.action_command import WORLD, ObjectTarget
+from dlgp_interfaces.hook import tool_grasp_delta
 from dlgp_interfaces.transforms import Pose, nearest_equivalent
 
 from dlgp_control.grasp_selection import (
@@ -25,7 +26,7 @@ from dlgp_control.grasp_selection import (
 )
 from dlgp_control.phases import Actuate, Observation, Phase, Reach
 from dlgp_control.skills.grip import Grip
-from dlgp_control.skills.scene import Scene
+from dlgp_control.skills.scene import ActionRefusedError, Scene
 from dlgp_control.skills.transit import StraightUp
 
 
@@ -79,14 +80,20 @@ class Grasp(Actuate):
 
 
 def goal_hint(scene: Scene, name: str, goal: ObjectTarget | None, obs: Observation) -> GoalHint | None:
-    """The object's yaw and (x, y) at its goal, for the grasp choice: a table goal as given, a goal on
-    a block seen now at that block (its yaw nearest the object's own of the 4); None otherwise."""
+    """The object's yaw, (x, y) and centre height at its goal, for the grasp choice: a table goal as
+    given, a goal on a block seen now at that block (its yaw nearest the object's own of the 4, the
+    blocks under it not counted as neighbours there); None otherwise."""
     if goal is not None and goal.frame == WORLD:
-        return GoalHint(goal.yaw, goal.position[0], goal.position[1])
+        return GoalHint(goal.yaw, goal.position[0], goal.position[1], goal.position[2])
     if goal is not None and goal.frame in obs.poses:
         frame = scene.frame_pose(goal.frame, obs)
         yaw = nearest_equivalent(frame.yaw, scene.frame_pose(name, obs).yaw, math.pi / 2.0)
-        return GoalHint(yaw, float(frame.position[0]), float(frame.position[1]))
+        xy = frame.position[:2]
+        below = tuple(
+            o for o, p in obs.poses.items() if o != name and float(np.linalg.norm(p.position[:2] - xy)) < 0.01
+        )
+        z = float(frame.position[2]) + goal.position[2]
+        return GoalHint(yaw, float(xy[0]), float(xy[1]), z, below)
     return None
 
 
@@ -111,13 +118,15 @@ def grasp_choice(scene: Scene, name: str, goal: ObjectTarget | None, obs: Observ
             scene.dims[o].width,
             scene.top(o, p),
             scene.dims[o].is_tool,
+            o,
         )
         for o, p in obs.poses.items()
         if o != name and o in scene.dims
     ]
     cfg = scene.config
     depth = GraspDepth(cfg.grasp_depth, cfg.min_grasp_depth, cfg.open_margin)
-    return choose_grasp(obj, nearby, goal_hint(scene, name, goal, obs), depth)
+    options = [tool_grasp_delta(scene.problem.tool)] if dims.is_tool and scene.problem.tool else None
+    return choose_grasp(obj, nearby, goal_hint(scene, name, goal, obs), depth, options)
 
 
 def pick_phases(
@@ -126,7 +135,10 @@ def pick_phases(
     """approach, descend, grasp, lift for picking ``name`` at its ``grasp`` target; ``goal`` (where it
     goes next, if anywhere) steers the hand's yaw so that the wrist stays near neutral there too."""
     cfg = scene.config
-    poses = GraspPoses(scene, name, grasp, scene.grasp_offset(name, grasp_choice(scene, name, goal, obs)))
+    choice = grasp_choice(scene, name, goal, obs)
+    if choice.blocked is not None:
+        raise ActionRefusedError(f"no top-down grasp of {name} the hand's rules allow ({choice.blocked})")
+    poses = GraspPoses(scene, name, grasp, scene.grasp_offset(name, choice))
     opening = scene.opening_for(name)
     precise = scene.tolerance(True)
     approach = Reach("approach", poses.above, opening, precise, cfg.phase_timeout, follows_object=True)

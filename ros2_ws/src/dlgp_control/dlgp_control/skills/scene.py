@@ -38,6 +38,15 @@ class UnknownFrameError(LookupError):
     """A target refers to a block or tool that no pose message has named yet."""
 
 
+class ActionRefusedError(Exception):
+    """The action cannot run (what the hand holds forbids it, an unknown object, a grasp the hand's
+    rules forbid); ``reason`` says why."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
 class Scene:
     """The problem's blocks and tool as the skills handle them, with the executor's geometry."""
 

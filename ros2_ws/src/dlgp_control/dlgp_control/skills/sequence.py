@@ -3,7 +3,8 @@
 - pick X: the pick skill (nothing to do if X is already in the hand); move X: pick X (unless held) then
   place X; place X: the place skill, X in the hand; pull X: the pull skill, the tool in the hand.
 - Any other hand contents refuse the action (pick B while holding A, place with an empty hand, pull
-  without the tool), so that a held object is never let go unless the action places it.
+  without the tool), so that a held object is never let go unless the action places it; so does a
+  pick that no grasp the hand's rules allow can carry out (its reason names what is in the way).
 - An action that starts with the TCP well below transit height begins by rising where it is.
 """
 
@@ -16,16 +17,8 @@ from dlgp_control.skills.grip import Grip
 from dlgp_control.skills.pick import pick_phases
 from dlgp_control.skills.place import place_phases
 from dlgp_control.skills.pull import pull_phases
-from dlgp_control.skills.scene import Scene
+from dlgp_control.skills.scene import ActionRefusedError, Scene
 from dlgp_control.skills.transit import needs_rise, rise
-
-
-class ActionRefusedError(Exception):
-    """The action cannot run with what the hand holds (or names an unknown object); ``reason`` says why."""
-
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
 
 
 def action_phases(command: ActionCommand, obs: Observation, scene: Scene, grip: Grip) -> list[Phase]:
@@ -70,3 +63,6 @@ def action_phases(command: ActionCommand, obs: Observation, scene: Scene, grip: 
     if needs_rise(scene, obs):
         phases.insert(0, rise(scene, grip))
     return phases
+
+
+__all__ = ["ActionRefusedError", "action_phases"]
