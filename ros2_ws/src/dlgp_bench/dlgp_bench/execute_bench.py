@@ -1,0 +1,219 @@
+"""``dlgp-execute-bench``: generated problems planned by DTS and carried out in MuJoCo, open loop.
+
+Each problem (``dlgp-gen FAMILY X --seed S``, seeds 0..N-1, unfiltered) is planned by DTS under the
+Panda's rules (the hand's footprint and the arm's reach, ``--rules panda``) and, when a plan comes back,
+carried out by ``dlgp-execute`` (the controller at 1 kHz on the MuJoCo Panda, ground-truth poses at 30
+Hz standing in for perception, no re-planning): carried out = every action done and every block within
+2 cm of where the plan puts it. A problem without a plan is counted with the planner's status and
+reason (a proof for ``infeasible``), never dropped. Every run is a row of the CSV; the section of
+``docs/benchmarks.md`` is made from the CSV.
+
+    dlgp-execute-bench --rows op-6,op-12,tower-8,tower_tool-4,tower_tool-8 --seeds 20 --jobs 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import sys
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+from dlgp_bench.report import recorded_command, replace_marked_section
+
+BENCH_BEGIN, BENCH_END = "<!-- execute-bench:begin -->", "<!-- execute-bench:end -->"
+DEFAULT_ROWS = "op-6,op-12,tower-8,tower_tool-4,tower_tool-8"
+
+
+@dataclass
+class ExecuteRun:
+    """One problem: DTS's status, reason and plan, and how carrying the plan out went."""
+
+    row: str
+    seed: int
+    status: str
+    reason: str
+    makespan: int
+    plan_s: float
+    carried_out: str
+    """``yes``, ``no`` or ``-`` (no plan)."""
+    failure: str
+    sim_s_per_action: float
+    wall_s: float
+
+
+def run_one(family: str, x: int, seed: int) -> ExecuteRun:
+    """Plan ``family``-``x`` seed ``seed`` with DTS (Panda rules) and carry the plan out."""
+    from dlgp_planner.dts import dynamic_tree_search
+    from dlgp_planner.generators import generate
+
+    from dlgp_bench.execute import execute
+    from dlgp_bench.tables.planner_runs import row_label
+
+    started = time.perf_counter()
+    problem = generate(family, x, seed)
+    plan = dynamic_tree_search(problem, timeout=60.0)
+    row = row_label(family, x)
+    if not plan.solved:
+        return ExecuteRun(
+            row, seed, plan.status, plan.reason, 0, plan.time_s, "-", "", 0.0, time.perf_counter() - started
+        )
+    run = execute(problem, plan.actions, None)
+    done = [o.sim_s for o in run.outcomes if o.state == "done"]
+    return ExecuteRun(
+        row,
+        seed,
+        plan.status,
+        "",
+        plan.makespan,
+        plan.time_s,
+        "yes" if run.ok else "no",
+        run.failure,
+        statistics.mean(done) if done else 0.0,
+        time.perf_counter() - started,
+    )
+
+
+def _pct(k: int, n: int) -> str:
+    return f"{k}/{n} ({100.0 * k / n:.0f} %)" if n else "-"
+
+
+def markdown(runs: list[ExecuteRun], command: str, machine: str, elapsed: float) -> str:
+    """The section: per row, the planner's outcomes and the plans carried out, then every failure."""
+    rows = list(dict.fromkeys(r.row for r in runs))
+    table = [
+        "| row | problems | planned | no plan: infeasible / exhausted / timeout | plans carried out | mean makespan | sim s per action |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    failures, reasons = [], []
+    for row in rows:
+        rr = [r for r in runs if r.row == row]
+        planned = [r for r in rr if r.status == "solved"]
+        done = [r for r in planned if r.carried_out == "yes"]
+        count = Counter(r.status for r in rr)
+        times = [r.sim_s_per_action for r in planned if r.sim_s_per_action > 0]
+        mk = statistics.mean(r.makespan for r in planned) if planned else 0.0
+        table.append(
+            f"| {row} | {len(rr)} | {len(planned)} | {count['infeasible']} / {count['exhausted']} / {count['timeout']} "
+            f"| {_pct(len(done), len(planned))} | {mk:.2f} | {statistics.mean(times) if times else 0.0:.1f} |"
+        )
+        failures += [f"- {row} seed {r.seed}: {r.failure}" for r in planned if r.carried_out != "yes"]
+        kinds = Counter(_reason_kind(r.reason) for r in rr if r.status != "solved")
+        reasons += [f"- {row}: {n} x {kind}" for kind, n in kinds.most_common()]
+    return "\n".join(
+        [
+            "## Plans carried out in MuJoCo (planner + controller, no ROS)",
+            "",
+            f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine}. Each generated problem "
+            "(`dlgp-gen FAMILY X --seed S`, seeds 0..N-1, unfiltered) is planned by DTS under the Panda's "
+            "rules (`dlgp-plan --rules panda`: the hand's footprint, the arm's reach) and its plan carried "
+            "out by `dlgp-execute` (the controller at 1 kHz on the MuJoCo Panda, ground-truth poses at 30 Hz "
+            "standing in for perception, no re-planning): carried out = every action done and every block "
+            "within 2 cm of where the plan puts it. Problems without a plan are counted with the planner's "
+            "status; `infeasible` is proved (the reason is the proof). Raw runs: "
+            "[benchmarks/execute.csv](benchmarks/execute.csv).",
+            "",
+            *table,
+            "",
+            "Plans not carried out:" if failures else "Every plan was carried out.",
+            *failures,
+            "",
+            "Problems without a plan, by reason:" if reasons else "Every problem got a plan.",
+            *reasons,
+            "",
+            f"Bench wall time: {elapsed:.0f} s.",
+        ]
+    )
+
+
+def _reason_kind(reason: str) -> str:
+    """A reason without the names and numbers that differ from problem to problem."""
+    head = reason.split(":")[0] if not reason.startswith("proof") else reason.split(",")[0]
+    for word in ("can never be taken", "placing", "beyond", "no alternative left"):
+        if word in reason:
+            return {
+                "can never be taken": "proof: a block the goal needs can never be taken (the hand's rules)",
+                "placing": "proof: the tower is higher than the arm reaches at its base",
+                "beyond": "proof: a block is beyond every reach",
+                "no alternative left": "exhausted: every alternative tried",
+            }[word]
+    return head
+
+
+def read_runs(path: Path) -> list[ExecuteRun]:
+    """The runs of a CSV written by :func:`write_runs`."""
+    with path.open() as f:
+        return [
+            ExecuteRun(
+                row=r["row"],
+                seed=int(r["seed"]),
+                status=r["status"],
+                reason=r["reason"],
+                makespan=int(r["makespan"]),
+                plan_s=float(r["plan_s"]),
+                carried_out=r["carried_out"],
+                failure=r["failure"],
+                sim_s_per_action=float(r["sim_s_per_action"]),
+                wall_s=float(r["wall_s"]),
+            )
+            for r in csv.DictReader(f)
+        ]
+
+
+def write_runs(path: Path, runs: list[ExecuteRun]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=[fl.name for fl in fields(ExecuteRun)])
+        writer.writeheader()
+        for r in runs:
+            writer.writerow(asdict(r))
+
+
+def main(argv: list[str] | None = None) -> int:
+    from dlgp_bench.sim.bench import machine
+
+    parser = argparse.ArgumentParser(prog="dlgp-execute-bench", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rows", default=DEFAULT_ROWS, help="family-X, comma separated")
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--jobs", type=int, default=1, help="problems run at once (one process each)")
+    parser.add_argument("--out", default="docs/benchmarks.md")
+    parser.add_argument("--csv", default="docs/benchmarks/execute.csv")
+    args = parser.parse_args(argv)
+    rows = []
+    for item in args.rows.split(","):
+        family, x = item.strip().rsplit("-", 1)
+        rows.append((family, int(x)))
+    started, where = time.perf_counter(), machine()
+    tasks = [(f, x, s) for f, x in rows for s in range(args.seeds)]
+    runs: list[ExecuteRun] = []
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        futures = {pool.submit(run_one, *task): task for task in tasks}
+        for k, future in enumerate(as_completed(futures), 1):
+            run = future.result()
+            runs.append(run)
+            what = run.carried_out if run.status == "solved" else f"no plan ({run.status}: {run.reason[:90]})"
+            print(
+                f"[{k}/{len(tasks)}] {run.row} seed {run.seed}: {what} {run.failure}",
+                file=sys.stderr,
+                flush=True,
+            )
+    order = {task: i for i, task in enumerate(tasks)}
+    from dlgp_bench.tables.planner_runs import row_label
+
+    runs.sort(
+        key=lambda r: order[next(t for t in tasks if row_label(t[0], t[1]) == r.row and t[2] == r.seed)]
+    )
+    write_runs(Path(args.csv), runs)
+    command = recorded_command("dlgp-execute-bench", sys.argv[1:] if argv is None else argv)
+    body = markdown(runs, command, where, time.perf_counter() - started)
+    replace_marked_section(args.out, BENCH_BEGIN, BENCH_END, body)
+    print(body)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
