@@ -190,7 +190,7 @@ def static_regions(
         holder = np.asarray(p.tool.holder[:2], dtype=float)
         disk = pg.circumscribed_polygon(holder, geo.HOLDER_CLEARANCE + margin, N_HOLDER)
         out.append(ForbiddenRegion.from_polygon("holder", disk))
-        # project rule beyond the spec: keep blocks off the resting hook (see tool_geometry)
+        # project rule beyond the spec: keep blocks off the resting hook (see dlgp_interfaces.hook)
         grow = p.size / geo.SQRT2 + p.clearance + margin
         out.append(ForbiddenRegion.from_polygon("hook", resting_footprint(p.tool, margin=grow)))
     return out

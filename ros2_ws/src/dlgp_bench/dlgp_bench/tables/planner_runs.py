@@ -1,5 +1,5 @@
 """Benchmark of the planner on the paper's rows (Tables I and III), beside the paper's figures
-(``dlgp-bench --table 3``; the baselines of Tables I and II are in ``baseline_benchmark``).
+(``dlgp-bench --table 3``; the baselines of Tables I and II are in ``baseline_runs``).
 
 For each row (family, X) and seed: generate the problem, run DTS, validate the plan, and for the rows
 of the paper's Table III run the full optimisation on DTS's skeleton. Raw runs go to CSV; the summary

@@ -1,1 +1,1 @@
-"""Command-line tools: ``dlgp-gen``, ``dlgp-plan``, ``dlgp-validate``, ``dlgp-bench``."""
+"""Command-line tools: ``dlgp-gen``, ``dlgp-plan``, ``dlgp-validate`` (``dlgp-bench``: in ``dlgp_bench``)."""
