@@ -144,7 +144,7 @@ def _usability(
     """None if the hand's rules hold for the hand yaw ``psi`` at the grasp and at ``goal``; else why not."""
     tcp_z = obj.z + grasp_height(obj.height, obj.is_tool, depth.grasp_depth)
     site = GraspSite(obj.x, obj.y, psi, tcp_z, opening)
-    if not grasp_reachable(site, PICK_REL_MAX):
+    if not grasp_reachable(site, PICK_REL_MAX, margin=0.0):
         return "out of the arm's reach"
     hit = blockers(site, neighbours)
     if hit and not obj.is_tool:
@@ -154,7 +154,7 @@ def _usability(
     place = GraspSite(
         goal.x, goal.y, goal.yaw + delta, goal.z + grasp_height(obj.height, False, depth.grasp_depth), opening
     )
-    if not grasp_reachable(place, PLACE_REL_MAX):
+    if not grasp_reachable(place, PLACE_REL_MAX, margin=0.0):
         return "its place is out of the arm's reach"
     there = [(n, name) for n, name in zip(neighbours, names, strict=True) if name not in goal.below]
     hit = blockers(place, [n for n, _ in there])

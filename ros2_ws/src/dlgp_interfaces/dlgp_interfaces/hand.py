@@ -72,7 +72,12 @@ PLACE_REL_MAX = 3.0 * math.pi / 4.0
 """Largest angle (rad) between the hand's x axis and the radial direction at a place: the hand keeps
 the yaw it picked with, and the place may lie at another azimuth."""
 REACH_MARGIN = 0.005
-"""A grasp's TCP stays this far (m) inside the arm's reachable radii (:mod:`dlgp_description.reach`)."""
+"""The planner keeps a grasp's TCP this far (m) inside the arm's reachable radii
+(:mod:`dlgp_description.reach`); the controller checks with none, so that a block a few mm off its
+planned place is still within reach."""
+PLAN_SLACK = 0.005
+"""The planner's grasp sites keep this much room (m) sideways beyond :data:`CLEARANCE`
+(:attr:`GraspSite.slack`); the controller's keep none."""
 AXES = (0, 1)
 """The two grasp axes of a square block: 0 = hand yaw along the block's yaw, 1 = a quarter turn."""
 
@@ -98,16 +103,20 @@ class GraspSite:
     hand_yaw: float
     tcp_z: float
     opening: float
+    slack: float = 0.0
+    """Room (m) kept sideways beyond :data:`CLEARANCE`: the planner's :data:`PLAN_SLACK`, so that a block
+    put down a few mm off where the plan says still passes the controller's check (slack 0)."""
 
     def palm(self, top: float) -> np.ndarray:
         """The palm's rectangle that a neighbour whose top is at ``top`` (m) can meet: its cross-section
         :data:`CLEARANCE` above that top, grown by :data:`CLEARANCE` (4 x 2 corners, ccw)."""
-        half = palm_half_across(top + CLEARANCE - self.tcp_z)
-        return rectangle(self.x, self.y, self.hand_yaw, half + CLEARANCE, PALM_HALF_ALONG + CLEARANCE)
+        half = palm_half_across(top + CLEARANCE - self.tcp_z) + CLEARANCE + self.slack
+        return rectangle(self.x, self.y, self.hand_yaw, half, PALM_HALF_ALONG + CLEARANCE + self.slack)
 
     def fingers(self) -> np.ndarray:
         """The open fingers' rectangle grown by :data:`CLEARANCE` (4 x 2 corners, ccw)."""
-        return rectangle(self.x, self.y, self.hand_yaw, *finger_half_extents(self.opening))
+        across, along = finger_half_extents(self.opening)
+        return rectangle(self.x, self.y, self.hand_yaw, across + self.slack, along + self.slack)
 
     @property
     def palm_floor(self) -> float:
@@ -121,7 +130,7 @@ class GraspSite:
 
     def blocked_by(self, neighbour: Neighbour) -> bool:
         """Whether the palm or the fingers at this site would touch ``neighbour``."""
-        reach = math.hypot(PALM_HALF_ALONG + CLEARANCE, PALM_PROFILE[-1][1] + CLEARANCE)
+        reach = math.hypot(PALM_HALF_ALONG, PALM_PROFILE[-1][1]) + math.sqrt(2.0) * (CLEARANCE + self.slack)
         if math.hypot(neighbour.x - self.x, neighbour.y - self.y) > reach + neighbour.size / math.sqrt(2.0):
             return False  # further than the hand's circumscribed circle reaches
         rect = self.reach_of(neighbour.top)
@@ -175,24 +184,38 @@ def radial_angle(site: GraspSite) -> float:
     return wrap_angle(site.hand_yaw - math.atan2(site.y, site.x))
 
 
-def reach_annulus(tcp_z: float, max_rel: float = PLACE_REL_MAX) -> tuple[float, float]:
-    """Radii (m) at which the arm reaches a TCP pointing down at ``tcp_z`` (m) for every hand yaw within
-    ``max_rel`` of radial, :data:`REACH_MARGIN` inside (empty: lo > hi)."""
-    return _annulus(round(tcp_z, 7), max_rel)
+APPROACH_RISE = 0.15
+"""The hand comes down to a grasp, and leaves it, straight up and down over at least this height (m)
+and up to :data:`APPROACH_CEILING`: the arm must reach the whole vertical segment, not its end only
+(the Panda's inner reach is widest about 0.1 m above the table)."""
+APPROACH_CEILING = 0.30
+"""Height (m) up to which a grasp's vertical approach is checked (transit heights start at 0.15 m)."""
+
+
+def reach_annulus(
+    tcp_z: float, max_rel: float = PLACE_REL_MAX, margin: float = REACH_MARGIN, centre: float = 0.0
+) -> tuple[float, float]:
+    """Radii (m) at which the arm reaches a TCP pointing down anywhere on the vertical segment from
+    ``tcp_z`` (m) up to ``max(tcp_z + APPROACH_RISE, APPROACH_CEILING)``, for every hand yaw within
+    ``centre ± max_rel`` of radial, ``margin`` inside (empty: lo > hi)."""
+    return _annulus(round(tcp_z, 7), max_rel, margin, centre)
 
 
 @functools.lru_cache(maxsize=4096)
-def _annulus(tcp_z: float, max_rel: float) -> tuple[float, float]:
-    lo, hi = reach_table().annulus(tcp_z, max_rel)
-    return lo + REACH_MARGIN, hi - REACH_MARGIN
+def _annulus(tcp_z: float, max_rel: float, margin: float, centre: float) -> tuple[float, float]:
+    table = reach_table()
+    top = max(tcp_z + APPROACH_RISE, APPROACH_CEILING)
+    heights = [tcp_z, *(h for h in table.heights if tcp_z < h < top), top]
+    bounds = [table.annulus(z, max_rel, centre) for z in heights]
+    return max(lo for lo, _ in bounds) + margin, min(hi for _, hi in bounds) - margin
 
 
-def grasp_reachable(site: GraspSite, max_rel: float) -> bool:
+def grasp_reachable(site: GraspSite, max_rel: float, margin: float = REACH_MARGIN) -> bool:
     """Whether the arm reaches the TCP of ``site``: its hand yaw within ``max_rel`` of radial and its
-    radius within the reach annulus at its height (:func:`reach_annulus`)."""
+    radius within the reach annulus at its height, ``margin`` inside (:func:`reach_annulus`)."""
     if abs(radial_angle(site)) > max_rel + 1e-9:
         return False
-    lo, hi = reach_annulus(site.tcp_z)
+    lo, hi = reach_annulus(site.tcp_z, PLACE_REL_MAX, margin)
     return lo <= math.hypot(site.x, site.y) <= hi
 
 

@@ -31,6 +31,7 @@ from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
 from dlgp_interfaces.hand import (
     PICK_REL_MAX,
     PLACE_REL_MAX,
+    PLAN_SLACK,
     GraspSite,
     Neighbour,
     grasp_depth,
@@ -72,7 +73,9 @@ def tool_site(state: WorldState) -> GraspSite:
     assert tool is not None
     hook = HookGeometry()
     x, y, yaw = tool.holder
-    return GraspSite(x, y, yaw + tool_grasp_delta(tool), hook.height / 2.0, grasp_opening(hook.width))
+    return GraspSite(
+        x, y, yaw + tool_grasp_delta(tool), hook.height / 2.0, grasp_opening(hook.width), PLAN_SLACK
+    )
 
 
 def pick_site(state: WorldState, obj: str, option: int) -> GraspSite:
@@ -80,7 +83,7 @@ def pick_site(state: WorldState, obj: str, option: int) -> GraspSite:
     spec = state.problem.block(obj)
     x, y, yaw = state.pose[obj]
     tcp_z = state.top_height(obj) - grasp_depth(spec.height)
-    return GraspSite(x, y, hand_yaw(yaw, option), tcp_z, grasp_opening(spec.size))
+    return GraspSite(x, y, hand_yaw(yaw, option), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
 
 
 def place_site(state: WorldState, obj: str, target: TableTarget | BlockTarget, option: int) -> GraspSite:
@@ -94,7 +97,7 @@ def place_site(state: WorldState, obj: str, target: TableTarget | BlockTarget, o
         yaw = nearest_equivalent(support_yaw, state.yaw(obj), math.pi / 2.0)
         base = state.top_height(target.block)
     tcp_z = base + spec.height - grasp_depth(spec.height)
-    return GraspSite(x, y, hand_yaw(yaw, option), tcp_z, grasp_opening(spec.size))
+    return GraspSite(x, y, hand_yaw(yaw, option), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
 
 
 def blockers(state: WorldState, site: GraspSite, exclude: Sequence[str]) -> list[str]:

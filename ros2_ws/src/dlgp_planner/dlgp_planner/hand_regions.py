@@ -33,6 +33,7 @@ from dlgp_interfaces.actions import Action
 from dlgp_interfaces.hand import (
     AXES,
     PLACE_REL_MAX,
+    PLAN_SLACK,
     GraspSite,
     grasp_depth,
     grasp_opening,
@@ -78,6 +79,7 @@ def release_regions(state: WorldState, obj: str, option: int) -> list[ForbiddenR
         hand_yaw(state.yaw(obj), option),
         spec.height - grasp_depth(spec.height),
         grasp_opening(spec.size),
+        PLAN_SLACK,
     )
     out = []
     for base, n in column_neighbours(scene, (obj,)):
@@ -152,7 +154,9 @@ def _needed_sites(scene: WorldState, obj: str) -> list[tuple[str, list[GraspSite
                 yaw = nearest_equivalent(scene.yaw(order[settled - 1]), yaw, math.pi / 2.0)
             tcp_z = below + nxt.height - grasp_depth(nxt.height)
             bx, by = p.goal.base
-            sites = [GraspSite(bx, by, hand_yaw(yaw, a), tcp_z, grasp_opening(nxt.size)) for a in AXES]
+            sites = [
+                GraspSite(bx, by, hand_yaw(yaw, a), tcp_z, grasp_opening(nxt.size), PLAN_SLACK) for a in AXES
+            ]
             skip = (order[0],) if settled > 0 else ()
             out.append(("tower base", sites, [blockers(scene, s, skip) for s in sites]))
     elif isinstance(p.goal, HoldingGoal):

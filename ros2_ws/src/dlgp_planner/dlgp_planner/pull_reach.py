@@ -7,8 +7,9 @@ size/2 and size/√2 with its yaw) and ``ay`` puts the foot across the block's m
 :mod:`dlgp_interfaces.hook`). The hand's TCP is at the hook's drag height, pointing down, turned by
 :func:`~dlgp_interfaces.hook.tool_grasp_delta` from the pull's direction. So a pull that ends at radius
 ``r_to`` puts the hand at ``sqrt((r_to - cx)^2 + ay^2)`` from the base, and one that starts at ``r0``
-at ``sqrt((r0 - cx + gap)^2 + ay^2)``; both must lie in the arm's reach annulus at that height
-(:mod:`dlgp_description.reach`) whatever the block's yaw. The spec only asks ``r_to <= r_max - 0.02``
+at ``sqrt((r0 - cx + gap)^2 + ay^2)``; both must lie in the arm's reach annulus from that height up
+(the hook comes down there and is lifted off there, :func:`dlgp_interfaces.hand.reach_annulus`)
+whatever the block's yaw. The spec only asks ``r_to <= r_max - 0.02``
 and ``r0 <= r_max + hook_reach``: these bounds are the project's, stricter.
 """
 
@@ -18,9 +19,8 @@ import math
 from dataclasses import dataclass, replace
 from functools import cache
 
-from dlgp_description.reach import reach_table
 from dlgp_interfaces.actions import TableTarget, Target
-from dlgp_interfaces.hand import REACH_MARGIN
+from dlgp_interfaces.hand import REACH_MARGIN, reach_annulus
 from dlgp_interfaces.hook import DRAG_HEIGHT, HOOK_GAP, HookGeometry, tool_grasp_delta
 from dlgp_interfaces.problem import Problem
 
@@ -53,8 +53,8 @@ def pull_reach(problem: Problem) -> PullReach:
     cx_max = tool.hook_reach - hook.width / 2.0 - problem.size / 2.0
     cx_min = tool.hook_reach - hook.width / 2.0 - problem.size / math.sqrt(2.0)
     ay = (hook.pad / 2.0 + hook.foot) / 2.0
-    lo, hi = reach_table().annulus(hook.height / 2.0 + DRAG_HEIGHT, HAND_REL_SPREAD, tool_grasp_delta(tool))
-    lo, hi = lo + REACH_MARGIN, hi - REACH_MARGIN
+    # the hand drags at the hook's drag height and then lifts the hook straight up: the whole segment
+    lo, hi = reach_annulus(hook.height / 2.0 + DRAG_HEIGHT, HAND_REL_SPREAD, REACH_MARGIN, tool_grasp_delta(tool))
     r_to_min = cx_max + math.sqrt(max(0.0, lo * lo - ay * ay))
     r_start_max = cx_min - HOOK_GAP + math.sqrt(max(0.0, hi * hi - ay * ay))
     return PullReach(r_to_min, r_start_max)

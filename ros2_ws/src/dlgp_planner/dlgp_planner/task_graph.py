@@ -143,28 +143,31 @@ class TaskGraph:
     # --- feasibility of one node ----------------------------------------------------------------
     def evaluate(self, state: WorldState, step: Step, exp: Expansion) -> list[Conflict]:
         """Feasibility of ``step`` in ``state``; an open table target gets its best placement (MIQP)."""
-        variant, conflicts = self.candidates(state, step, exp, limit=1)[0]
+        variant, conflicts = next(self.candidates(state, step, exp, limit=1))
         step.to = variant.to
         return conflicts
 
     def candidates(
         self, state: WorldState, step: Step, exp: Expansion, limit: int = 1
-    ) -> list[tuple[Step, list[Conflict]]]:
+    ) -> Iterator[tuple[Step, list[Conflict]]]:
         """``step`` made concrete, each with its conflicts under the spec's rules and the hand's
         (:mod:`dlgp_planner.grasps`), best first. A step whose target is fixed has one candidate; an
         open table target (a place or a pull's end) has up to ``limit``: the optimal placement for
         each grasp option usable at the pick (best first), then, while fewer than ``limit``, the optimum
         of the best option away from those found (a disk of two block sides around each is forbidden):
-        the next-best placement regions. One evaluation is one search node."""
+        the next-best placement regions, solved only when asked for (lazily). One evaluation is one
+        search node."""
         exp.nodes += 1
         if step.to is not None or step.kind == "pick":
-            return [(step, self._conflicts(state, step.action()))]
+            yield step, self._conflicts(state, step.action())
+            return
         if step.kind == "pull":
             pre = [c for c in pull_conflicts(state, step.object, None) if c.kind != "pull_needs_table_target"]
             if not pre and self.hand:
                 pre = pull_hand_conflicts(state, step.object)
             if pre:
-                return [(step, pre)]
+                yield step, pre
+                return
             base = pull_placement_problem(state, step.object, self._pull_anchors(state, step))
             if self.hand:
                 base = restrict_pull(base, state.problem)
@@ -178,7 +181,8 @@ class TaskGraph:
             if not pre and step.kind == "move" and self.hand:
                 pre = grasp_conflicts(state, Action("pick", step.object))
             if pre:
-                return [(step, pre)]
+                yield step, pre
+                return
             anchors = [state.xy(step.object)]
             if step.next_xy is not None:
                 anchors.append(step.next_xy)
@@ -202,9 +206,14 @@ class TaskGraph:
             if result.ok:
                 found.append((result.cost, prob, result))
         found.sort(key=lambda item: item[0])
-        if found and len(found) < limit:
-            _, best_prob, _ = found[0]
-            for _ in range(limit - len(found)):
+        if not found:
+            label = problems[0][1].label if problems else step.object
+            yield step, [Conflict("no_placement", step.object, detail=f"{label}: {status}")]
+            return
+        for k in range(max(1, limit)):
+            if k == len(found):
+                # the next-best placement region: the best option's optimum away from those found
+                _, best_prob, _ = found[0]
                 away = [
                     ForbiddenRegion.from_polygon(
                         "elsewhere", pg.circumscribed_polygon(r.u, 2.0 * state.problem.size, 8)
@@ -216,19 +225,12 @@ class TaskGraph:
                 result = self.solve_placement(prob)
                 exp.placements.append(result)
                 if not result.ok:
-                    break
+                    return
                 found.append((result.cost, prob, result))
-        if not found:
-            label = problems[0][1].label if problems else step.object
-            return [(step, [Conflict("no_placement", step.object, detail=f"{label}: {status}")])]
-        out = []
-        for _, _, result in found[: max(1, limit)]:
-            assert result.u is not None
-            variant = replace(
-                step, to=TableTarget((float(result.u[0]), float(result.u[1]), state.yaw(step.object)))
-            )
-            out.append((variant, self._conflicts(state, variant.action())))
-        return out
+            u = found[k][2].u
+            assert u is not None
+            variant = replace(step, to=TableTarget((float(u[0]), float(u[1]), state.yaw(step.object))))
+            yield variant, self._conflicts(state, variant.action())
 
     def _conflicts(self, state: WorldState, action: Action) -> list[Conflict]:
         """The spec's conflicts of ``action``, then (when it has none, under the panda rules) the hand's
