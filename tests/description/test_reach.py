@@ -26,10 +26,10 @@ def test_table_shape_and_conservative_interpolation() -> None:
     assert np.all(reached[np.asarray(table.heights) <= 0.6])
     lo, hi = table.interval(0.02, 0.0)
     assert (lo, hi) == (table.r_lo[1, 0], table.r_hi[1, 0])
-    # between grid points the interval is the intersection of the neighbouring cells'
+    # between grid heights the interval is linear in z; between grid yaws, the intersection
     mid_lo, mid_hi = table.interval(0.03, 0.1)
-    assert mid_lo == pytest.approx(max(table.r_lo[1:3, 0:2].ravel()))
-    assert mid_hi == pytest.approx(min(table.r_hi[1:3, 0:2].ravel()))
+    assert mid_lo == pytest.approx(0.5 * max(table.r_lo[1, 0:2]) + 0.5 * max(table.r_lo[2, 0:2]))
+    assert mid_hi == pytest.approx(0.5 * min(table.r_hi[1, 0:2]) + 0.5 * min(table.r_hi[2, 0:2]))
     assert table.interval(-0.01, 0.0)[0] == math.inf and not table.reaches(0.5, 0.9, 0.0)
     assert table.reaches(lo + 0.01, 0.02, 0.0, margin=0.005) and not table.reaches(lo - 0.001, 0.02, 0.0)
     # a relative yaw of 2 pi is a relative yaw of 0

@@ -65,8 +65,12 @@ def test_overlap_of_rectangles() -> None:
     assert hc.rectangles_overlap(a, hc.rectangle(0.1, 0.0, 0.3, 0.02, 0.02))
     assert not hc.rectangles_overlap(a, hc.rectangle(0.0, 0.1, 0.0, 0.02, 0.02))
     # A square turned 45 deg reaches sqrt(2) x its half side: overlaps only with that reach.
-    assert hc.rectangles_overlap(a, hc.rectangle(0.0, 0.02 + 0.02 * math.sqrt(2) - 1e-3, math.pi / 4, 0.02, 0.02))
-    assert not hc.rectangles_overlap(a, hc.rectangle(0.0, 0.02 + 0.02 * math.sqrt(2) + 1e-3, math.pi / 4, 0.02, 0.02))
+    assert hc.rectangles_overlap(
+        a, hc.rectangle(0.0, 0.02 + 0.02 * math.sqrt(2) - 1e-3, math.pi / 4, 0.02, 0.02)
+    )
+    assert not hc.rectangles_overlap(
+        a, hc.rectangle(0.0, 0.02 + 0.02 * math.sqrt(2) + 1e-3, math.pi / 4, 0.02, 0.02)
+    )
     # touching: an overlap of closed sets, not within a tolerance
     touching = hc.rectangle(0.0, 0.04, 0.0, 0.02, 0.02)
     assert hc.rectangles_overlap(a, touching) and not hc.rectangles_overlap(a, touching, tol=1e-9)
@@ -94,7 +98,9 @@ def test_minkowski_sum_is_where_the_rectangles_meet(yaw: float) -> None:
     rect = hc.rectangle(0.0, 0.0, yaw, 0.04, 0.11)
     square0 = hc.rectangle(0.0, 0.0, 0.4, 0.025, 0.025)
     region = hc.minkowski_sum(rect, square0)
-    normals = np.array([[-(b[1] - a[1]), b[0] - a[0]] for a, b in zip(region, np.roll(region, -1, axis=0), strict=True)])
+    normals = np.array(
+        [[-(b[1] - a[1]), b[0] - a[0]] for a, b in zip(region, np.roll(region, -1, axis=0), strict=True)]
+    )
     rng = np.random.default_rng(3)
     for u in rng.uniform(-0.2, 0.2, size=(400, 2)):
         inside = bool(np.all(np.einsum("ij,ij->i", normals, u - region) >= 0.0))
@@ -115,7 +121,9 @@ def test_lowest_tcp_over_neighbours() -> None:
     assert hc.lowest_tcp(0.0, 0.0, 0.0, 0.06, []) == (-math.inf, False)
     z, in_fingers = hc.lowest_tcp(0.0, 0.0, 0.0, 0.06, [tall])
     assert z == pytest.approx(0.10 + hc.CLEARANCE - hc.PALM_ABOVE_TCP) and not in_fingers
-    assert hc.lowest_tcp(0.0, 0.0, 0.0, 0.06, [low])[0] == pytest.approx(0.02 + hc.CLEARANCE - hc.PALM_ABOVE_TCP)
+    assert hc.lowest_tcp(0.0, 0.0, 0.0, 0.06, [low])[0] == pytest.approx(
+        0.02 + hc.CLEARANCE - hc.PALM_ABOVE_TCP
+    )
     # Turned a quarter, the palm points away from it: nothing in the way.
     assert hc.lowest_tcp(0.0, 0.0, math.pi / 2, 0.06, [tall]) == (-math.inf, False)
     # Just beyond the widest palm across: nothing either.

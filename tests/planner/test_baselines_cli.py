@@ -31,7 +31,9 @@ def test_plan_with_a_baseline(tmp_path: Path, fig3_path: Path, planner: str, pla
 def test_mbts_timeout_exits_4(tmp_path: Path) -> None:
     prob, plan = tmp_path / "p.json", tmp_path / "plan.json"
     assert _run("dlgp-gen", "tower", "12", "--seed", "0", "-o", str(prob)).returncode == 0
-    r = _run("dlgp-plan", str(prob), "-o", str(plan), "--planner", "mbts1", "--timeout", "0.5", "--rules", "spec")
+    r = _run(
+        "dlgp-plan", str(prob), "-o", str(plan), "--planner", "mbts1", "--timeout", "0.5", "--rules", "spec"
+    )
     assert r.returncode == 4
     assert json.loads(plan.read_text())["status"] == "timeout"
 
@@ -72,7 +74,7 @@ def test_bench_smoke_of_each_table(tmp_path: Path) -> None:
         assert text.count(f"<!-- baselines-{stem}:begin -->") == 1
         assert (figs / f"{stem}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"](benchmarks/{stem}.png)" in text
-    assert "<!-- planner-bench:begin -->" in text and (figs / "table3.png").exists()
+    assert "<!-- planner-bench-smoke:begin -->" in text and (figs / "table3-smoke.png").exists()
     t1 = list(csv.DictReader((figs / "table1-smoke.csv").open()))
     assert len(t1) == 2 * 2 * 4  # rows x seeds x methods (OP-3 is not a Table I row)
     assert all(r["success"] == "True" for r in t1 if r["method"] == "DTS")

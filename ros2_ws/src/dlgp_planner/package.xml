@@ -7,7 +7,6 @@
   <maintainer email="dlgp@example.org">D-LGP stack developers</maintainer>
   <license>MIT</license>
 
-  <exec_depend>dlgp_description</exec_depend>
   <exec_depend>dlgp_interfaces</exec_depend>
   <exec_depend>python3-casadi-pip</exec_depend>
   <exec_depend>python3-cvxpy-pip</exec_depend>

@@ -36,19 +36,27 @@ class ReachTable:
     """Distance (rad, m) kept from every joint limit by the solutions behind the table."""
 
     def interval(self, z: float, rel_yaw: float) -> tuple[float, float]:
-        """The reachable radii (m) at height ``z`` (m) and relative yaw ``rel_yaw`` (rad), conservative:
-        the intersection of the intervals of the grid cells around (z, rel_yaw). Empty (lo > hi) outside
-        the table's heights."""
+        """The reachable radii (m) at height ``z`` (m) and relative yaw ``rel_yaw`` (rad): linear in z
+        between the table's two rows around it, and between the yaws around ``rel_yaw`` the intersection
+        of their intervals (conservative in yaw; in z a chord, which lies inside the reach where the
+        inner radius is convex and the outer concave in z, as the arm's spherical reach is). Empty
+        (lo > hi) outside the table's heights or where a row around z is empty."""
         heights = np.asarray(self.heights)
         if not heights[0] - 1e-9 <= z <= heights[-1] + 1e-9:
             return math.inf, -math.inf
-        idx = int(np.searchsorted(heights, z - 1e-9))
-        rows = [idx] if abs(heights[min(idx, len(heights) - 1)] - z) < 1e-9 else [idx - 1, idx]
+        idx = int(np.clip(np.searchsorted(heights, z - 1e-9), 0, len(heights) - 1))
+        if abs(heights[idx] - z) < 1e-9:
+            rows, weights = [idx], [1.0]
+        else:
+            w = (z - heights[idx - 1]) / (heights[idx] - heights[idx - 1])
+            rows, weights = [idx - 1, idx], [1.0 - w, w]
         step = 2.0 * math.pi / len(self.rel_yaws)
         k = ((rel_yaw - self.rel_yaws[0]) % (2.0 * math.pi)) / step
         cols = {math.floor(k + 1e-9) % len(self.rel_yaws), math.ceil(k - 1e-9) % len(self.rel_yaws)}
-        lo = max(float(self.r_lo[i, j]) for i in rows for j in cols)
-        hi = min(float(self.r_hi[i, j]) for i in rows for j in cols)
+        lo = sum(w * max(float(self.r_lo[i, j]) for j in cols) for i, w in zip(rows, weights, strict=True))
+        hi = sum(w * min(float(self.r_hi[i, j]) for j in cols) for i, w in zip(rows, weights, strict=True))
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            return math.inf, -math.inf
         return lo, hi
 
     def annulus(self, z: float, max_rel: float, centre: float = 0.0) -> tuple[float, float]:

@@ -66,6 +66,10 @@ class _TimeoutError(Exception):
     pass
 
 
+class _BoundError(Exception):
+    pass
+
+
 def dynamic_tree_search(
     problem: Problem,
     placement: str | Callable[[PlacementProblem], PlacementResult] = "planar",
@@ -78,6 +82,8 @@ def dynamic_tree_search(
     branching: int = 3,
     placements: int = 3,
     rules: str = "panda",
+    max_chains: int = 6,
+    max_states: int = 2000,
 ) -> PlanResult:
     """Plan ``problem`` with DTS: a solved plan, a proof of infeasibility, ``exhausted`` or ``timeout``.
 
@@ -87,7 +93,9 @@ def dynamic_tree_search(
     sub-goals and ``placements`` placements per choice) or ``greedy`` (the paper's: the first chain
     only). ``timeout`` (s) and the reported ``time_s`` are read from ``clock``: wall time by default;
     ``time.process_time`` makes both this process's CPU time (benchmarks on a shared machine).
-    ``max_steps`` bounds the plan's length (default 6 per block + 20).
+    ``max_steps`` bounds the plan's length (default 6 per block + 20), ``max_chains`` the skeletons
+    tried from one state, ``max_states`` the states expanded in all (then the search ends ``exhausted``,
+    saying so: a bound, not a proof).
     """
     if search not in SEARCHES:
         raise ValueError(f"unknown search {search!r} ({', '.join(SEARCHES)})")
@@ -136,6 +144,8 @@ def dynamic_tree_search(
             return None
         visited.add(key)
         counts["states"] += 1
+        if counts["states"] > max_states:
+            raise _BoundError
         exp = Expansion()
         chains = graph.chains(
             state,
@@ -150,6 +160,8 @@ def dynamic_tree_search(
                     raise _TimeoutError
                 action = chain[-1].action()
                 tried += 1
+                if tried > max_chains:
+                    break
                 if tried > 1:
                     counts["backtracks"] += 1
                 rest = plan_from(state.apply(action), depth + 1)
@@ -173,6 +185,8 @@ def dynamic_tree_search(
         actions = plan_from(first, 0)
     except _TimeoutError:
         return result("timeout", [], f"time limit {timeout} s reached ({counts['states']} states searched)")
+    except _BoundError:
+        return result("exhausted", [], f"search bound reached: {max_states} states expanded without a plan")
     except RecursionError:
         return result("exhausted", [], "the search went deeper than Python's recursion limit")
     if actions is not None:

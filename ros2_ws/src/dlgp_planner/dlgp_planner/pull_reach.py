@@ -9,8 +9,11 @@ size/2 and size/√2 with its yaw) and ``ay`` puts the foot across the block's m
 ``r_to`` puts the hand at ``sqrt((r_to - cx)^2 + ay^2)`` from the base, and one that starts at ``r0``
 at ``sqrt((r0 - cx + gap)^2 + ay^2)``; both must lie in the arm's reach annulus from that height up
 (the hook comes down there and is lifted off there, :func:`dlgp_interfaces.hand.reach_annulus`)
-whatever the block's yaw. The spec only asks ``r_to <= r_max - 0.02``
-and ``r0 <= r_max + hook_reach``: these bounds are the project's, stricter.
+whatever the block's yaw. And the hand (palm and open fingers) and the hook's handle sweep along the
+pull beside the block, from where the hand comes down to where it stops (:class:`PullSweep`): no
+other column may be in their way, the palm's only when it is taller than the palm's floor. The spec
+only asks ``r_to <= r_max - 0.02``, ``r0 <= r_max + hook_reach`` and the block's own corridor clear:
+these rules are the project's, stricter.
 """
 
 from __future__ import annotations
@@ -19,8 +22,19 @@ import math
 from dataclasses import dataclass, replace
 from functools import cache
 
+import numpy as np
 from dlgp_interfaces.actions import TableTarget, Target
-from dlgp_interfaces.hand import REACH_MARGIN, reach_annulus
+from dlgp_interfaces.hand import (
+    CLEARANCE,
+    PALM_ABOVE_TCP,
+    PALM_HALF_ALONG,
+    PLAN_SLACK,
+    REACH_MARGIN,
+    finger_half_extents,
+    grasp_opening,
+    palm_half_across,
+    reach_annulus,
+)
 from dlgp_interfaces.hook import DRAG_HEIGHT, HOOK_GAP, HookGeometry, tool_grasp_delta
 from dlgp_interfaces.problem import Problem
 
@@ -54,7 +68,9 @@ def pull_reach(problem: Problem) -> PullReach:
     cx_min = tool.hook_reach - hook.width / 2.0 - problem.size / math.sqrt(2.0)
     ay = (hook.pad / 2.0 + hook.foot) / 2.0
     # the hand drags at the hook's drag height and then lifts the hook straight up: the whole segment
-    lo, hi = reach_annulus(hook.height / 2.0 + DRAG_HEIGHT, HAND_REL_SPREAD, REACH_MARGIN, tool_grasp_delta(tool))
+    lo, hi = reach_annulus(
+        hook.height / 2.0 + DRAG_HEIGHT, HAND_REL_SPREAD, REACH_MARGIN, tool_grasp_delta(tool)
+    )
     r_to_min = cx_max + math.sqrt(max(0.0, lo * lo - ay * ay))
     r_start_max = cx_min - HOOK_GAP + math.sqrt(max(0.0, hi * hi - ay * ay))
     return PullReach(r_to_min, r_start_max)
@@ -63,7 +79,9 @@ def pull_reach(problem: Problem) -> PullReach:
 def pull_hand_conflicts(state: WorldState, obj: str, to: Target | None = None) -> list[Conflict]:
     """Why the hand holding the hook cannot pull ``obj`` (to ``to``, if given) in ``state``:
     ``pull_hand_unreachable`` (the block is further than the hand reaches behind it, a proof that it can
-    never be pulled) or ``pull_end_unreachable`` (``to`` is nearer the base than the hand can follow)."""
+    never be pulled), ``pull_hand_sweep_blocked`` (a column where the hand or the hook comes down, or
+    one its sweep meets before ``to``) or ``pull_end_unreachable`` (``to`` is nearer the base than the
+    hand can follow)."""
     limits = pull_reach(state.problem)
     r0 = geo.radius(state.xy(obj))
     out = []
@@ -75,6 +93,24 @@ def pull_hand_conflicts(state: WorldState, obj: str, to: Target | None = None) -
                 detail=f"r={r0:.4f} > {limits.r_start_max:.4f}, where the hand holding the hook reaches behind it",
             )
         )
+    reached = pull_sweep(state, obj).reached_at(state, obj)
+    # the pull must at least bring the block into reach: every column the sweep meets before must go
+    s_need = max(0.0, r0 - (state.problem.r_max - geo.PULL_MARGIN))
+    blocked = sorted(c for c, s in reached.items() if s <= s_need)
+    s_max = min((s for s in reached.values() if s > s_need), default=math.inf)
+    out += [
+        Conflict("pull_hand_sweep_blocked", obj, c, "the hand or the hook would meet it") for c in blocked
+    ]
+    if isinstance(to, TableTarget) and not blocked:
+        s_to = r0 - geo.radius(to.pose)
+        if s_to > s_max + geo.CHECK_TOL:
+            out.append(
+                Conflict(
+                    "pull_hand_sweep_blocked",
+                    obj,
+                    detail=f"the hand's sweep meets a column after {s_max:.3f} m",
+                )
+            )
     if isinstance(to, TableTarget) and geo.radius(to.pose) < limits.r_to_min - geo.CHECK_TOL:
         out.append(
             Conflict(
@@ -86,10 +122,105 @@ def pull_hand_conflicts(state: WorldState, obj: str, to: Target | None = None) -
     return out
 
 
-def restrict_pull(prob: PlacementProblem, problem: Problem) -> PlacementProblem:
-    """``prob`` (a pull's placement problem) with its end no nearer the base than ``r_to_min``."""
+def restrict_pull(
+    prob: PlacementProblem, problem: Problem, state: WorldState | None = None, obj: str | None = None
+) -> PlacementProblem:
+    """``prob`` (a pull's placement problem) with its end no nearer the base than ``r_to_min`` and, given
+    the ``state`` and the pulled ``obj``, stopping before the hand's and the hook's sweep meets a column."""
     assert prob.line is not None
     start, direction, s_lo, s_hi = prob.line
     r0 = geo.radius(start)
     s_max = r0 - pull_reach(problem).r_to_min - geo.PLANNER_MARGIN
+    if state is not None and obj is not None:
+        s_max = min(s_max, pull_sweep(state, obj).stop_limit(state, obj)[1] - geo.PLANNER_MARGIN)
     return replace(prob, line=(start, direction, s_lo, min(s_hi, s_max)), _halfplanes=None)
+
+
+@dataclass(frozen=True)
+class PullSweep:
+    """What the hand and the hook sweep in a pull of one block, in the pull's frame: ``t`` along the
+    outward unit vector ``u`` (m from the base), ``e`` along ``v`` (``u`` turned a quarter left).
+
+    The hand stands at ``e = -ay``, ``t = r0 - cx + gap`` when it comes down behind the block and at
+    ``t = r0 - s - cx`` when the pull stops at ``s``; ``bands`` are the parts that sweep with it, each
+    (e half-width, t extent below the hand, t extent above the hand, the lowest top it meets): the palm
+    (above its floor), the open fingers and the handle (every column: they reach the table)."""
+
+    u: tuple[float, float]
+    r0: float
+    cx: float
+    ay: float
+    bands: tuple[tuple[float, float, float, float], ...]
+
+    def reached_at(self, state: WorldState, obj: str) -> dict[str, float]:
+        """For every other column in the sweep's way, the stop s (m) at which the sweep reaches it
+        (<= 0: in the way already where the drag begins)."""
+        u = np.array(self.u)
+        v = np.array([-u[1], u[0]])
+        rho = state.problem.size / math.sqrt(2.0)
+        start = self.r0 - self.cx + HOOK_GAP
+        out: dict[str, float] = {}
+        for c in state.columns():
+            if c == obj:
+                continue
+            xy = state.xy(c)
+            t_c, e_c = float(xy @ u), float(xy @ v)
+            top = state.column_height(c)
+            for half_e, below, above, floor in self.bands:
+                if top <= floor or abs(e_c + self.ay) > half_e + rho or t_c - rho > start + above:
+                    continue
+                s_c = self.r0 - self.cx - below - t_c - rho
+                out[c] = min(out.get(c, math.inf), s_c)
+        return out
+
+    def stop_limit(self, state: WorldState, obj: str) -> tuple[list[str], float]:
+        """The columns in the way where the hand comes down (the pull cannot start), and the largest
+        stop s (m) before the sweep meets another column (inf if none)."""
+        reached = self.reached_at(state, obj)
+        blocked = sorted(c for c, s in reached.items() if s <= 0.0)
+        return blocked, min((s for s in reached.values() if s > 0.0), default=math.inf)
+
+
+def pull_sweep(state: WorldState, obj: str) -> PullSweep:
+    """The sweep of a pull of ``obj`` from where it stands (its yaw sets how far behind it the hand is)."""
+    p = state.problem
+    assert p.tool is not None
+    hook = HookGeometry()
+    xy = state.xy(obj)
+    r0 = geo.radius(xy)
+    u = xy / r0
+    turn = state.yaw(obj) - math.atan2(u[1], u[0])
+    half = p.size / 2.0 * (abs(math.cos(turn)) + abs(math.sin(turn)))
+    cx = p.tool.hook_reach - hook.width / 2.0 - half
+    ay = (hook.pad / 2.0 + hook.foot) / 2.0
+    tcp_z = hook.height / 2.0 + DRAG_HEIGHT
+    room = CLEARANCE + PLAN_SLACK
+    palm_across = palm_half_across(math.inf) + room
+    fingers_across, fingers_along = finger_half_extents(grasp_opening(hook.width))
+    bands = (
+        (PALM_HALF_ALONG + room, palm_across, palm_across, tcp_z + PALM_ABOVE_TCP - CLEARANCE),
+        (fingers_along + PLAN_SLACK, fingers_across + PLAN_SLACK, fingers_across + PLAN_SLACK, 0.0),
+        (hook.width / 2.0 + room, hook.rear + room, p.tool.hook_reach - hook.pad / 2.0, 0.0),
+    )
+    return PullSweep((float(u[0]), float(u[1])), r0, cx, ay, bands)
+
+
+def sweep_regions(state: WorldState, obj: str, placed_height: float) -> list[np.ndarray]:
+    """World polygons (ccw, m) that a future pull of ``obj`` as far as ``r_to_min`` sweeps with the hand
+    and the hook, for a block ``placed_height`` tall put down now: the handle's and fingers' bands
+    always, the palm's when the block is taller than the palm's floor. A placement that keeps out of
+    them leaves that pull possible."""
+    sweep = pull_sweep(state, obj)
+    u = np.array(sweep.u)
+    v = np.array([-u[1], u[0]])
+    s_far = max(0.0, sweep.r0 - pull_reach(state.problem).r_to_min)
+    out = []
+    for half_e, below, above, floor in sweep.bands:
+        if placed_height <= floor:
+            continue
+        t_in = sweep.r0 - s_far - sweep.cx - below
+        t_out = sweep.r0 - sweep.cx + HOOK_GAP + above
+        e0, e1 = -sweep.ay - half_e, -sweep.ay + half_e
+        corners = [(t_in, e0), (t_out, e0), (t_out, e1), (t_in, e1)]
+        out.append(np.array([t * u + e * v for t, e in corners]))
+    return out

@@ -44,7 +44,7 @@ from dlgp_planner.placement import (
     pull_placement_problem,
     table_placement_problem,
 )
-from dlgp_planner.pull_reach import pull_hand_conflicts, restrict_pull
+from dlgp_planner.pull_reach import pull_hand_conflicts, restrict_pull, sweep_regions
 from dlgp_planner.state import TABLE, WorldState
 
 PlacementSolver = Callable[[PlacementProblem], PlacementResult]
@@ -163,14 +163,16 @@ class TaskGraph:
             return
         if step.kind == "pull":
             pre = [c for c in pull_conflicts(state, step.object, None) if c.kind != "pull_needs_table_target"]
-            if not pre and self.hand:
-                pre = pull_hand_conflicts(state, step.object)
+            if self.hand:
+                # the hand's sweep first: its columns are cleared before the hook is fetched
+                hand = pull_hand_conflicts(state, step.object)
+                pre = hand + pre if any(c.kind == "pull_hand_sweep_blocked" for c in hand) else pre or hand
             if pre:
                 yield step, pre
                 return
             base = pull_placement_problem(state, step.object, self._pull_anchors(state, step))
             if self.hand:
-                base = restrict_pull(base, state.problem)
+                base = restrict_pull(base, state.problem, state, step.object)
                 problems = placement_options(state, step.object, base, list(AXES), held_yaw=False)
             else:
                 problems = [(None, base)]
@@ -252,16 +254,26 @@ class TaskGraph:
         return anchors
 
     def _reserved(self, state: WorldState, obj: str) -> list[ForbiddenRegion]:
-        """Regions the goal reserves: corridors of future pulls of goal blocks now out of reach."""
+        """Regions the goal reserves: corridors of future pulls of goal blocks now out of reach (under
+        the panda rules, what the hand and the hook sweep in them too)."""
         p = state.problem
         if p.tool is None:
             return []
         wanted = p.goal.order if isinstance(p.goal, TowerGoal) else (p.goal.block,)
-        return [
-            pull_corridor(state, b)
+        pending = [
+            b
             for b in wanted
             if b != obj and state.support[b] == TABLE and geo.radius(state.xy(b)) > p.r_max + geo.CHECK_TOL
         ]
+        out = [pull_corridor(state, b) for b in pending]
+        if self.hand and state.is_block(obj):
+            height = p.block(obj).height
+            for b in pending:
+                out += [
+                    ForbiddenRegion.from_polygon(f"sweep({b})", poly)
+                    for poly in sweep_regions(state, b, height)
+                ]
+        return out
 
     # --- sub-goal reasoning ---------------------------------------------------------------------
     def sub_goal(self, state: WorldState, step: Step, conflicts: list[Conflict]) -> Step | str:
@@ -357,15 +369,37 @@ class TaskGraph:
         if "target_in_keepout" in by_kind:
             blockers = [c.blocker for c in by_kind["target_in_keepout"] if c.blocker]
             return clear_steps(blockers, f"{{b}} off the target of {step.object}")
-        if "pull_sweep_blocked" in by_kind:
-            blockers = [c.blocker for c in by_kind["pull_sweep_blocked"] if c.blocker]
+        if "pull_sweep_blocked" in by_kind or "pull_hand_sweep_blocked" in by_kind:
+            swept = by_kind.get("pull_sweep_blocked", []) + by_kind.get("pull_hand_sweep_blocked", [])
+            blockers = [c.blocker for c in swept if c.blocker]
             return clear_steps(blockers, f"{{b}} out of the pull corridor of {step.object}")
         if "not_holding_tool" in by_kind:
             assert p.tool is not None
             return [Step("pick", p.tool.name, None, f"hold the tool to pull {step.object}", here)]
         if "hand_not_empty" in by_kind:
-            return [self._free_hand(state, f"free the hand for {step.object}", here)]
+            free = self._free_hand(state, f"free the hand for {step.object}", here)
+            if state.held is not None and state.is_tool(state.held):
+                # one tool episode: the pulls the goal still needs come before the hook goes back
+                pulls = [
+                    Step("pull", b, None, f"{b} into reach while the hook is in the hand", here)
+                    for b in self._pending_pulls(state)
+                ]
+                return [*pulls, free]
+            return [free]
         return "dead end: " + "; ".join(str(c) for c in conflicts)
+
+    def _pending_pulls(self, state: WorldState) -> list[str]:
+        """Goal blocks on the table beyond r_max (a plan must pull them), nearest to the hook's reach first."""
+        p = state.problem
+        if p.tool is None:
+            return []
+        wanted = p.goal.order if isinstance(p.goal, TowerGoal) else (p.goal.block,)
+        far = [
+            b
+            for b in wanted
+            if state.support.get(b) == TABLE and geo.radius(state.xy(b)) > p.r_max + geo.CHECK_TOL
+        ]
+        return sorted(far, key=lambda b: geo.radius(state.xy(b)))
 
     # --- Algorithm 1 ------------------------------------------------------------------------------
     def expand(self, state: WorldState) -> Expansion:
@@ -390,6 +424,11 @@ class TaskGraph:
             yield []
             return
         yield from self._walk(state, [step], {_chain_key(step)}, exp, branching, placements)
+        if branching > 1 and not exp.proved_infeasible:
+            # which block to pull when: the pulls the goal needs, now, before the goal's next action
+            for b in self._pending_pulls(state):
+                pull = Step("pull", b, None, f"{b} into reach first")
+                yield from self._walk(state, [pull], {_chain_key(pull)}, exp, branching, placements)
 
     def _walk(
         self,

@@ -120,11 +120,11 @@ def _plan(
     tick = CLOCKS[clock]
     if table == "1":
         if method == "DTS":
-            return dynamic_tree_search(problem, timeout=limit, clock=tick)
+            return dynamic_tree_search(problem, timeout=limit, clock=tick, rules="spec")
         variant = "mbts" + method[-1]
-        return multi_bound_tree_search(problem, variant, timeout=limit, seed=seed, clock=tick)
+        return multi_bound_tree_search(problem, variant, timeout=limit, seed=seed, clock=tick, rules="spec")
     solve = placement_solver(PLACEMENT_OF[method], solver)
-    return dynamic_tree_search(problem, placement=solve, timeout=limit, clock=tick)
+    return dynamic_tree_search(problem, placement=solve, timeout=limit, clock=tick, rules="spec")
 
 
 @functools.lru_cache(maxsize=8)

@@ -25,6 +25,7 @@ from dlgp_bench.tables.planner_runs import (
     Run,
     figure_runs,
     markdown,
+    markers,
     paper_table,
     read_dataclass_csv,
     row_label,
@@ -60,8 +61,8 @@ def _table3(rows: list[tuple[str, int]], args: argparse.Namespace, command: str)
         args.seeds = len({r.seed for r in runs})
     for k, (family, x) in enumerate([] if args.report_only else rows):
         print(f"[table 3: {k + 1}/{len(rows)}] {row_label(family, x)}", file=sys.stderr, flush=True)
-        runs += run_row(family, x, range(args.seeds), (family, x) in FULL_OPT_ROWS)
-    figure = Path(args.figures) / "table3.png"
+        runs += run_row(family, x, range(args.seeds), (family, x) in FULL_OPT_ROWS, rules=args.rules)
+    figure = Path(args.figures) / ("table3" + (f"-{args.tag}" if args.tag else "") + ".png")
     plot_table(
         figure,
         "Table III: DTS and full optimisation (this machine)",
@@ -77,10 +78,12 @@ def _table3(rows: list[tuple[str, int]], args: argparse.Namespace, command: str)
         else time.perf_counter() - start,
         _link(figure, args),
         _link(Path(args.csv), args),
+        args.rules,
+        args.tag or "",
     )
     if not args.report_only:
         write_csv(Path(args.csv), runs)
-    write_section(Path(args.out), section)
+    write_section(Path(args.out), section, *markers(args.tag or ""))
     print(section)
 
 
@@ -200,6 +203,13 @@ def _main() -> int:
         "--out", default="docs/benchmarks.md", help="Markdown file whose sections are rewritten"
     )
     parser.add_argument("--csv", default="docs/benchmarks/planner.csv", help="Table III's raw runs (CSV)")
+    parser.add_argument(
+        "--rules",
+        choices=("spec", "panda"),
+        default="spec",
+        help="Table III's rules: the spec's (the paper's domain, default) or the Panda's (hand and reach); "
+        "Tables I and II always plan under the spec's, as their MBTS and NLP baselines do",
+    )
     parser.add_argument("--figures", default="docs/benchmarks", help="directory of tableN.csv and tableN.png")
     args = parser.parse_args()
     if args.seeds < 1:

@@ -85,12 +85,16 @@ def paper_table() -> dict[tuple[str, str, str], dict[str, str]]:
     return {(r["table"], r["row"], r["method"]): r for r in csv.DictReader(text.splitlines())}
 
 
-def run_row(family: str, x: int, seeds: Sequence[int], full: bool, log: bool = True) -> list[Run]:
+def run_row(
+    family: str, x: int, seeds: Sequence[int], full: bool, log: bool = True, rules: str = "spec"
+) -> list[Run]:
+    """DTS (and the full optimisation if ``full``) on ``seeds`` of one row, under ``rules`` (the paper's
+    abstract domain by default; ``panda`` for the robot's)."""
     runs = []
     label = row_label(family, x)
     for seed in seeds:
         problem = generate(family, x, seed)
-        dts = dynamic_tree_search(problem)
+        dts = dynamic_tree_search(problem, rules=rules)
         report = validate_plan(problem, dts.actions) if dts.solved else None
         run = Run(
             label,
@@ -103,7 +107,7 @@ def run_row(family: str, x: int, seeds: Sequence[int], full: bool, log: bool = T
             bool(report and report.ok),
         )
         if full and dts.solved:
-            f = full_optimization(problem, dts.actions)
+            f = full_optimization(problem, dts.actions, rules=rules)
             run.full_status, run.full_time_s, run.full_ee, run.full_gap = (
                 f.status,
                 f.time_s,
@@ -177,6 +181,12 @@ def machine() -> str:
     )
 
 
+def markers(tag: str = "") -> tuple[str, str]:
+    """The section markers of Table III's runs (``tag``: another set of runs, e.g. ``panda``)."""
+    name = "planner-bench" + (f"-{tag}" if tag else "")
+    return f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+
+
 def markdown(
     runs: list[Run],
     seeds: int,
@@ -184,11 +194,23 @@ def markdown(
     elapsed: float,
     figure: str = "",
     csv_link: str = "benchmarks/planner.csv",
+    rules: str = "spec",
+    tag: str = "",
 ) -> str:
     p = paper_table()
+    begin, end = markers(tag)
+    domain = (
+        "the spec's rules alone (`--rules spec`: the paper's abstract domain)"
+        if rules == "spec"
+        else "the Panda's rules (`--rules panda`: the hand's footprint and the arm's reach, stricter than "
+        "the spec; `infeasible` problems are proved so, not failures of the search)"
+    )
     lines = [
-        BEGIN,
-        "## Planner: Dynamic Tree Search and full optimisation (Tables I and III)",
+        begin,
+        "## Planner: Dynamic Tree Search and full optimisation (Tables I and III)"
+        + ("" if rules == "spec" else ", under the Panda's rules"),
+        "",
+        f"Planned under {domain}.",
         "",
         f"{_verb(command)} `{command}` on {time.strftime('%Y-%m-%d')}: {machine()}. "
         f"{seeds} seeds per row (problems from `dlgp-gen FAMILY X --seed S`), {elapsed:.0f} s in all. "
@@ -244,7 +266,7 @@ def markdown(
     lines += ["", f"Raw runs: `{csv_link}`."]
     if figure:
         lines += [f"Figure: `{figure}`.", "", f"![Table III]({figure})"]
-    lines.append(END)
+    lines.append(end)
     return "\n".join(lines) + "\n"
 
 

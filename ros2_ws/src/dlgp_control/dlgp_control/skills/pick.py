@@ -121,7 +121,8 @@ def grasp_choice(scene: Scene, name: str, goal: ObjectTarget | None, obs: Observ
             o,
         )
         for o, p in obs.poses.items()
-        if o != name and o in scene.dims
+        # the blocks under the one grasped (its own column) are not its neighbours
+        if o != name and o in scene.dims and float(np.linalg.norm(p.position[:2] - pose.position[:2])) >= 0.01
     ]
     cfg = scene.config
     depth = GraspDepth(cfg.grasp_depth, cfg.min_grasp_depth, cfg.open_margin)

@@ -94,7 +94,11 @@ def _main() -> int:
             from dlgp_planner.full_optimization import full_optimization
 
             full = full_optimization(
-                problem, result.actions, solver=args.full_opt_solver, time_limit=args.full_opt_timeout
+                problem,
+                result.actions,
+                solver=args.full_opt_solver,
+                time_limit=args.full_opt_timeout,
+                rules=args.rules,
             )
             result.extra[args.planner] = {
                 "time_s": round(result.time_s, 6),

@@ -43,7 +43,8 @@ from dlgp_interfaces.transforms import rotation_2d
 from dlgp_planner import geometry as geo
 from dlgp_planner import polygons as pg
 from dlgp_planner.full_optimization.domains import Box
-from dlgp_planner.full_optimization.slots import Keyframe, Skeleton, Slot
+from dlgp_planner.full_optimization.hand_rules import clearance_polygon, event_wedge, grasp_events, reach_disk
+from dlgp_planner.full_optimization.slots import Keyframe, Skeleton, Slot, event_positions
 from dlgp_planner.mip_backends import MipBackend, MipOutcome, MipSolverError, make_backend
 from dlgp_planner.placement import ForbiddenRegion, feasible_region, static_regions
 
@@ -82,6 +83,7 @@ class SkeletonProgram:
         start_values: Sequence[np.ndarray],
         solver: str,
         facets: int,
+        hand: bool = False,
     ) -> None:
         self.skeleton = skeleton
         self.boxes = list(boxes)
@@ -89,6 +91,8 @@ class SkeletonProgram:
         self.n_binaries = 0
         self.variables = [self._slot_variables(slot, start_values[slot.index]) for slot in skeleton.slots]
         self._placement_rules()
+        if hand:
+            self._hand_rules()
         self._objective(facets)
 
     # --- building ----------------------------------------------------------------------------
@@ -194,6 +198,38 @@ class SkeletonProgram:
                     pos[a.object] = pos[a.to.block]
                 else:
                     pos[a.object] = s.target_xy(a.to)
+
+    def _hand_rules(self) -> None:
+        """The hand's rules at every grasp event of the skeleton (:mod:`.hand_rules`)."""
+        sk = self.skeleton
+        positions = event_positions(sk)
+        for event in grasp_events(sk.actions, sk.states):
+            scene = event.scene
+            p: Keyframe = (
+                scene.xy(event.object)
+                if scene.is_tool(event.object)
+                else positions[(event.action, event.kind)]
+            )
+            for c in scene.columns():
+                if c in event.skip or c == event.object:
+                    continue
+                q = positions.get(("column", event.action, c), scene.xy(c))
+                if not isinstance(p, Slot) and not isinstance(q, Slot):
+                    continue  # both fixed: DTS's plan keeps the rule already
+                polygon = clearance_polygon(event, c)
+                if polygon is None:
+                    continue
+                normals, offsets = pg.outward_halfplanes(polygon)
+                if isinstance(p, Slot):
+                    self.outside(p, normals, offsets, q)
+                else:
+                    assert isinstance(q, Slot)
+                    self.outside(q, -normals, offsets, p)
+            if isinstance(p, Slot):
+                for polygon in (reach_disk(event), event_wedge(event)):
+                    if polygon is not None:
+                        normals, offsets = pg.outward_halfplanes(polygon)
+                        self.outside(p, normals, offsets, None)
 
     def _objective(self, facets: int) -> None:
         sk, m = self.skeleton, self.backend

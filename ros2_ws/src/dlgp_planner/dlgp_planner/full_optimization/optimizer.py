@@ -34,6 +34,7 @@ from dlgp_interfaces.problem import Problem
 from dlgp_planner.full_optimization.domains import DomainBounds, domain_bounds, slot_boxes
 from dlgp_planner.full_optimization.milp import SkeletonProgram
 from dlgp_planner.full_optimization.slots import Skeleton, build_skeleton, with_values, world_states
+from dlgp_planner.grasps import hand_violations
 from dlgp_planner.metrics import ee_displacement
 from dlgp_planner.mip_backends import MipOutcome, MipSolverError
 from dlgp_planner.validate import validate_plan
@@ -91,6 +92,7 @@ def _solve_phase(
     start_values: list[np.ndarray],
     radius: float | None,
     time_limit: float,
+    hand: bool = False,
 ) -> tuple[MipOutcome, list[np.ndarray], int] | None:
     """Build and solve the program once, with domains from ``budget_total`` (and a trust region).
 
@@ -98,7 +100,7 @@ def _solve_phase(
     other solver failures (and failures while building) raise :class:`MipSolverError`.
     """
     boxes = slot_boxes(skeleton, bounds, budget_total, start_values, radius)
-    program = SkeletonProgram(skeleton, boxes, start_values, solver, facets)
+    program = SkeletonProgram(skeleton, boxes, start_values, solver, facets, hand)
     try:
         outcome = program.solve(time_limit)
     except MipSolverError:
@@ -116,8 +118,13 @@ def full_optimization(
     solver: str = "highs",
     time_limit: float = 30.0,
     facets: int = 32,
+    rules: str = "panda",
 ) -> FullOptResult:
     """Improve the placements of a feasible skeleton ``actions`` (from DTS) globally.
+
+    ``rules`` as DTS's (:data:`dlgp_planner.task_graph.RULES`): under ``panda`` the program keeps the
+    hand's rules at every grasp event with the options DTS's plan uses, and pulls end where the hand
+    with the hook follows (:mod:`.hand_rules`); the result is checked against them once more.
 
     ``solver``: ``highs`` (default), ``scip`` or ``gurobi``; ``time_limit`` (s) is shared by both
     phases; ``facets`` the norm model of the program (0: exact cones, SCIP and Gurobi only). Raises
@@ -141,7 +148,8 @@ def full_optimization(
             [note],
         )
 
-    skeleton = build_skeleton(problem, actions, states)
+    hand = rules == "panda"
+    skeleton = build_skeleton(problem, actions, states, hand)
     slots = skeleton.slots
     if not slots:
         return kept("kept_dts", "no free placement in the skeleton", 0.0)
@@ -156,7 +164,7 @@ def full_optimization(
     for radius in (TRUST_RADIUS, None):
         budget = best_disp / (math.cos(math.pi / facets) if facets > 0 else 1.0) + 1e-6
         limit = max(0.1, total_time - (time.perf_counter() - start))
-        res = _solve_phase(skeleton, bounds, solver, facets, budget, incumbent, radius, limit)
+        res = _solve_phase(skeleton, bounds, solver, facets, budget, incumbent, radius, limit, hand)
         if res is None:
             continue
         outcome, cand, n_bin = res
@@ -174,6 +182,11 @@ def full_optimization(
             "kept_dts", "optimised plan failed validation: " + report.errors[0], outcome.gap, n_bin, n_var
         )
     assert report.ee_displacement is not None
+    violations = hand_violations(states[0], new_actions) if hand else []
+    if violations:
+        return kept(
+            "kept_dts", "optimised plan breaks the hand's rules: " + violations[0], outcome.gap, n_bin, n_var
+        )
     if report.ee_displacement > dts_disp:
         return kept("kept_dts", "optimised plan not better than DTS", outcome.gap, n_bin, n_var)
     return FullOptResult(

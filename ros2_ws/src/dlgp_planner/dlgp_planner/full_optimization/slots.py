@@ -33,6 +33,7 @@ from dlgp_planner.placement import (
     pull_placement_problem,
     static_regions,
 )
+from dlgp_planner.pull_reach import restrict_pull
 from dlgp_planner.state import WorldState
 
 #: A pull's ray: (p0, unit direction d, s_lo, s_hi); the stop is p0 + s d (m) with s in [s_lo, s_hi].
@@ -135,12 +136,14 @@ def world_states(problem: Problem, actions: Sequence[Action]) -> list[WorldState
 
 
 def build_skeleton(
-    problem: Problem, actions: list[Action], states: list[WorldState] | None = None
+    problem: Problem, actions: list[Action], states: list[WorldState] | None = None, hand: bool = False
 ) -> Skeleton:
     """The slots of ``actions`` and its keyframe chain (``states`` from :func:`world_states` if given).
 
-    A pull slot's range [s_lo, s_hi] is the pull's valid range, its upper end cut to the corridor the
-    planner reserves (r >= r_max - PULL_MARGIN - PULL_CORRIDOR_EXTRA), and widened to contain the DTS stop.
+    A pull slot's range [s_lo, s_hi] is the pull's valid range (with ``hand``: ending where the hand
+    with the hook follows, :func:`dlgp_planner.pull_reach.restrict_pull`), its upper end cut to the
+    corridor the planner reserves (r >= r_max - PULL_MARGIN - PULL_CORRIDOR_EXTRA), and widened to
+    contain the DTS stop.
     """
     if states is None:
         states = world_states(problem, actions)
@@ -168,6 +171,8 @@ def build_skeleton(
                     frames.append(target)
                     continue
                 prob = pull_placement_problem(s, a.object, [s.xy(a.object)])
+                if hand:
+                    prob = restrict_pull(prob, problem, s, a.object)
                 assert prob.line is not None
                 p0, d, s_lo, s_hi = prob.line
                 r0 = geo.radius(p0)
@@ -191,3 +196,36 @@ def build_skeleton(
         if s.is_block(a.object):
             pos[a.object] = target
     return Skeleton(problem, list(actions), states, frames, slots, slot_of_action)
+
+
+def event_positions(skeleton: Skeleton) -> dict[tuple[object, ...], Keyframe]:
+    """Where things are in the skeleton's keyframes: ``(i, "pick")`` the object picked by action i (a
+    move or pick), ``(i, "place")`` where action i lets it go (a move or place), and
+    ``("column", i, c)`` the base of column c before action i (a place's columns: with the object lifted
+    off). Each is a fixed point or a slot."""
+    problem, states = skeleton.problem, skeleton.states
+    init = states[0]
+    pos: dict[str, Keyframe] = {b: init.xy(b) for b in init.support}
+    out: dict[tuple[object, ...], Keyframe] = {}
+    for i, a in enumerate(skeleton.actions):
+        s = states[i]
+        for c in s.columns():
+            out[("column", i, c)] = pos[c]
+        if s.is_block(a.object) and a.kind in ("move", "pick"):
+            out[(i, "pick")] = pos[a.object]
+        if a.to is None:
+            continue
+        here = skeleton.slot_of_action.get(i)
+        target: Keyframe
+        if here is not None:
+            target = here
+        elif isinstance(a.to, BlockTarget):
+            target = pos[a.to.block]
+        else:
+            target = s.target_xy(a.to)
+        if a.kind in ("move", "place"):
+            out[(i, "place")] = target
+        if s.is_block(a.object):
+            pos[a.object] = target
+    del problem
+    return out

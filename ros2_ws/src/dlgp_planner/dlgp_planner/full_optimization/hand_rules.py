@@ -1,0 +1,147 @@
+"""The hand's rules (:mod:`dlgp_planner.grasps`) as constraints of the skeleton's program (rules panda).
+
+The skeleton fixes every action, the order, and so at each action which columns stand where and how
+tall they are; the program moves the slots. Each *grasp event* of the skeleton (a block picked, put
+down on the table or on a block, the hook taken from or put back into its holder) happens at a keyframe
+that is fixed or one slot's position, with the hand's option fixed to one that DTS's plan allows there
+(:func:`event_options`; a block keeps the option it was picked with until it is let go). For each event
+and each column c standing then (the object's own column, and the one it goes onto, aside), the hand
+must keep clear of c: the event's position p and c's position q satisfy ``p - q`` outside the polygon
+``square(c) ⊕ hand(event, top of c)`` (:meth:`~dlgp_interfaces.hand.GraspSite.reach_of`, with the
+planner's slack), a disjunction over its edges as the keep-outs are. A slot event also keeps within
+the arm's reach from its height up (a disk outside, like r_min) and, when the block is let go there
+with a known option, within the yaw cone (:func:`~dlgp_planner.hand_regions.wedge_region`). These are
+exactly the rules a plan must keep (:func:`dlgp_planner.grasps.hand_violations`), for the options DTS
+chose: the program cannot pick other options, so its optimum is the best over those.
+
+The future-grasp regions that DTS puts on a placement (:func:`dlgp_planner.hand_regions.future_grasp_regions`)
+are a look-ahead for a search that does not know the rest of the plan; here every later grasp is an
+event of its own, so they are not needed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarget
+from dlgp_interfaces.hand import (
+    PLAN_SLACK,
+    GraspSite,
+    grasp_depth,
+    grasp_opening,
+    minkowski_sum,
+    reach_annulus,
+    rectangle,
+)
+from dlgp_interfaces.transforms import nearest_equivalent
+
+from dlgp_planner import geometry as geo
+from dlgp_planner import polygons as pg
+from dlgp_planner.grasps import hand_yaw, option_checks, pick_options, tool_site
+from dlgp_planner.hand_regions import wedge_region, without
+from dlgp_planner.placement import N_RMIN
+from dlgp_planner.state import WorldState
+
+
+@dataclass(frozen=True)
+class GraspEvent:
+    """The hand going down at action ``action``: ``kind`` pick or place, the object, the site with its
+    position at the origin (the event's keyframe gives the position), the state whose columns count,
+    and the columns that do not (the object's own, the one it goes onto)."""
+
+    action: int
+    kind: str
+    object: str
+    site: GraspSite
+    scene: WorldState
+    skip: tuple[str, ...]
+    option: int | None
+
+
+def event_options(actions: list[Action], states: list[WorldState]) -> dict[int, int]:
+    """The grasp option of every move, pick and place of a block in the skeleton: for a move, the first
+    usable one at its pick and place (the one DTS's plan keeps); a place uses the option of the pick
+    before it; a pick without a usable option (a plan that does not keep the rules) gets none."""
+    out: dict[int, int] = {}
+    held: dict[str, int] = {}
+    for i, a in enumerate(actions):
+        s = states[i]
+        if s.is_tool(a.object) or a.kind == "pull":
+            continue
+        if a.kind in ("move", "pick"):
+            target = a.to if isinstance(a.to, TableTarget | BlockTarget) else None
+            checks = option_checks(s, a.object, target, pick_options(s, a.object))
+            usable = [c.option for c in checks if c.usable]
+            if usable:
+                out[i] = usable[0]
+                held[a.object] = usable[0]
+        elif a.kind == "place" and a.object in held:
+            out[i] = held.pop(a.object)
+    return out
+
+
+def grasp_events(actions: list[Action], states: list[WorldState]) -> Iterator[GraspEvent]:
+    """The grasp events of the skeleton, each with its site at the origin (see the module docstring)."""
+    options = event_options(actions, states)
+    for i, a in enumerate(actions):
+        s = states[i]
+        if a.kind == "pull":
+            continue
+        if s.is_tool(a.object):
+            site = tool_site(s)
+            yield GraspEvent(i, a.kind, a.object, _at_origin(site), s, (), None)
+            continue
+        k = options.get(i)
+        if k is None:
+            continue
+        spec = s.problem.block(a.object)
+        if a.kind in ("move", "pick"):
+            yaw = s.yaw(a.object)
+            tcp_z = s.top_height(a.object) - grasp_depth(spec.height)
+            site = GraspSite(0.0, 0.0, hand_yaw(yaw, k), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
+            yield GraspEvent(i, "pick", a.object, site, s, (s.column_base(a.object),), k)
+        if a.kind in ("move", "place") and not isinstance(a.to, HolderTarget):
+            scene = without(s, a.object)
+            yaw = s.yaw(a.object)
+            base = 0.0
+            skip: tuple[str, ...] = ()
+            if isinstance(a.to, BlockTarget):
+                yaw = nearest_equivalent(s.yaw(a.to.block), yaw, np.pi / 2.0)
+                base, skip = scene.top_height(a.to.block), (scene.column_base(a.to.block),)
+            tcp_z = base + spec.height - grasp_depth(spec.height)
+            site = GraspSite(0.0, 0.0, hand_yaw(yaw, k), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
+            yield GraspEvent(i, "place", a.object, site, scene, skip, k)
+
+
+def _at_origin(site: GraspSite) -> GraspSite:
+    return GraspSite(0.0, 0.0, site.hand_yaw, site.tcp_z, site.opening, site.slack)
+
+
+def clearance_polygon(event: GraspEvent, column: str) -> np.ndarray | None:
+    """The polygon of ``p - q`` (event position minus ``column``'s) in which the hand touches the
+    column, or None if the column passes under the hand."""
+    scene = event.scene
+    rect = event.site.reach_of(scene.column_height(column))
+    if rect is None:
+        return None
+    size = scene.problem.size
+    square = rectangle(0.0, 0.0, scene.yaw(column), size / 2.0, size / 2.0)
+    return minkowski_sum(square, rect)
+
+
+def reach_disk(event: GraspEvent) -> np.ndarray | None:
+    """The disk (circumscribed polygon, m) inside which the arm does not reach the event's TCP, when it
+    is larger than the spec's r_min disk."""
+    lo, _ = reach_annulus(event.site.tcp_z)
+    if lo <= event.scene.problem.r_min:
+        return None
+    return pg.circumscribed_polygon(np.zeros(2), lo + geo.PLANNER_MARGIN, N_RMIN)
+
+
+def event_wedge(event: GraspEvent) -> np.ndarray | None:
+    """The cone of azimuths where the hand letting the block go would turn too far from radial."""
+    if event.kind != "place" or event.option is None:
+        return None
+    return wedge_region(event.site.hand_yaw).polygon
