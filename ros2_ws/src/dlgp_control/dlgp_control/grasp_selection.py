@@ -78,6 +78,9 @@ class NearbyObject:
     top: float
     is_tool: bool = False
     name: str = ""
+    under: bool = False
+    """It stands under the object grasped (its own column): no neighbour of the grasp, but one of the
+    place once the object is lifted off it."""
 
 
 @dataclass(frozen=True)
@@ -136,6 +139,8 @@ def _usability(
     psi: float,
     neighbours: Sequence[Neighbour],
     names: Sequence[str],
+    at_place: Sequence[Neighbour],
+    place_names: Sequence[str],
     goal: GoalHint | None,
     delta: float,
     depth: GraspDepth,
@@ -156,7 +161,7 @@ def _usability(
     )
     if not grasp_reachable(place, PLACE_REL_MAX, margin=0.0):
         return "its place is out of the arm's reach"
-    there = [(n, name) for n, name in zip(neighbours, names, strict=True) if name not in goal.below]
+    there = [(n, name) for n, name in zip(at_place, place_names, strict=True) if name not in goal.below]
     hit = blockers(place, [n for n, _ in there])
     if hit:
         return f"the hand would touch {', '.join(there[i][1] for i in hit)} at its place"
@@ -182,8 +187,15 @@ def choose_grasp(
     centre = np.array([obj.x, obj.y])
     top = obj.top
     solid = [n for n in nearby if not n.is_tool]
-    neighbours = [Neighbour(n.x, n.y, n.yaw, n.width, n.top) for n in solid]
-    names = [n.name for n in solid]
+    at_grasp = [n for n in solid if not n.under]
+    neighbours = [Neighbour(n.x, n.y, n.yaw, n.width, n.top) for n in at_grasp]
+    names = [n.name for n in at_grasp]
+    # at the place the column the object came from stands, lowered by the object
+    lowered = [
+        Neighbour(n.x, n.y, n.yaw, n.width, min(n.top, obj.z - obj.height / 2.0) if n.under else n.top)
+        for n in solid
+    ]
+    lowered_names = [n.name for n in solid]
     nominal = grasp_height(obj.height, obj.is_tool, depth.grasp_depth) + obj.z
     highest = top - depth.min_grasp_depth
     opening = min(MAX_OPENING, obj.width + depth.open_margin)
@@ -212,7 +224,7 @@ def choose_grasp(
             lowest, _ = lowest_tcp(obj.x, obj.y, psi, opening, neighbours)
             raise_by = max(0.0, min(lowest, highest) - nominal)
             cost += RAISE_COST * raise_by + (UNREACHABLE_COST if lowest > highest else 0.0)
-        why = _usability(obj, psi, neighbours, names, goal, delta, depth, opening)
+        why = _usability(obj, psi, neighbours, names, lowered, lowered_names, goal, delta, depth, opening)
         if why is not None:
             reasons.append(f"yaw {math.degrees(delta):+.0f} deg: {why}")
         scored.append((why is None, cost, GraspChoice(delta, raise_by)))

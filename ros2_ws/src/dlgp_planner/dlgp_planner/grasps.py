@@ -135,8 +135,10 @@ def option_checks(
     state: WorldState, obj: str, target: TableTarget | BlockTarget | None, options: Sequence[int]
 ) -> list[OptionCheck]:
     """The given grasp ``options`` of moving block ``obj`` from where it stands (the top of its
-    column) to ``target`` (None: only the pick is checked)."""
+    column) to ``target`` (None: only the pick is checked). At the place, the scene is the one with
+    ``obj`` lifted off: the column it came from is a neighbour there like any other."""
     base = state.column_base(obj)
+    lifted = state.apply(Action("pick", obj)) if target is not None else state
     out = []
     for k in options:
         pick = pick_site(state, obj, k)
@@ -144,10 +146,9 @@ def option_checks(
         reachable = grasp_reachable(pick, PICK_REL_MAX)
         at_place: tuple[str, ...] = ()
         if target is not None:
-            place = place_site(state, obj, target, k)
-            under = state.column_base(target.block) if isinstance(target, BlockTarget) else None
-            skip = tuple(b for b in (base, under) if b is not None)
-            at_place = tuple(blockers(state, place, skip))
+            place = place_site(lifted, obj, target, k)
+            under = (lifted.column_base(target.block),) if isinstance(target, BlockTarget) else ()
+            at_place = tuple(blockers(lifted, place, under))
             reachable = reachable and grasp_reachable(place, PLACE_REL_MAX)
         out.append(OptionCheck(k, at_pick, at_place, reachable))
     return out

@@ -119,10 +119,11 @@ def grasp_choice(scene: Scene, name: str, goal: ObjectTarget | None, obs: Observ
             scene.top(o, p),
             scene.dims[o].is_tool,
             o,
+            # the blocks under the one grasped (its own column) are not neighbours of the grasp
+            under=float(np.linalg.norm(p.position[:2] - pose.position[:2])) < 0.01,
         )
         for o, p in obs.poses.items()
-        # the blocks under the one grasped (its own column) are not its neighbours
-        if o != name and o in scene.dims and float(np.linalg.norm(p.position[:2] - pose.position[:2])) >= 0.01
+        if o != name and o in scene.dims
     ]
     cfg = scene.config
     depth = GraspDepth(cfg.grasp_depth, cfg.min_grasp_depth, cfg.open_margin)
