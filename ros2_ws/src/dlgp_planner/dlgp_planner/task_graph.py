@@ -55,7 +55,9 @@ class Step:
     """An action of the skeleton with the sub-goal it serves.
 
     ``to`` is None for table placements and pull targets that the placement MIQP still has to choose;
-    ``next_xy`` is where the end-effector goes after this step (the object of the action it serves).
+    ``next_xy`` is where the end-effector goes after this step (the object of the action it serves);
+    ``keep_free`` a table target (m) of that action that this step's placement must not cover with
+    its own keep-out square (clearing a target must not leave it blocked, however the block is turned).
     """
 
     kind: str
@@ -64,6 +66,7 @@ class Step:
     subgoal: str
     next_xy: np.ndarray | None = None
     fixed_by_goal: bool = False
+    keep_free: np.ndarray | None = None
 
     def action(self) -> Action:
         return Action(self.kind, self.object, self.to)  # type: ignore[arg-type]
@@ -188,9 +191,13 @@ class TaskGraph:
             anchors = [state.xy(step.object)]
             if step.next_xy is not None:
                 anchors.append(step.next_xy)
-            base = table_placement_problem(
-                state, step.object, anchors, reserved=self._reserved(state, step.object)
-            )
+            reserved = self._reserved(state, step.object)
+            if step.keep_free is not None and state.is_block(step.object):
+                a = geo.keepout_half_side(state.problem.size, state.problem.clearance) + geo.PLANNER_MARGIN
+                reserved.append(
+                    ForbiddenRegion.square("keep free", step.keep_free, state.yaw(step.object), a)
+                )
+            base = table_placement_problem(state, step.object, anchors, reserved=reserved)
             options: list[int] | None = None
             if not self.hand:
                 problems = [(None, base)]
@@ -368,7 +375,11 @@ class TaskGraph:
             return [clear_step(c.blocker, f"clear target {c.object}")]
         if "target_in_keepout" in by_kind:
             blockers = [c.blocker for c in by_kind["target_in_keepout"] if c.blocker]
-            return clear_steps(blockers, f"{{b}} off the target of {step.object}")
+            steps = clear_steps(blockers, f"{{b}} off the target of {step.object}")
+            if isinstance(step.to, TableTarget):
+                for s in steps:
+                    s.keep_free = np.asarray(step.to.pose[:2], dtype=float)
+            return steps
         if "pull_sweep_blocked" in by_kind or "pull_hand_sweep_blocked" in by_kind:
             swept = by_kind.get("pull_sweep_blocked", []) + by_kind.get("pull_hand_sweep_blocked", [])
             blockers = [c.blocker for c in swept if c.blocker]
