@@ -23,6 +23,7 @@ setup(
         "console_scripts": [
             "dlgp-bench = dlgp_bench.tables.cli:main",
             "dlgp-control-bench = dlgp_bench.control.bench:main",
+            "dlgp-dts-bench = dlgp_bench.dts_bench:main",
             "dlgp-execute = dlgp_bench.execute:main",
             "dlgp-execute-bench = dlgp_bench.execute_bench:main",
             "dlgp-perception-bench = dlgp_bench.perception.bench:main",

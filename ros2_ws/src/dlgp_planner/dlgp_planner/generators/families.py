@@ -9,9 +9,10 @@
 - ``tower_tool`` (Tower-Tool X): as ``tower`` on a table reaching x = 1.0 m, with about X/4 (at least
   one) single blocks beyond r_max but within r_max + hook_reach, and the hook in its holder.
 
-Each sample is checked: the family's conditions hold and DTS solves it (every generated problem is
-solvable); otherwise the generator draws again from the same seeded stream, so ``(family, X, seed)``
-always gives the same problem.
+Each sample is checked against the family's rules (:func:`_conditions_hold`: an obstructed pick in
+every problem, a block beyond reach in tower_tool); a sample that breaks them is drawn again from the
+same seeded stream, so ``(family, X, seed)`` always gives the same problem. No planner is asked
+whether a draw can be solved: that is for the planners to say (some cannot be, under the hand's rules).
 """
 
 from __future__ import annotations

@@ -1,0 +1,302 @@
+"""``dlgp-dts-bench``: DTS on unfiltered draws, the tree search beside the paper's greedy chain, and DTS
+held to the complete reference search on small problems.
+
+Two measurements, each a marked section of ``docs/benchmarks.md`` with its raw runs in a CSV:
+
+- ``--draws N``: N unfiltered draws (seeds 0..N-1) of every row (the paper's Table I rows and the
+  adversarial generator's), planned by DTS with ``--search tree`` and ``--search greedy`` under the
+  spec's rules and the Panda's: the count of each status (solved, exhausted, infeasible, timeout) and
+  the median, p95 and max planning time, and the mean makespan of the plans;
+- ``--reference N``: N small problems (2-4 blocks, every family, plain and adversarial draws), each
+  searched by :func:`dlgp_planner.reference_search.reference_search` and by DTS under both rules:
+  wherever the reference finds a plan DTS must find one, and wherever DTS says infeasible the reference
+  must find none (a *violation* otherwise; the goal is none).
+
+    dlgp-dts-bench --draws 1000 --reference 300 --jobs 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import sys
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any, TypeVar
+
+from dlgp_interfaces.problem import Problem
+
+from dlgp_bench.report import recorded_command, replace_marked_section
+
+DRAW_ROWS = (
+    "op-6,op-9,op-12,op-15,op-50,tower-4,tower-8,tower-12,tower-50,tower_tool-4,tower_tool-8,"
+    "adv:op-6,adv:tower-8,adv:tower_tool-4"
+)
+RULES = ("spec", "panda")
+SEARCHES = ("tree", "greedy")
+SMALL = (
+    ("op", 2),
+    ("op", 3),
+    ("op", 4),
+    ("tower", 2),
+    ("tower", 3),
+    ("tower", 4),
+    ("tower_tool", 3),
+    ("tower_tool", 4),
+)
+DRAWS_BEGIN, DRAWS_END = "<!-- dts-bench:begin -->", "<!-- dts-bench:end -->"
+REF_BEGIN, REF_END = "<!-- dts-reference:begin -->", "<!-- dts-reference:end -->"
+
+
+@dataclass
+class DrawRun:
+    """One problem planned once: row, seed, rules, search, status, time (s), makespan, states expanded."""
+
+    row: str
+    seed: int
+    rules: str
+    search: str
+    status: str
+    time_s: float
+    makespan: int
+    states: int
+    reason: str
+
+
+@dataclass
+class ReferenceRun:
+    """One small problem under one rule set: the reference's and DTS's statuses and plan lengths."""
+
+    problem: str
+    rules: str
+    reference: str
+    reference_len: int
+    reference_s: float
+    dts: str
+    dts_len: int
+    dts_s: float
+
+    @property
+    def violation(self) -> bool:
+        return (self.reference == "solved" and self.dts != "solved") or (
+            self.dts == "infeasible" and self.reference == "solved"
+        )
+
+
+def _problem(row: str, seed: int) -> Problem:
+    from dlgp_planner.generators import generate, generate_adversarial
+
+    adversarial = row.startswith("adv:")
+    family, x = row.removeprefix("adv:").rsplit("-", 1)
+    return (generate_adversarial if adversarial else generate)(family, int(x), seed)
+
+
+def plan_draw(row: str, seed: int, rules: str, search: str, timeout: float) -> DrawRun:
+    """One draw planned by DTS."""
+    from dlgp_planner.dts import dynamic_tree_search
+
+    problem = _problem(row, seed)
+    r = dynamic_tree_search(problem, rules=rules, search=search, timeout=timeout)
+    return DrawRun(
+        row,
+        seed,
+        rules,
+        search,
+        r.status,
+        r.time_s,
+        r.makespan,
+        int(r.extra.get("states", 0)),
+        r.reason[:160],
+    )
+
+
+def compare_with_reference(
+    family: str, x: int, seed: int, adversarial: bool, rules: str, timeout: float = 60.0
+) -> ReferenceRun:
+    """One small problem: the reference's verdict beside DTS's (see :attr:`ReferenceRun.violation`)."""
+    from dlgp_planner.dts import dynamic_tree_search
+    from dlgp_planner.generators import generate, generate_adversarial
+    from dlgp_planner.reference_search import reference_search
+
+    problem = (generate_adversarial if adversarial else generate)(family, x, seed)
+    ref = reference_search(problem, rules, timeout=timeout)
+    dts = dynamic_tree_search(problem, rules=rules, timeout=timeout)
+    return ReferenceRun(
+        problem.name, rules, ref.status, len(ref.actions), ref.time_s, dts.status, dts.makespan, dts.time_s
+    )
+
+
+def small_problems(count: int) -> list[tuple[str, int, int, bool]]:
+    """``count`` small problems (family, X, seed, adversarial): every size of :data:`SMALL`, plain and
+    adversarial draws in turn, seeds 0, 1, ..."""
+    out: list[tuple[str, int, int, bool]] = []
+    seed = 0
+    while len(out) < count:
+        for family, x in SMALL:
+            for adversarial in (False, True):
+                if len(out) < count:
+                    out.append((family, x, seed, adversarial))
+        seed += 1
+    return out
+
+
+def _percentile(values: list[float], q: float) -> float:
+    values = sorted(values)
+    if not values:
+        return float("nan")
+    k = min(len(values) - 1, max(0, round(q * (len(values) - 1))))
+    return values[k]
+
+
+def draws_markdown(runs: list[DrawRun], command: str, machine: str, elapsed: float, csv_link: str) -> str:
+    lines = [
+        "## DTS on unfiltered draws: the tree search and the paper's greedy chain",
+        "",
+        f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine}; {elapsed:.0f} s in all. "
+        "Seeds 0..N-1 of each row, drawn without asking any planner (`dlgp-gen`, `--adversarial` for the "
+        "`adv:` rows); every draw planned by DTS with `--search tree` (backtracking over the TaskGraph's "
+        "alternatives) and `--search greedy` (the paper's chain), under the spec's rules and under the "
+        "Panda's (`--rules spec|panda`). `infeasible` is proved (the reason is the proof); `exhausted` "
+        "means every alternative (or the search's bound of 2000 states) was tried without a plan and "
+        f"without a proof. Raw runs: [{csv_link}]({csv_link}).",
+        "",
+        "| row | rules | search | draws | solved | exhausted | infeasible | timeout | time median / p95 / max (ms) | mean makespan |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    keys = list(dict.fromkeys((r.row, r.rules, r.search) for r in runs))
+    for row, rules, search in keys:
+        rr = [r for r in runs if (r.row, r.rules, r.search) == (row, rules, search)]
+        c = Counter(r.status for r in rr)
+        times = [1000.0 * r.time_s for r in rr]
+        mk = [r.makespan for r in rr if r.status == "solved"]
+        lines.append(
+            f"| {row} | {rules} | {search} | {len(rr)} | {c['solved']} | {c['exhausted']} | {c['infeasible']} "
+            f"| {c['timeout']} | {statistics.median(times):.1f} / {_percentile(times, 0.95):.1f} / {max(times):.1f} "
+            f"| {statistics.mean(mk) if mk else float('nan'):.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def reference_markdown(
+    runs: list[ReferenceRun], command: str, machine: str, elapsed: float, csv_link: str
+) -> str:
+    lines = [
+        "## DTS held to the complete reference search (small problems)",
+        "",
+        f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine}; {elapsed:.0f} s in all. "
+        "Problems of 2-4 blocks of every family, plain and adversarial draws; the reference "
+        "(`dlgp_planner.reference_search`) is a best-first search complete over a set of parking spots "
+        "and pull stops. A violation is a problem where the reference finds a plan and DTS does not, or "
+        "where DTS says infeasible and the reference finds a plan. "
+        f"Raw runs: [{csv_link}]({csv_link}).",
+        "",
+        "| rules | problems | violations | both solved | reference none, DTS infeasible | reference none, DTS solved (off the spots) | reference none, DTS exhausted | reference stopped (bound) | mean plan length DTS / reference |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for rules in RULES:
+        rr = [r for r in runs if r.rules == rules]
+        if not rr:
+            continue
+        both = [r for r in rr if r.reference == "solved" and r.dts == "solved"]
+        lines.append(
+            f"| {rules} | {len(rr)} | {sum(r.violation for r in rr)} | {len(both)} "
+            f"| {sum(r.reference == 'none' and r.dts == 'infeasible' for r in rr)} "
+            f"| {sum(r.reference == 'none' and r.dts == 'solved' for r in rr)} "
+            f"| {sum(r.reference == 'none' and r.dts == 'exhausted' for r in rr)} "
+            f"| {sum(r.reference == 'limit' for r in rr)} "
+            f"| {statistics.mean(r.dts_len for r in both) if both else float('nan'):.2f} / "
+            f"{statistics.mean(r.reference_len for r in both) if both else float('nan'):.2f} |"
+        )
+    bad = [r for r in runs if r.violation]
+    if bad:
+        lines += [
+            "",
+            "Violations:",
+            *[f"- {r.problem} ({r.rules}): reference {r.reference}, DTS {r.dts}" for r in bad],
+        ]
+    return "\n".join(lines)
+
+
+T = TypeVar("T")
+
+
+def _run_all(
+    pool: ProcessPoolExecutor, fn: Callable[..., T], tasks: Sequence[tuple[Any, ...]], what: str
+) -> list[T]:
+    """``fn`` over ``tasks`` in the pool, results in the tasks' order, progress on stderr."""
+    futures = {pool.submit(fn, *task): i for i, task in enumerate(tasks)}
+    out: list[T | None] = [None for _ in tasks]
+    step = max(1, len(tasks) // 50)
+    for k, future in enumerate(as_completed(futures), 1):
+        out[futures[future]] = future.result()
+        if k % step == 0 or k == len(tasks):
+            print(f"[{what}] {k}/{len(tasks)}", file=sys.stderr, flush=True)
+    return [r for r in out if r is not None]
+
+
+def _write(path: Path, rows: list[DrawRun] | list[ReferenceRun]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=[fl.name for fl in fields(type(rows[0]))])
+        writer.writeheader()
+        for r in rows:
+            writer.writerow(asdict(r))
+
+
+def main(argv: list[str] | None = None) -> int:
+    from dlgp_bench.sim.bench import machine
+
+    parser = argparse.ArgumentParser(prog="dlgp-dts-bench", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--draws", type=int, default=0, help="draws per row (0: skip)")
+    parser.add_argument(
+        "--rows", default=DRAW_ROWS, help="rows of --draws (adv: for the adversarial generator)"
+    )
+    parser.add_argument("--rules", default="spec,panda")
+    parser.add_argument("--timeout", type=float, default=10.0, help="per DTS run (s)")
+    parser.add_argument(
+        "--reference", type=int, default=0, help="small problems held to the reference (0: skip)"
+    )
+    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--out", default="docs/benchmarks.md")
+    parser.add_argument("--csv-dir", default="docs/benchmarks")
+    args = parser.parse_args(argv)
+    command = recorded_command("dlgp-dts-bench", sys.argv[1:] if argv is None else argv)
+    where = machine()
+    rules = [r for r in args.rules.split(",") if r]
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        if args.draws:
+            started = time.perf_counter()
+            tasks = [
+                (row, seed, rule, search, args.timeout)
+                for row in args.rows.split(",")
+                for rule in rules
+                for search in SEARCHES
+                for seed in range(args.draws)
+            ]
+            draws = _run_all(pool, plan_draw, tasks, "draws")
+            path = Path(args.csv_dir) / "dts.csv"
+            _write(path, draws)
+            link = f"{Path(args.csv_dir).name}/{path.name}"
+            body = draws_markdown(draws, command, where, time.perf_counter() - started, link)
+            replace_marked_section(args.out, DRAWS_BEGIN, DRAWS_END, body)
+            print(body)
+        if args.reference:
+            started = time.perf_counter()
+            tasks2 = [(*p, rule) for p in small_problems(args.reference) for rule in rules]
+            refs = _run_all(pool, compare_with_reference, tasks2, "reference")
+            path = Path(args.csv_dir) / "dts-reference.csv"
+            _write(path, refs)
+            link = f"{Path(args.csv_dir).name}/{path.name}"
+            body = reference_markdown(refs, command, where, time.perf_counter() - started, link)
+            replace_marked_section(args.out, REF_BEGIN, REF_END, body)
+            print(body)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,41 @@
+"""DTS finds a plan wherever the complete reference search does, and says infeasible only where the
+reference finds none: a slice of small problems of every family, plain and adversarial, under both
+rule sets (the full set is ``dlgp-dts-bench --reference``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from dlgp_bench.dts_bench import compare_with_reference, small_problems
+from dlgp_interfaces.problem import parse_problem
+from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.reference_search import reference_search, spots
+from dlgp_planner.validate import validate_plan
+
+SLICE = [p for p in small_problems(48) if p[1] <= 3]
+
+
+@pytest.mark.parametrize("rules", ["spec", "panda"])
+@pytest.mark.parametrize(("family", "x", "seed", "adversarial"), SLICE)
+def test_dts_is_never_beaten_by_the_reference(
+    family: str, x: int, seed: int, adversarial: bool, rules: str
+) -> None:
+    run = compare_with_reference(family, x, seed, adversarial, rules, timeout=30.0)
+    assert not run.violation, run
+    assert run.reference != "limit", run  # these small problems are searched to the end
+
+
+def test_the_reference_finds_a_shortest_valid_plan_and_knows_when_there_is_none(
+    fig3_doc: dict[str, Any],
+) -> None:
+    """Its plans pass the validator and are no longer than DTS's; with a block beyond every reach (and
+    no hook) it searches every state to the end and says none."""
+    p = parse_problem(fig3_doc)
+    ref = reference_search(p)
+    assert ref.status == "solved" and validate_plan(p, ref.actions).ok
+    assert len(ref.actions) <= dynamic_tree_search(p, rules="spec").makespan
+    assert spots(p)[0] == p.goal.base  # type: ignore[union-attr]
+    fig3_doc["blocks"][0]["pose"] = [0.8, 0.35, 0.0]  # A at r = 0.87 > r_max, no hook
+    none = reference_search(parse_problem(fig3_doc))
+    assert none.status == "none" and none.states > 1
