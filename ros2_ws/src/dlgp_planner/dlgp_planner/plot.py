@@ -3,7 +3,10 @@
 Each panel shows the state before the action: blocks (name and top height in cm; colour by height),
 the reach annulus r_min..r_max, the shrunk workspace, the tower base, the tool holder, the keep-out
 squares K(c, b) of the placement being chosen (for table targets), the moved block's path as an arrow
-and its target footprint dashed. A last panel shows the final state.
+and its target footprint dashed. With ``hand`` (the default), the Panda hand's footprint at the action's
+grasps: the palm (blue) and the open fingers (cyan) at the pick and at the place, with the grasp option
+the plan keeps (:func:`dlgp_planner.full_optimization.hand_rules.grasp_events`; the palm drawn at its
+widest, the part a tall neighbour meets). A last panel shows the final state.
 """
 
 from __future__ import annotations
@@ -13,10 +16,12 @@ import os
 from collections.abc import Sequence
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from dlgp_interfaces.actions import Action, TableTarget
+from dlgp_interfaces.hand import GraspSite
 from dlgp_interfaces.problem import Problem, TowerGoal
 from matplotlib.patches import Circle, Polygon, Rectangle, Wedge
 
@@ -52,15 +57,34 @@ def _draw_state(ax: plt.Axes, state: WorldState, highlight: str | None) -> None:
         ax.text(x, y, label, ha="center", va="center", fontsize=5, color="white" if top < 0.15 else "black")
 
 
+def _draw_hand(ax: plt.Axes, site: GraspSite, xy: Sequence[float] | np.ndarray) -> None:
+    """The palm (at its widest) and the open fingers of ``site`` moved to ``xy``."""
+    moved = GraspSite(float(xy[0]), float(xy[1]), site.hand_yaw, site.tcp_z, site.opening)
+    ax.add_patch(Polygon(moved.palm(math.inf), closed=True, fill=False, ec="royalblue", lw=0.7))
+    ax.add_patch(Polygon(moved.fingers(), closed=True, fill=False, ec="deepskyblue", lw=0.7))
+
+
 def plot_plan(
     problem: Problem,
     actions: Sequence[Action],
     path: str | os.PathLike[str],
     title: str = "",
     max_cols: int = 6,
+    hand: bool = True,
+    zoom: float | None = None,
 ) -> None:
-    """Write the plan's strip of top views to ``path`` (PNG)."""
+    """Write the plan's strip of top views to ``path`` (PNG); ``zoom`` (m): show only that far around
+    the blocks' initial centres (default: the whole workspace)."""
+    events: dict[tuple[int, str], GraspSite] = {}
+    if hand and actions:
+        from dlgp_planner.full_optimization.hand_rules import grasp_events
+        from dlgp_planner.full_optimization.slots import world_states
+
+        events = {
+            (e.action, e.kind): e.site for e in grasp_events(list(actions), world_states(problem, actions))
+        }
     state = WorldState.initial(problem)
+    centres = [state.xy(b) for b in state.columns()]
     panels = len(actions) + 1
     cols = min(max_cols, panels)
     rows = math.ceil(panels / cols)
@@ -92,6 +116,17 @@ def plot_plan(
                         ls="--",
                     )
                 )
+            for kind in ("pick", "place"):
+                site = events.get((k, kind))
+                if site is None:
+                    continue
+                if kind == "pick" or state.is_tool(action.object):
+                    where = state.xy(action.object)
+                elif action.to is not None:
+                    where = state.target_xy(action.to)
+                else:
+                    continue
+                _draw_hand(ax, site, where)
             if action.to is not None and not (state.is_tool(action.object) and not state.tool_in_holder):
                 start = state.xy(action.object)
                 end = state.target_xy(action.to)
@@ -104,8 +139,14 @@ def plot_plan(
             if state.held is not None:
                 ax.text(0.02, 0.02, f"hand: {state.held}", transform=ax.transAxes, fontsize=6)
         ax.set_aspect("equal")
-        ax.set_xlim(problem.workspace_x[0] - 0.2, problem.workspace_x[1] + 0.05)
-        ax.set_ylim(problem.workspace_y[0] - 0.05, problem.workspace_y[1] + 0.05)
+        if zoom is None:
+            ax.set_xlim(problem.workspace_x[0] - 0.2, problem.workspace_x[1] + 0.05)
+            ax.set_ylim(problem.workspace_y[0] - 0.05, problem.workspace_y[1] + 0.05)
+        else:
+            xs = [xy[0] for xy in centres]
+            ys = [xy[1] for xy in centres]
+            ax.set_xlim(min(xs) - zoom, max(xs) + zoom)
+            ax.set_ylim(min(ys) - zoom, max(ys) + zoom)
         ax.tick_params(labelsize=5)
     fig.suptitle(f"{problem.name}: {title}" if title else problem.name, fontsize=8)
     fig.tight_layout()
