@@ -81,20 +81,30 @@ def tool_site(state: WorldState) -> GraspSite:
 def pick_site(state: WorldState, obj: str, option: int) -> GraspSite:
     """The hand grasping block ``obj`` (the top of its column) with ``option``."""
     spec = state.problem.block(obj)
-    x, y, yaw = state.pose[obj]
+    x, y, _ = state.pose[obj]
+    yaw = state.seated_yaw(obj)
     tcp_z = state.top_height(obj) - grasp_depth(spec.height)
     return GraspSite(x, y, hand_yaw(yaw, option), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
 
 
-def place_site(state: WorldState, obj: str, target: TableTarget | BlockTarget, option: int) -> GraspSite:
-    """The hand letting block ``obj`` go at ``target`` with ``option`` (the option it was picked with)."""
+def place_site(
+    state: WorldState,
+    obj: str,
+    target: TableTarget | BlockTarget,
+    option: int,
+    picked_yaw: float | None = None,
+) -> GraspSite:
+    """The hand letting block ``obj`` go at ``target`` with ``option`` (the option it was picked with).
+    ``picked_yaw``: the block's seated yaw where it was picked (rad; default its seated yaw in
+    ``state``): on a column it turns from there to the nearest yaw square with the column."""
     spec = state.problem.block(obj)
     if isinstance(target, TableTarget):
         x, y, yaw = target.pose
         base = 0.0
     else:
-        x, y, support_yaw = state.pose[target.block]
-        yaw = nearest_equivalent(support_yaw, state.yaw(obj), math.pi / 2.0)
+        x, y, _ = state.pose[target.block]
+        own = state.seated_yaw(obj) if picked_yaw is None else picked_yaw
+        yaw = nearest_equivalent(state.seated_yaw(target.block), own, math.pi / 2.0)
         base = state.top_height(target.block)
     tcp_z = base + spec.height - grasp_depth(spec.height)
     return GraspSite(x, y, hand_yaw(yaw, option), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
@@ -146,7 +156,7 @@ def option_checks(
         reachable = grasp_reachable(pick, PICK_REL_MAX)
         at_place: tuple[str, ...] = ()
         if target is not None:
-            place = place_site(lifted, obj, target, k)
+            place = place_site(lifted, obj, target, k, state.seated_yaw(obj))
             under = (lifted.column_base(target.block),) if isinstance(target, BlockTarget) else ()
             at_place = tuple(blockers(lifted, place, under))
             reachable = reachable and grasp_reachable(place, PLACE_REL_MAX)

@@ -7,12 +7,14 @@ gripper grasps top-down and keeps yaw). Heights are along z from the table surfa
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarget, Target
 from dlgp_interfaces.problem import Problem
+from dlgp_interfaces.transforms import nearest_equivalent
 
 TABLE = "table"
 HAND = "hand"
@@ -125,7 +127,22 @@ class WorldState:
         return np.array([p[0], p[1]], dtype=float)
 
     def yaw(self, name: str) -> float:
+        """The block's yaw (rad) by the rules: its own, kept through every action."""
         return self.pose[name][2]
+
+    def seated_yaw(self, name: str) -> float:
+        """The yaw (rad) the block has on the robot's table: its own on the table; on a column, the one
+        of its four equivalent yaws nearest its own, square with the column's base (the controller
+        seats a stacked block square on its support, and puts a block down on the table at the yaw the
+        plan gives, its own). The hand's rules grasp a block at this yaw. For a block taken from a
+        column straight onto another, the controller turns it from its seated yaw rather than from its
+        own, which may differ from this by a quarter turn when the two bases are turned by about
+        45 degrees to each other."""
+        own = self.pose[name][2]
+        base = self.column_base(name)
+        if base == name or self.support[name] == HAND:
+            return own
+        return nearest_equivalent(self.pose[base][2], own, math.pi / 2.0)
 
     def target_xy(self, target: Target) -> np.ndarray:
         """Planar position (m) of a target."""

@@ -98,7 +98,7 @@ def grasp_events(actions: list[Action], states: list[WorldState]) -> Iterator[Gr
             continue
         spec = s.problem.block(a.object)
         if a.kind in ("move", "pick"):
-            yaw = s.yaw(a.object)
+            yaw = s.seated_yaw(a.object)
             tcp_z = s.top_height(a.object) - grasp_depth(spec.height)
             site = GraspSite(0.0, 0.0, hand_yaw(yaw, k), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
             yield GraspEvent(i, "pick", a.object, site, s, (s.column_base(a.object),), k)
@@ -108,7 +108,7 @@ def grasp_events(actions: list[Action], states: list[WorldState]) -> Iterator[Gr
             base = 0.0
             skip: tuple[str, ...] = ()
             if isinstance(a.to, BlockTarget):
-                yaw = nearest_equivalent(s.yaw(a.to.block), yaw, np.pi / 2.0)
+                yaw = nearest_equivalent(s.seated_yaw(a.to.block), s.seated_yaw(a.object), np.pi / 2.0)
                 base, skip = scene.top_height(a.to.block), (scene.column_base(a.to.block),)
             tcp_z = base + spec.height - grasp_depth(spec.height)
             site = GraspSite(0.0, 0.0, hand_yaw(yaw, k), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
