@@ -11,7 +11,8 @@ A table placement of block b at centre u, released with grasp option k, is clear
   u outside the cone of azimuths where it would not (:func:`wedge_region`);
 - b at u blocks no grasp the plan may still need (:func:`future_grasp_regions`): the pick of every
   block on top of a column (any of them may have to move out of another's way) and of the goal's
-  blocks not in place yet, the next place on the tower base, the hook's holder. A site keeps
+  blocks not in place yet (the grasp axes the arm reaches), the next place on the tower base, the
+  hook's holder. A site keeps
   at least one of its two grasp axes: when both are clear now, b may not block both (u outside the
   intersection of the two regions); when one is, b may not block it; when neither is (the site must be
   cleared first anyway), b may not block the axis with fewer columns in the way, the one the TaskGraph
@@ -26,17 +27,20 @@ solving one placement per option and keeping the best (:func:`placement_options`
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
 from dlgp_interfaces.actions import Action
 from dlgp_interfaces.hand import (
     AXES,
+    PICK_REL_MAX,
     PLACE_REL_MAX,
     PLAN_SLACK,
     GraspSite,
     grasp_depth,
     grasp_opening,
+    grasp_reachable,
     minkowski_sum,
     reach_annulus,
     rectangle,
@@ -125,9 +129,13 @@ def _needed_sites(scene: WorldState, obj: str) -> list[tuple[str, list[GraspSite
         base = scene.column_base(name)
         by_axis: dict[int, GraspSite] = {}
         for k in pick_options(scene, name):
-            by_axis.setdefault(k % 2, pick_site(scene, name, k))
+            site = pick_site(scene, name, k)
+            if grasp_reachable(site, PICK_REL_MAX):
+                by_axis.setdefault(k % 2, site)
+        # an axis the arm does not reach is no grasp to keep: the one it reaches is the last one
         sites = [by_axis[a] for a in AXES if a in by_axis]
-        out.append((f"pick {name}", sites, [blockers(scene, s, (base,)) for s in sites]))
+        if sites:
+            out.append((f"pick {name}", sites, [blockers(scene, s, (base,)) for s in sites]))
 
     for base in scene.columns():
         add_pick(scene.top_of(base))
@@ -149,9 +157,9 @@ def _needed_sites(scene: WorldState, obj: str) -> list[tuple[str, list[GraspSite
         if settled < len(order):
             nxt = p.block(order[settled])
             below = 0.0 if settled == 0 else scene.top_height(order[settled - 1])
-            yaw = scene.yaw(nxt.name)
+            yaw = scene.seated_yaw(nxt.name)
             if settled > 0:
-                yaw = nearest_equivalent(scene.yaw(order[settled - 1]), yaw, math.pi / 2.0)
+                yaw = nearest_equivalent(scene.seated_yaw(order[settled - 1]), yaw, math.pi / 2.0)
             tcp_z = below + nxt.height - grasp_depth(nxt.height)
             bx, by = p.goal.base
             sites = [
@@ -164,6 +172,19 @@ def _needed_sites(scene: WorldState, obj: str) -> list[tuple[str, list[GraspSite
     if p.tool is not None:
         site = tool_site(scene)
         out.append(("hook", [site], [blockers(scene, site, ())]))
+    return out
+
+
+def grasp_keep_regions(state: WorldState, obj: str, sites: Sequence[GraspSite]) -> list[ForbiddenRegion]:
+    """Centres of a table placement of ``obj`` at which it would be in the way of the hand at one of
+    ``sites`` (grasps that moving ``obj`` clears: it must not go back into their way)."""
+    spec = state.problem.block(obj)
+    square = rectangle(0.0, 0.0, state.yaw(obj), spec.size / 2.0, spec.size / 2.0)
+    out = []
+    for site in sites:
+        rect = site.reach_of(spec.height)
+        if rect is not None:
+            out.append(ForbiddenRegion.from_polygon("keep grasp", minkowski_sum(rect, square)))
     return out
 
 

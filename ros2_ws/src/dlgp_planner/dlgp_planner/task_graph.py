@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarget, Target
-from dlgp_interfaces.hand import AXES
+from dlgp_interfaces.hand import AXES, GraspSite
 from dlgp_interfaces.problem import HoldingGoal, TowerGoal
 
 from dlgp_planner import geometry as geo
@@ -34,8 +34,8 @@ from dlgp_planner.feasibility import (
     pick_conflicts,
     pull_conflicts,
 )
-from dlgp_planner.grasps import grasp_conflicts, option_checks, pick_options
-from dlgp_planner.hand_regions import placement_options
+from dlgp_planner.grasps import grasp_conflicts, option_checks, pick_options, pick_site, place_site
+from dlgp_planner.hand_regions import grasp_keep_regions, placement_options
 from dlgp_planner.placement import (
     ForbiddenRegion,
     PlacementProblem,
@@ -57,7 +57,9 @@ class Step:
     ``to`` is None for table placements and pull targets that the placement MIQP still has to choose;
     ``next_xy`` is where the end-effector goes after this step (the object of the action it serves);
     ``keep_free`` a table target (m) of that action that this step's placement must not cover with
-    its own keep-out square (clearing a target must not leave it blocked, however the block is turned).
+    its own keep-out square (clearing a target must not leave it blocked, however the block is turned);
+    ``keep_grasps`` the hand's sites (of the grasp option of that action this step clears) that this
+    step's placement must not be in the way of.
     """
 
     kind: str
@@ -67,6 +69,7 @@ class Step:
     next_xy: np.ndarray | None = None
     fixed_by_goal: bool = False
     keep_free: np.ndarray | None = None
+    keep_grasps: tuple[GraspSite, ...] = ()
 
     def action(self) -> Action:
         return Action(self.kind, self.object, self.to)  # type: ignore[arg-type]
@@ -162,7 +165,7 @@ class TaskGraph:
         search node."""
         exp.nodes += 1
         if step.to is not None or step.kind == "pick":
-            yield step, self._conflicts(state, step.action())
+            yield step, self.conflicts(state, step.action())
             return
         if step.kind == "pull":
             pre = [c for c in pull_conflicts(state, step.object, None) if c.kind != "pull_needs_table_target"]
@@ -197,6 +200,8 @@ class TaskGraph:
                 reserved.append(
                     ForbiddenRegion.square("keep free", step.keep_free, state.yaw(step.object), a)
                 )
+            if step.keep_grasps and state.is_block(step.object):
+                reserved += grasp_keep_regions(state, step.object, step.keep_grasps)
             base = table_placement_problem(state, step.object, anchors, reserved=reserved)
             options: list[int] | None = None
             if not self.hand:
@@ -239,9 +244,9 @@ class TaskGraph:
             u = found[k][2].u
             assert u is not None
             variant = replace(step, to=TableTarget((float(u[0]), float(u[1]), state.yaw(step.object))))
-            yield variant, self._conflicts(state, variant.action())
+            yield variant, self.conflicts(state, variant.action())
 
-    def _conflicts(self, state: WorldState, action: Action) -> list[Conflict]:
+    def conflicts(self, state: WorldState, action: Action) -> list[Conflict]:
         """The spec's conflicts of ``action``, then (when it has none, under the panda rules) the hand's
         and the pull's."""
         spec = action_conflicts(state, action)
@@ -250,6 +255,32 @@ class TaskGraph:
         if action.kind == "pull":
             return pull_hand_conflicts(state, action.object, action.to)
         return grasp_conflicts(state, action)
+
+    @staticmethod
+    def _cleared_sites(
+        state: WorldState, step: Step, conflicts: list[Conflict], top: str
+    ) -> tuple[GraspSite, ...]:
+        """The hand's sites of ``step``'s grasp options that the column under ``top`` is in the way of
+        (``hand_blocked``: at the pick, ``target_hand_blocked``: at the place)."""
+        base = state.column_base(top)
+        sites: list[GraspSite] = []
+        lifted: WorldState | None = None
+        for c in conflicts:
+            if (
+                c.blocker is None
+                or not state.is_block(c.blocker)
+                or state.column_base(c.blocker) != base
+                or not c.detail.startswith("option ")
+            ):
+                continue
+            k = int(c.detail.split()[1])
+            if c.kind == "hand_blocked":
+                sites.append(pick_site(state, step.object, k))
+            elif c.kind == "target_hand_blocked" and isinstance(step.to, TableTarget | BlockTarget):
+                if lifted is None:
+                    lifted = state.apply(Action("pick", step.object))
+                sites.append(place_site(lifted, step.object, step.to, k, state.seated_yaw(step.object)))
+        return tuple(sites)
 
     def _pull_anchors(self, state: WorldState, step: Step) -> list[np.ndarray]:
         p = state.problem
@@ -363,6 +394,9 @@ class TaskGraph:
                     if b not in order:
                         order.append(b)
             steps = clear_steps(order, f"{{b}} out of the way of {step.object}")
+            if state.is_block(step.object):
+                for s in steps:
+                    s.keep_grasps = self._cleared_sites(state, step, conflicts, s.object)
             if p.tool is not None:
                 # with the hook, a column can also be pulled apart from its neighbours, last resort
                 for b in [*order, step.object]:
