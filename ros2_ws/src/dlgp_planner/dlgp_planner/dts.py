@@ -7,7 +7,8 @@ first (first sub-goal, optimal placement at every choice), then the alternatives
 skeleton's feasible action leads to a child state; the search goes depth first, the paper's chain
 first, so on a problem the greedy chain solves it makes exactly the greedy plan, at its cost. When a
 child leads nowhere (a dead end below it, or a state met before: the search would loop) it backtracks
-to the next alternative, within the time budget. ``search="greedy"`` is the paper's DTS: the first
+to the next alternative, within the time budget. A solved plan's consecutive moves of one block are
+merged into one where that move is feasible (:mod:`dlgp_planner.plan_shortcuts`). ``search="greedy"`` is the paper's DTS: the first
 skeleton only, never reconsidered.
 
 Outcomes: ``solved``; ``infeasible`` only with a proof (a fact no action can change: a block beyond
@@ -31,6 +32,7 @@ from dlgp_planner.feasibility import goal_conflicts
 from dlgp_planner.hand_relaxation import relaxation_proof
 from dlgp_planner.metrics import ee_displacement
 from dlgp_planner.placement import PlacementProblem, PlacementResult
+from dlgp_planner.plan_shortcuts import merge_repeated_moves
 from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.state import WorldState
 from dlgp_planner.task_graph import Expansion, TaskGraph
@@ -109,7 +111,7 @@ def dynamic_tree_search(
         planner += "-greedy"
     if rules == "spec":
         planner += "-spec"
-    counts = {"nodes": 0, "placements": 0, "states": 0, "backtracks": 0}
+    counts = {"nodes": 0, "placements": 0, "states": 0, "backtracks": 0, "merged": 0}
     visited: set[tuple[object, ...]] = set()
     proof = ""
     last_reason = ""
@@ -128,6 +130,7 @@ def dynamic_tree_search(
                 "placements_solved": counts["placements"],
                 "states": counts["states"],
                 "backtracks": counts["backtracks"],
+                "merged": counts["merged"],
             },
         )
 
@@ -190,7 +193,9 @@ def dynamic_tree_search(
     except RecursionError:
         return result("exhausted", [], "the search went deeper than Python's recursion limit")
     if actions is not None:
-        return result("solved", actions)
+        shorter = merge_repeated_moves(first, actions, graph.conflicts)
+        counts["merged"] = len(actions) - len(shorter)
+        return result("solved", shorter)
     if proof:
         return result("infeasible", [], proof)
     if search == "greedy":
