@@ -100,13 +100,18 @@ def test_closed_loop_task_acceleration_is_the_commanded_one(panda: PandaModel) -
 
 
 def test_feed_forward_makes_the_target_twist_the_velocity_goal(panda: PandaModel) -> None:
-    """With the target's twist fed forward, forward dynamics give J q̈ + J̇ q̇ = Kp e + Kd (ẋ_target - ẋ)."""
+    """With the target's twist fed forward, forward dynamics give J q̈ + J̇ q̇ = Kp e + Kd (ẋ_target - ẋ),
+    exactly wherever every eigenvalue of J M⁻¹ Jᵀ is above the singular threshold."""
     rng = np.random.default_rng(8)
     gains = OscGains(max_linear_speed=1e3, max_angular_speed=1e3, integral_rate=0.0)
     osc = OperationalSpaceController(gains)
-    for q in random_configurations(panda, 4, seed=9):
+    checked = 0
+    for q in random_configurations(panda, 12, seed=9):
         v = 0.3 * rng.normal(size=7)
         kin = panda.compute(q, v)
+        if np.linalg.eigvalsh(kin.J @ kin.Minv @ kin.J.T).min() < gains.singular_threshold:
+            continue  # inside the singularity-robust region: not exact there, by design
+        checked += 1
         p, R = panda.tcp_pose(q)
         target = Pose(p + np.array([0.004, 0.01, -0.003]), R)
         twist = np.concatenate([rng.normal(scale=0.1, size=3), rng.normal(scale=0.2, size=3)])
@@ -118,6 +123,7 @@ def test_feed_forward_makes_the_target_twist_the_velocity_goal(panda: PandaModel
         np.testing.assert_allclose(
             osc.terms(kin, q, v, target, target_twist=np.zeros(6)).tau, osc.terms(kin, q, v, target).tau
         )
+    assert checked >= 4, checked
 
 
 def test_gravity_compensation_holds_still_in_forward_dynamics(panda: PandaModel) -> None:

@@ -20,7 +20,10 @@ Singularity handling: Λ⁻¹ = U diag(σ) Uᵀ is inverted as U diag(1/σ) Uᵀ
 σ/σ_min² below (continuous at σ_min): exact away from singularities, bounded by 1/σ_min near them, and
 fading the task force to zero along directions that the arm cannot move in. σ are eigenvalues of
 J M⁻¹ Jᵀ (1/kg along translations, 1/(kg·m²) along rotations); on the Panda they range from about
-0.007 to 150 in the workspace and fall to 4e-5 with the arm stretched out.
+0.007 to 150 in the workspace and fall to 4e-5 with the arm stretched out. σ_min is 0.01 (it was
+0.002): near the inner edge of the reach, low over the table about 0.3 m from the base, lifting a block
+with 0.002 drove the wrist into its 12 N·m limits and the TCP 3 cm down instead of up (Tower-8 seeds
+3 and 4 of the execute bench dropped a block there); 0.01 carries both out.
 """
 
 from __future__ import annotations
@@ -55,7 +58,7 @@ class OscGains:
     integral_rate: float = 400.0
     integral_limit: float = 0.01
     integral_zone: float = 0.01
-    singular_threshold: float = 2e-3
+    singular_threshold: float = 1e-2
 
     @property
     def kp(self) -> Vec:
