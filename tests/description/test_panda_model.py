@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-from dlgp_description.panda import ARM_JOINTS, ARMATURE, JOINT_NAMES, panda_urdf_path
+from dlgp_description.panda import ARM_JOINTS, ARM_LOWER, ARM_UPPER, ARMATURE, JOINT_NAMES, panda_urdf_path
 from dlgp_interfaces.problem import resolve_problem
 from dlgp_sim.panda_model import panda_spec, panda_urdf_for_mujoco
 from dlgp_sim.scene_builder import build_scene
@@ -81,3 +81,11 @@ def test_armature_is_on_the_mass_matrix_diagonal(models: tuple[pin.Model, mujoco
     delta = np.diag(pin.crba(robot, robot.createData(), q) - pin.crba(bare, bare.createData(), q))
     assert np.allclose(delta, ARMATURE)
     assert np.allclose(model.dof_armature[: len(ARM_JOINTS)], ARMATURE[: len(ARM_JOINTS)])
+
+
+def test_the_arm_limits_are_the_urdfs(models: tuple[pin.Model, mujoco.MjModel]) -> None:
+    robot, model = models
+    np.testing.assert_allclose(robot.lowerPositionLimit[:7], ARM_LOWER, atol=1e-4)
+    np.testing.assert_allclose(robot.upperPositionLimit[:7], ARM_UPPER, atol=1e-4)
+    np.testing.assert_allclose(model.jnt_range[:7, 0], ARM_LOWER, atol=1e-4)
+    np.testing.assert_allclose(model.jnt_range[:7, 1], ARM_UPPER, atol=1e-4)

@@ -8,8 +8,12 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from dlgp_control.panda import PandaModel
+from dlgp_description.panda import ARM_UPPER, HOME_Q
 from dlgp_interfaces import hand as hc
+from dlgp_interfaces.hand import PICK_REL_MAX, PLACE_REL_MAX, REL_MIN, WRIST_MARGIN, wrist_allows
 from dlgp_interfaces.problem import resolve_problem
+from dlgp_interfaces.transforms import wrap_angle
 from dlgp_sim.simulation import Simulation
 
 
@@ -138,3 +142,21 @@ def test_grasp_conventions() -> None:
     assert hc.grasp_opening(0.05) == pytest.approx(0.05 + hc.OPEN_MARGIN)
     assert hc.grasp_opening(0.075) == pytest.approx(0.08)  # the hand opens no wider
     assert hc.grasp_depth(0.05) == hc.GRASP_DEPTH and hc.grasp_depth(0.03) == pytest.approx(0.015)
+
+
+def test_the_wrist_window_stops_short_of_joint_7s_limit() -> None:
+    """Turning the hand clockwise from the neutral wrist winds joint 7 up to its limit: the window's
+    lower end keeps WRIST_MARGIN from it (checked on the URDF's kinematics); counter-clockwise the
+    window is the pick's or place's own."""
+    model = PandaModel()
+    q = np.array(HOME_Q, dtype=float)
+    q[6] = ARM_UPPER[6]
+    p, R = model.tcp_pose(q)
+    at_limit = wrap_angle(math.atan2(R[1, 0], R[0, 0]) - math.atan2(p[1], p[0]))
+    assert pytest.approx(at_limit + WRIST_MARGIN, abs=1e-3) == REL_MIN
+    assert not wrist_allows(at_limit, PLACE_REL_MAX)
+    assert wrist_allows(REL_MIN, PLACE_REL_MAX) and not wrist_allows(REL_MIN - 1e-3, PLACE_REL_MAX)
+    assert wrist_allows(PLACE_REL_MAX, PLACE_REL_MAX) and not wrist_allows(
+        PLACE_REL_MAX + 1e-3, PLACE_REL_MAX
+    )
+    assert wrist_allows(-PICK_REL_MAX, PICK_REL_MAX) and not wrist_allows(-PICK_REL_MAX - 1e-3, PICK_REL_MAX)

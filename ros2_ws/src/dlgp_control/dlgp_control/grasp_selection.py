@@ -31,6 +31,7 @@ from dlgp_interfaces.hand import (
     blockers,
     grasp_reachable,
     lowest_tcp,
+    wrist_allows,
 )
 from dlgp_interfaces.transforms import wrap_angle
 
@@ -203,7 +204,7 @@ def choose_grasp(
         options = [
             d
             for d in grasp_options(obj.is_tool)
-            if obj.is_tool or wrist_turn(obj.yaw + d, obj.x, obj.y) <= PICK_REL_MAX + 1e-9
+            if obj.is_tool or wrist_allows(wrap_angle(obj.yaw + d - math.atan2(obj.y, obj.x)), PICK_REL_MAX)
         ]
     scored: list[tuple[bool, float, GraspChoice]] = []
     reasons: list[str] = []

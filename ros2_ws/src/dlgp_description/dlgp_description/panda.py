@@ -28,6 +28,10 @@ in :data:`JOINT_NAMES` order."""
 HOME_Q: tuple[float, ...] = (0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398)
 """The 'ready' configuration (rad): TCP at about (0.307, 0, 0.487) m pointing down, hand yaw 0,
 fingers closing along world y."""
+ARM_LOWER: tuple[float, ...] = (-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973)
+"""Lower position limits of the arm joints (rad), joints 1..7, as the URDF gives them."""
+ARM_UPPER: tuple[float, ...] = (2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973)
+"""Upper position limits of the arm joints (rad), joints 1..7, as the URDF gives them."""
 TCP_FRAME = "panda_hand_tcp"
 """URDF frame of the tool centre point: between the finger pads, 0.1034 m beyond the flange, z along the
 approach direction."""

@@ -35,7 +35,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from dlgp_description.panda import MAX_OPENING
+from dlgp_description.panda import ARM_UPPER, HOME_Q, MAX_OPENING
 from dlgp_description.reach import reach_table
 
 from dlgp_interfaces.transforms import wrap_angle
@@ -71,6 +71,24 @@ the grasp) at a pick: of a square block's four hand yaws, those within it (two o
 PLACE_REL_MAX = 3.0 * math.pi / 4.0
 """Largest angle (rad) between the hand's x axis and the radial direction at a place: the hand keeps
 the yaw it picked with, and the place may lie at another azimuth."""
+WRIST_MARGIN = 0.2
+"""Room (rad) kept from joint 7's limit when the hand turns clockwise from the neutral wrist."""
+REL_MIN = -(ARM_UPPER[6] - HOME_Q[6] - WRIST_MARGIN)
+"""Most negative angle (rad, about -1.91) between the hand's x axis and radial, at a pick or a place.
+Turning the hand by ``rel`` from the neutral wrist takes joint 7 from its home value to about
+``HOME_Q[6] - rel``: clockwise (``rel`` < 0) it meets its upper limit 2.8973 rad at rel = -2.11, while
+counter-clockwise it has more than π. The controller's null space keeps the other joints near home, so
+the arm does not make up the rest (Tower-Tool-8 seed 5: a place at rel = -2.1 stopped with joint 7 at
+its limit, 3 degrees short)."""
+
+
+def wrist_allows(rel: float, max_rel: float) -> bool:
+    """Whether a hand turned by ``rel`` (rad, wrapped) from radial is within the window of a pick
+    (``max_rel`` = :data:`PICK_REL_MAX`) or a place (:data:`PLACE_REL_MAX`): from
+    ``max(-max_rel, REL_MIN)`` to ``max_rel``."""
+    return max(-max_rel, REL_MIN) - 1e-9 <= rel <= max_rel + 1e-9
+
+
 REACH_MARGIN = 0.005
 """The planner keeps a grasp's TCP this far (m) inside the arm's reachable radii
 (:mod:`dlgp_description.reach`); the controller checks with none, so that a block a few mm off its
@@ -215,7 +233,7 @@ def _annulus(tcp_z: float, max_rel: float, margin: float, centre: float) -> tupl
 def grasp_reachable(site: GraspSite, max_rel: float, margin: float = REACH_MARGIN) -> bool:
     """Whether the arm reaches the TCP of ``site``: its hand yaw within ``max_rel`` of radial and its
     radius within the reach annulus at its height, ``margin`` inside (:func:`reach_annulus`)."""
-    if abs(radial_angle(site)) > max_rel + 1e-9:
+    if not wrist_allows(radial_angle(site), max_rel):
         return False
     lo, hi = reach_annulus(site.tcp_z, PLACE_REL_MAX, margin)
     return lo <= math.hypot(site.x, site.y) <= hi

@@ -38,6 +38,7 @@ from dlgp_interfaces.hand import (
     grasp_opening,
     grasp_reachable,
     radial_angle,
+    wrist_allows,
 )
 from dlgp_interfaces.hook import HookGeometry, tool_grasp_delta
 from dlgp_interfaces.transforms import nearest_equivalent
@@ -56,14 +57,14 @@ def hand_yaw(object_yaw: float, option: int) -> float:
 
 def column_neighbours(state: WorldState, exclude: Sequence[str] = ()) -> list[tuple[str, Neighbour]]:
     """Every column on the table but those whose base is in ``exclude``, as hand neighbours (with its
-    base's name): centre and yaw of its base, top = the column's height."""
+    base's name): centre and seated yaw of its base, top = the column's height."""
     size = state.problem.size
     out = []
     for base in state.columns():
         if base in exclude:
             continue
-        x, y, yaw = state.pose[base]
-        out.append((base, Neighbour(x, y, yaw, size, state.column_height(base))))
+        x, y, _ = state.pose[base]
+        out.append((base, Neighbour(x, y, state.seated_yaw(base), size, state.column_height(base))))
     return out
 
 
@@ -138,7 +139,7 @@ class OptionCheck:
 def pick_options(state: WorldState, obj: str) -> list[int]:
     """The options of picking block ``obj`` where it stands whose hand yaw is within
     :data:`PICK_REL_MAX` of radial (two or three of the four)."""
-    return [k for k in OPTIONS if abs(radial_angle(pick_site(state, obj, k))) <= PICK_REL_MAX + 1e-9]
+    return [k for k in OPTIONS if wrist_allows(radial_angle(pick_site(state, obj, k)), PICK_REL_MAX)]
 
 
 def option_checks(

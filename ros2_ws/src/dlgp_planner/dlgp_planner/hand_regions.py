@@ -37,6 +37,7 @@ from dlgp_interfaces.hand import (
     PICK_REL_MAX,
     PLACE_REL_MAX,
     PLAN_SLACK,
+    REL_MIN,
     GraspSite,
     grasp_depth,
     grasp_opening,
@@ -96,9 +97,12 @@ def release_regions(state: WorldState, obj: str, option: int) -> list[ForbiddenR
 
 
 def wedge_region(hand_yaw_: float, max_rel: float = PLACE_REL_MAX) -> ForbiddenRegion:
-    """Centres whose azimuth is more than ``max_rel`` (>= π/2) from ``hand_yaw_``: an open cone at the
-    origin, of angle 2π - 2 max_rel <= π (convex)."""
-    angles = np.linspace(hand_yaw_ + max_rel, hand_yaw_ + 2.0 * math.pi - max_rel, 5)
+    """Centres at whose azimuth a hand at ``hand_yaw_`` is outside the wrist's window
+    (:func:`~dlgp_interfaces.hand.wrist_allows`: ``hand_yaw_ - azimuth`` from ``max(-max_rel, REL_MIN)``
+    to ``max_rel``): an open cone at the origin, of angle 2π minus the window's width, at most π (convex)."""
+    low = max(-max_rel, REL_MIN)
+    assert max_rel - low >= math.pi, "the wedge is convex only for a window of at least π"
+    angles = np.linspace(hand_yaw_ - low, hand_yaw_ - max_rel + 2.0 * math.pi, 5)
     far = WEDGE_RADIUS * np.column_stack([np.cos(angles), np.sin(angles)])
     return ForbiddenRegion.from_polygon("wedge", np.vstack([np.zeros((1, 2)), far]))
 
