@@ -42,3 +42,21 @@ def test_a_stacked_block_is_seated_square_with_its_column_and_keeps_its_own_yaw(
     assert abs(wrap_angle(seated - -0.4)) <= math.pi / 4.0 + 1e-9  # the quarter turn nearest its own
     back = stacked.apply(Action("move", top, TableTarget((0.5, -0.3, -0.4))))
     assert back.seated_yaw(top) == pytest.approx(-0.4)  # put down at its own yaw again
+
+
+def test_a_pulled_block_turns_square_with_the_pull_and_its_column_follows() -> None:
+    doc = _two_blocks()
+    doc["blocks"][1]["pose"] = [0.62, 0.49, -0.042]  # H of Tower-Tool-8 seed 5, 36 deg off its pull
+    state = WorldState.initial(parse_problem(doc))
+    to = (0.431, 0.341, -0.042)
+    pulled = state.apply(Action("pull", "B", TableTarget(to)))
+    assert pulled.yaw("B") == pytest.approx(-0.042)  # the rules' yaw is kept
+    heading = math.atan2(0.341 - 0.49, 0.431 - 0.62)
+    k = (pulled.seated_yaw("B") - heading) / (math.pi / 2.0)
+    assert k == pytest.approx(round(k), abs=1e-9)
+    assert pulled.seated_yaw("B") == pytest.approx(0.668, abs=0.01)  # as MuJoCo turned it
+    on_it = pulled.apply(Action("move", "A", BlockTarget("B")))
+    k = (on_it.seated_yaw("A") - pulled.seated_yaw("B")) / (math.pi / 2.0)
+    assert k == pytest.approx(round(k), abs=1e-9)  # seated square with the turned base
+    put_down = pulled.apply(Action("move", "B", TableTarget((0.5, -0.2, -0.042))))
+    assert put_down.seated_yaw("B") == pytest.approx(-0.042)  # put down at its own yaw again

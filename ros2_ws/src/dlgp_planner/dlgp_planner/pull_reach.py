@@ -189,7 +189,7 @@ def pull_sweep(state: WorldState, obj: str) -> PullSweep:
     xy = state.xy(obj)
     r0 = geo.radius(xy)
     u = xy / r0
-    turn = state.yaw(obj) - math.atan2(u[1], u[0])
+    turn = state.seated_yaw(obj) - math.atan2(u[1], u[0])
     half = p.size / 2.0 * (abs(math.cos(turn)) + abs(math.sin(turn)))
     cx = p.tool.hook_reach - hook.width / 2.0 - half
     ay = (hook.pad / 2.0 + hook.foot) / 2.0

@@ -35,6 +35,9 @@ class WorldState:
     held: str | None = None
     tool_in_holder: bool = True
     above: dict[str, str] = field(default_factory=dict)
+    turned: dict[str, float] = field(default_factory=dict)
+    """Table blocks whose yaw on the robot's table is not their own (rad): a pulled block turns flush
+    with the hook's foot (:meth:`seated_yaw`). The rules' state (``pose``) ignores it."""
 
     @classmethod
     def initial(cls, problem: Problem) -> WorldState:
@@ -66,6 +69,7 @@ class WorldState:
             held=self.held,
             tool_in_holder=self.tool_in_holder,
             above=dict(self.above),
+            turned=dict(self.turned),
         )
 
     # --- queries -------------------------------------------------------------------------------
@@ -131,8 +135,10 @@ class WorldState:
         return self.pose[name][2]
 
     def seated_yaw(self, name: str) -> float:
-        """The yaw (rad) the block has on the robot's table: its own on the table; on a column, the one
-        of its four equivalent yaws nearest its own, square with the column's base (the controller
+        """The yaw (rad) the block has on the robot's table: on the table its own, or, after a pull, the
+        one of its four equivalent yaws square with the pull's heading (a block dragged by the hook's
+        foot turns flush with it: Tower-Tool-8 seed 5's H, 36 deg off, turned 38 deg); on a column, the
+        one of its four equivalent yaws nearest its own, square with the column's base (the controller
         seats a stacked block square on its support, and puts a block down on the table at the yaw the
         plan gives, its own). The hand's rules grasp a block at this yaw. For a block taken from a
         column straight onto another, the controller turns it from its seated yaw rather than from its
@@ -140,9 +146,12 @@ class WorldState:
         45 degrees to each other."""
         own = self.pose[name][2]
         base = self.column_base(name)
-        if base == name or self.support[name] == HAND:
+        if self.support[name] == HAND:
             return own
-        return nearest_equivalent(self.pose[base][2], own, math.pi / 2.0)
+        base_yaw = self.turned.get(base, self.pose[base][2])
+        if base == name:
+            return base_yaw
+        return nearest_equivalent(base_yaw, own, math.pi / 2.0)
 
     def target_xy(self, target: Target) -> np.ndarray:
         """Planar position (m) of a target."""
@@ -166,6 +175,10 @@ class WorldState:
         if action.kind == "pull":
             assert isinstance(action.to, TableTarget)
             x, y, _ = action.to.pose
+            x0, y0, _ = self.pose[obj]
+            if math.hypot(x - x0, y - y0) > 1e-9:
+                heading = math.atan2(y - y0, x - x0)
+                nxt.turned[obj] = nearest_equivalent(heading, self.seated_yaw(obj), math.pi / 2.0)
             nxt.pose[obj] = (x, y, self.pose[obj][2])
         return nxt
 
@@ -185,6 +198,7 @@ class WorldState:
             self.tool_in_holder = True
             return
         if isinstance(target, TableTarget):
+            self.turned.pop(obj, None)  # put down at the yaw the plan gives: its own
             self.support[obj] = TABLE
             self.pose[obj] = (target.pose[0], target.pose[1], self.pose[obj][2])
         else:
