@@ -330,6 +330,33 @@ def test_the_pull_retreat_lifts_the_hook_straight_up_and_judges_the_block() -> N
     assert "from its goal" in str(retreat.done(world.observation()))
 
 
+@pytest.mark.parametrize(
+    ("along", "across", "fails"),
+    [(0.0, 0.0, False), (0.015, 0.0, False), (0.025, 0.0, True), (0.0, 0.03, False), (0.005, 0.04, True)],
+)
+def test_a_pulled_block_is_judged_along_its_line_and_may_slide_across_it(
+    along: float, across: float, fails: bool
+) -> None:
+    """A block ends within ``goal_check`` along the pull, within ``pull_slide`` across it (it turns
+    flush with the foot and slides along it)."""
+    case = pull_setup()
+    world, phases = case.world, case.phases
+    drag, retreat = phases[2], phases[3]
+    u = world.objects["P"].position[:2] - case.goal_xy
+    u = u / np.linalg.norm(u)
+    v = np.array([-u[1], u[0]])
+    drag.start(world.observation())
+    retreat.start(world.observation())
+    end = case.goal_xy + along * u + across * v
+    world.objects["P"] = Pose.from_xyz_yaw(float(end[0]), float(end[1]), 0.025, 0.6)
+    world.t += 0.01
+    world.seen["P"] = world.t
+    world.reported["P"] = world.objects["P"]
+    verdict = retreat.done(world.observation())
+    assert (verdict is not None) == fails, verdict
+    assert CFG.pull_slide > CFG.goal_check
+
+
 def test_a_pull_through_the_executor_brings_the_block_to_its_goal() -> None:
     world, to = pull_world()
     driver = Driver(world)

@@ -51,6 +51,12 @@ class ExecutorConfig:
     drag_speed: float = 0.12
     pull_tolerance: float = 0.01
     goal_check: float = 0.02
-    """A placed or pulled object further than this from its goal fails the action."""
+    """A placed object further than this from its goal fails the action; so does a pulled one further
+    than this along the pull's line."""
+    pull_slide: float = 0.035
+    """A pulled block further than this from its goal across the pull's line fails the pull. A block
+    pulled by a corner turns flush with the foot and slides along it meanwhile (Tower-Tool-8 seed 5: a
+    block 36 deg off the pull turned 38 deg and ended 21 mm to the side, 2.5 mm along the line); where
+    it ends is what the next actions work from, as they find it."""
     pose_timeout: float = 0.5
     """Block poses older than this (sim time) are stale: the arm holds still."""

@@ -151,7 +151,7 @@ class Drag(Reach):
 
 class Retreat(StraightUp):
     """Lift the hook straight up to transit height; done, it judges the block, seen since the drag
-    began, against its goal (within ``goal_check``)."""
+    began, against its goal: within ``goal_check`` along the pull's line and ``pull_slide`` across it."""
 
     def __init__(self, scene: Scene, poses: HookPoses, check: CheckFn) -> None:
         grip = poses.grip
@@ -170,7 +170,19 @@ class Retreat(StraightUp):
     def done(self, obs: Observation) -> str | None:
         since = self.poses.line.since
         assert since is not None, "retreat after a drag that never began"
-        return self.scene.goal_missed(self.poses.name, self.goal_pose, obs, since)
+        name, cfg = self.poses.name, self.scene.config
+        pose = obs.poses.get(name)
+        if pose is None or obs.seen.get(name, -math.inf) < since:
+            return None  # not seen since the drag began (under the hook, say): not judged
+        u = self.poses.line.direction(obs)
+        miss = pose.position[:2] - self.goal_pose.position[:2]
+        along, across = abs(float(miss @ u)), abs(float(miss @ np.array([-u[1], u[0]])))
+        if along > cfg.goal_check or across > cfg.pull_slide:
+            return (
+                f"{name} ended {float(np.linalg.norm(miss)):.3f} m from its goal "
+                f"({along:.3f} m along the pull, {across:.3f} m across)"
+            )
+        return None
 
 
 def pull_phases(scene: Scene, grip: Grip, name: str, goal: ObjectTarget) -> list[Phase]:
