@@ -54,12 +54,13 @@ def test_every_generated_problem_is_solved_and_valid_under_the_specs_rules(famil
 @pytest.mark.parametrize("family", sorted(SIZES))
 def test_under_the_pandas_rules_a_plan_keeps_them_and_no_plan_is_proved_or_exhausted(family: str) -> None:
     """A plan satisfies the spec and the hand's rules; without a plan the status says why (infeasible
-    with its proof, or exhausted), never a timeout on these small problems."""
+    with its proof, or exhausted). The search is bounded by states, not by the clock, so that the
+    outcome is the same on a slow machine."""
     solved = 0
     for x in SIZES[family]:
         for seed in range(3):
             p = generate(family, x, seed)
-            r = dynamic_tree_search(p, timeout=60.0)
+            r = dynamic_tree_search(p, timeout=math.inf, max_states=400)
             assert r.status in ("solved", "infeasible", "exhausted"), (p.name, r.status, r.reason)
             if r.solved:
                 solved += 1
