@@ -169,3 +169,15 @@ def test_section_states_how_late_a_timeout_stopped() -> None:
     late = replace(a, method="MBTS-0", status="timeout", success=False, time_s=5.0 + 2.31, time_limit_s=5.0)
     section = bb.markdown("1", [a, late], 1, "dlgp-bench --table 1", 1.0, "t.png")
     assert "the latest stop here came 2.3 s after it." in section
+
+
+def test_table3_times_dts_on_the_clock_asked_for_and_says_so() -> None:
+    from dlgp_bench.tables.planner_runs import markdown, run_row
+
+    runs = run_row("tower", 3, range(2), full=False, log=False, clock="cpu")
+    assert [r.dts_clock for r in runs] == ["cpu", "cpu"]
+    assert all(r.dts_status == "solved" and 0.0 <= r.dts_time_s < 5.0 for r in runs)
+    assert "process CPU time" in markdown(runs, 2, "dlgp-bench --table 3 --clock cpu", 1.0)
+    wall = run_row("tower", 3, range(1), full=False, log=False)
+    assert wall[0].dts_clock == "wall"
+    assert "process CPU time" not in markdown(wall, 1, "dlgp-bench --table 3", 1.0)

@@ -61,7 +61,9 @@ def _table3(rows: list[tuple[str, int]], args: argparse.Namespace, command: str)
         args.seeds = len({r.seed for r in runs})
     for k, (family, x) in enumerate([] if args.report_only else rows):
         print(f"[table 3: {k + 1}/{len(rows)}] {row_label(family, x)}", file=sys.stderr, flush=True)
-        runs += run_row(family, x, range(args.seeds), (family, x) in FULL_OPT_ROWS, rules=args.rules)
+        runs += run_row(
+            family, x, range(args.seeds), (family, x) in FULL_OPT_ROWS, rules=args.rules, clock=args.clock
+        )
     figure = Path(args.figures) / ("table3" + (f"-{args.tag}" if args.tag else "") + ".png")
     plot_table(
         figure,
@@ -179,7 +181,7 @@ def _main() -> int:
         "--clock",
         choices=tuple(bb.CLOCKS),
         default="wall",
-        help="Tables I/II: the clock of the time limit and of the times: wall (default) or cpu (each run's "
+        help="the clock of the time limit and of the times (Table III: of DTS's times): wall (default) or cpu (each run's "
         "process CPU time, which does not depend on the machine's load)",
     )
     parser.add_argument(

@@ -73,6 +73,8 @@ class Run:
     full_ee: float = float("nan")
     full_gap: float = float("nan")
     full_valid: bool = False
+    dts_clock: str = "wall"
+    """The clock of ``dts_time_s``: ``wall`` (elapsed) or ``cpu`` (the process's CPU time)."""
 
 
 def row_label(family: str, x: int) -> str:
@@ -86,15 +88,24 @@ def paper_table() -> dict[tuple[str, str, str], dict[str, str]]:
 
 
 def run_row(
-    family: str, x: int, seeds: Sequence[int], full: bool, log: bool = True, rules: str = "spec"
+    family: str,
+    x: int,
+    seeds: Sequence[int],
+    full: bool,
+    log: bool = True,
+    rules: str = "spec",
+    clock: str = "wall",
 ) -> list[Run]:
     """DTS (and the full optimisation if ``full``) on ``seeds`` of one row, under ``rules`` (the paper's
-    abstract domain by default; ``panda`` for the robot's)."""
+    abstract domain by default; ``panda`` for the robot's). DTS's time is read from ``clock`` (``wall`` or
+    ``cpu``: the process's CPU time, which does not depend on what else the machine runs); the full
+    optimisation's is always wall-clock time (its solver's time limit is)."""
+    tick = {"wall": time.perf_counter, "cpu": time.process_time}[clock]
     runs = []
     label = row_label(family, x)
     for seed in seeds:
         problem = generate(family, x, seed)
-        dts = dynamic_tree_search(problem, rules=rules)
+        dts = dynamic_tree_search(problem, rules=rules, clock=tick)
         report = validate_plan(problem, dts.actions) if dts.solved else None
         run = Run(
             label,
@@ -105,6 +116,7 @@ def run_row(
             dts.makespan,
             dts.ee_displacement or float("nan"),
             bool(report and report.ok),
+            dts_clock=clock,
         )
         if full and dts.solved:
             f = full_optimization(problem, dts.actions, rules=rules)
@@ -214,7 +226,13 @@ def markdown(
         "",
         f"{_verb(command)} `{command}` on {time.strftime('%Y-%m-%d')}: {machine()}. "
         f"{seeds} seeds per row (problems from `dlgp-gen FAMILY X --seed S`), {elapsed:.0f} s in all. "
-        "DTS uses the exact planar placement solver; the full optimisation is one MILP over all keyframes "
+        + (
+            "DTS times are process CPU time (`--clock cpu`: independent of the machine's load), the full "
+            "optimisation's wall-clock time. "
+            if runs and runs[0].dts_clock == "cpu"
+            else ""
+        )
+        + "DTS uses the exact planar placement solver; the full optimisation is one MILP over all keyframes "
         "(HiGHS, the default of `--full-opt-solver`; 32-facet norms; 30 s limit). Paper figures (mean ± std, Gurobi, machine not stated) in brackets.",
         "",
         "| row | DTS success | DTS time median (s) | DTS time mean ± std (s) [paper] | nodes [paper] | DTS EE (m) [paper] "
