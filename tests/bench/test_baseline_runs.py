@@ -181,3 +181,13 @@ def test_table3_times_dts_on_the_clock_asked_for_and_says_so() -> None:
     wall = run_row("tower", 3, range(1), full=False, log=False)
     assert wall[0].dts_clock == "wall"
     assert "process CPU time" not in markdown(wall, 1, "dlgp-bench --table 3", 1.0)
+
+
+def test_dts_bench_draws_time_on_the_clock_asked_for_and_say_so() -> None:
+    from dlgp_bench.dts_bench import draws_markdown, plan_draw
+
+    cpu = plan_draw("tower-4", 0, "spec", "tree", 10.0, "cpu")
+    assert cpu.status == "solved" and 0.0 <= cpu.time_s < 5.0
+    text = draws_markdown([cpu], "dlgp-dts-bench --draws 1", "here", 1.0, "x.csv", "cpu", "spec")
+    assert "CPU time" in text and "(spec)" in text
+    assert "CPU time" not in draws_markdown([cpu], "c", "here", 1.0, "x.csv", "wall")

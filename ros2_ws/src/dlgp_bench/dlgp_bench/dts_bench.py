@@ -96,12 +96,17 @@ def _problem(row: str, seed: int) -> Problem:
     return (generate_adversarial if adversarial else generate)(family, int(x), seed)
 
 
-def plan_draw(row: str, seed: int, rules: str, search: str, timeout: float) -> DrawRun:
-    """One draw planned by DTS."""
+CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.process_time}
+"""The clocks a run's time limit and time can be read from: elapsed time, or the process's CPU time
+(which does not depend on what else the machine runs)."""
+
+
+def plan_draw(row: str, seed: int, rules: str, search: str, timeout: float, clock: str = "cpu") -> DrawRun:
+    """One draw planned by DTS, its time limit and time on ``clock`` (a key of :data:`CLOCKS`)."""
     from dlgp_planner.dts import dynamic_tree_search
 
     problem = _problem(row, seed)
-    r = dynamic_tree_search(problem, rules=rules, search=search, timeout=timeout)
+    r = dynamic_tree_search(problem, rules=rules, search=search, timeout=timeout, clock=CLOCKS[clock])
     return DrawRun(
         row,
         seed,
@@ -153,9 +158,24 @@ def _percentile(values: list[float], q: float) -> float:
     return values[k]
 
 
-def draws_markdown(runs: list[DrawRun], command: str, machine: str, elapsed: float, csv_link: str) -> str:
+def draws_markdown(
+    runs: list[DrawRun],
+    command: str,
+    machine: str,
+    elapsed: float,
+    csv_link: str,
+    clock: str = "cpu",
+    tag: str = "",
+) -> str:
+    clock_text = (
+        "Times and the time limit are the process's CPU time (`--clock cpu`), so they do not depend on "
+        "other work on the machine. "
+        if clock == "cpu"
+        else "Times and the time limit are wall-clock time. "
+    )
     lines = [
-        "## DTS on unfiltered draws: the tree search and the paper's greedy chain",
+        "## DTS on unfiltered draws: the tree search and the paper's greedy chain"
+        + (f" ({tag})" if tag else ""),
         "",
         f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine}; {elapsed:.0f} s in all. "
         "Seeds 0..N-1 of each row, drawn without asking any planner (`dlgp-gen`, `--adversarial` for the "
@@ -163,7 +183,7 @@ def draws_markdown(runs: list[DrawRun], command: str, machine: str, elapsed: flo
         "alternatives) and `--search greedy` (the paper's chain), under the spec's rules and under the "
         "Panda's (`--rules spec|panda`). `infeasible` is proved (the reason is the proof); `exhausted` "
         "means every alternative (or the search's bound of 2000 states) was tried without a plan and "
-        f"without a proof. Raw runs: [{csv_link}]({csv_link}).",
+        f"without a proof. {clock_text}Raw runs: [{csv_link}]({csv_link}).",
         "",
         "| row | rules | search | draws | solved | exhausted | infeasible | timeout | time median / p95 / max (ms) | mean makespan |",
         "|---|---|---|---|---|---|---|---|---|---|",
@@ -262,6 +282,12 @@ def main(argv: list[str] | None = None) -> int:
         "--reference", type=int, default=0, help="small problems held to the reference (0: skip)"
     )
     parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument(
+        "--clock", choices=tuple(CLOCKS), default="cpu", help="clock of the draws' time limit and times"
+    )
+    parser.add_argument(
+        "--tag", default="", help="suffix of the draws' CSV name and section markers (runs kept apart)"
+    )
     parser.add_argument("--out", default="docs/benchmarks.md")
     parser.add_argument("--csv-dir", default="docs/benchmarks")
     args = parser.parse_args(argv)
@@ -272,18 +298,22 @@ def main(argv: list[str] | None = None) -> int:
         if args.draws:
             started = time.perf_counter()
             tasks = [
-                (row, seed, rule, search, args.timeout)
+                (row, seed, rule, search, args.timeout, args.clock)
                 for row in args.rows.split(",")
                 for rule in rules
                 for search in SEARCHES
                 for seed in range(args.draws)
             ]
             draws = _run_all(pool, plan_draw, tasks, "draws")
-            path = Path(args.csv_dir) / "dts.csv"
+            suffix = f"-{args.tag}" if args.tag else ""
+            path = Path(args.csv_dir) / f"dts{suffix}.csv"
             _write(path, draws)
             link = f"{Path(args.csv_dir).name}/{path.name}"
-            body = draws_markdown(draws, command, where, time.perf_counter() - started, link)
-            replace_marked_section(args.out, DRAWS_BEGIN, DRAWS_END, body)
+            body = draws_markdown(
+                draws, command, where, time.perf_counter() - started, link, args.clock, args.tag
+            )
+            begin, end = (m.replace("dts-bench", f"dts-bench{suffix}") for m in (DRAWS_BEGIN, DRAWS_END))
+            replace_marked_section(args.out, begin, end, body)
             print(body)
         if args.reference:
             started = time.perf_counter()
