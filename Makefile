@@ -46,18 +46,24 @@ run: setup
 
 # The committed figures of docs/benchmarks.md (each bench rewrites only its own marked section).
 bench: setup
-	$(BIN)/dlgp-bench --table 3 --seeds 15 --out docs/benchmarks.md
+	$(BIN)/dlgp-bench --table 3 --seeds 15 --clock cpu --out docs/benchmarks.md
+	$(BIN)/dlgp-bench --table 3 --seeds 15 --clock cpu --rules panda --tag panda --csv docs/benchmarks/planner-panda.csv --out docs/benchmarks.md
 	$(BIN)/dlgp-sim-bench --out docs/benchmarks.md
 	$(BIN)/dlgp-perception-bench --out docs/benchmarks.md
 	$(BIN)/dlgp-control-bench --seeds 10 --ros-seconds 30 --rtf 1 0.5 --out docs/benchmarks.md
-	$(BIN)/dlgp-execute-bench --seeds 5 --out docs/benchmarks.md
+	$(BIN)/dlgp-execute-bench --seeds 20 --jobs 2 --out docs/benchmarks.md
+	$(BIN)/dlgp-dts-bench --draws 1000 --rules spec --tag spec --jobs 2 --out docs/benchmarks.md
+	$(BIN)/dlgp-dts-bench --draws 100 --rules panda --tag panda --jobs 2 --out docs/benchmarks.md
+	$(BIN)/dlgp-dts-bench --reference 300 --jobs 2 --out docs/benchmarks.md
 	$(BIN)/dlgp-bench --table 2 --seeds 15 --jobs 2 --out docs/benchmarks.md
 
 # The paper's Table I in full, with its 100 s MBTS limit on each run's CPU time: about 4 hours on 2
 # cores, resumable (runs of the same limit, clock and planner code already in the CSV are kept).
-# Tables II and III (minutes, wall clock: IPOPT's own limit is a wall-clock one) are part of make bench.
+# Tables II and III (minutes; Table II on wall clock: IPOPT's own limit is a wall-clock one) are part of
+# make bench.
 bench-tables: setup
 	$(BIN)/dlgp-bench --table 1 --seeds 15 --jobs 2 --clock cpu --resume --out docs/benchmarks.md
+	$(BIN)/dlgp-bench --table 1 --methods DTS --tag dts --seeds 15 --clock cpu --out docs/benchmarks.md
 
 clean:
 	rm -rf out build install log .pytest_cache .mypy_cache .ruff_cache

@@ -40,16 +40,28 @@ def test_execute_bench_writes_its_section(tmp_path: Path) -> None:
     md = tmp_path / "b.md"
     md.write_text("# B\n\n<!-- other:begin -->\nkept\n<!-- other:end -->\n")
     runs = tmp_path / "execute.csv"
-    r = _run("dlgp-execute-bench", "--rows", "tower-2", "--seeds", "1", "--out", str(md), "--csv", str(runs))
+    r = _run(
+        "dlgp-execute-bench",
+        "--rows",
+        "tower-2,adv:tower-2",
+        "--seeds",
+        "1",
+        "--out",
+        str(md),
+        "--csv",
+        str(runs),
+    )
     assert r.returncode == 0, r.stderr
     text = md.read_text()
     assert "kept" in text and "<!-- execute-bench:begin -->" in text
     assert "| Tower-2 | 1 | 1 | 0 / 0 / 0 | 1/1 (100 %) |" in text and "Tower-2 seed 0: yes" in r.stderr
     rows = runs.read_text().splitlines()
     assert rows[0].startswith("row,seed,status,") and rows[1].startswith("Tower-2,0,solved,")
+    # the adversarial generator's row (its base taken by the block that goes last) comes after it
+    assert rows[2].startswith("adv Tower-2,0,solved,") and "| adv Tower-2 | 1 | 1 |" in text
     # the recorded command names no path of this machine: --out was outside the directory it ran in
     assert (
-        "Measured with `dlgp-execute-bench --rows tower-2 --seeds 1 --out $SCRATCH/b.md --csv $SCRATCH/execute.csv`"
+        "Measured with `dlgp-execute-bench --rows tower-2,adv:tower-2 --seeds 1 --out $SCRATCH/b.md --csv $SCRATCH/execute.csv`"
         in text
     )
     assert str(tmp_path) not in text

@@ -26,7 +26,9 @@ from pathlib import Path
 from dlgp_bench.report import recorded_command, replace_marked_section
 
 BENCH_BEGIN, BENCH_END = "<!-- execute-bench:begin -->", "<!-- execute-bench:end -->"
-DEFAULT_ROWS = "op-6,op-12,tower-8,tower_tool-4,tower_tool-8"
+DEFAULT_ROWS = "op-6,op-12,tower-8,tower_tool-4,tower_tool-8,adv:op-6,adv:tower-8,adv:tower_tool-4"
+"""The rows: ``family-X`` from the generator of the tables, ``adv:family-X`` from the adversarial one
+(another layout distribution: :func:`dlgp_planner.generators.generate_adversarial`)."""
 
 
 @dataclass
@@ -46,18 +48,19 @@ class ExecuteRun:
     wall_s: float
 
 
-def run_one(family: str, x: int, seed: int) -> ExecuteRun:
-    """Plan ``family``-``x`` seed ``seed`` with DTS (Panda rules) and carry the plan out."""
+def run_one(family: str, x: int, seed: int, adversarial: bool = False) -> ExecuteRun:
+    """Plan ``family``-``x`` seed ``seed`` (of the adversarial generator if ``adversarial``) with DTS
+    (Panda rules) and carry the plan out."""
     from dlgp_planner.dts import dynamic_tree_search
-    from dlgp_planner.generators import generate
+    from dlgp_planner.generators import generate, generate_adversarial
 
     from dlgp_bench.execute import execute
     from dlgp_bench.tables.planner_runs import row_label
 
     started = time.perf_counter()
-    problem = generate(family, x, seed)
+    problem = (generate_adversarial if adversarial else generate)(family, x, seed)
     plan = dynamic_tree_search(problem, timeout=60.0)
-    row = row_label(family, x)
+    row = ("adv " if adversarial else "") + row_label(family, x)
     if not plan.solved:
         return ExecuteRun(
             row, seed, plan.status, plan.reason, 0, plan.time_s, "-", "", 0.0, time.perf_counter() - started
@@ -109,7 +112,8 @@ def markdown(runs: list[ExecuteRun], command: str, machine: str, elapsed: float)
             "## Plans carried out in MuJoCo (planner + controller, no ROS)",
             "",
             f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine}. Each generated problem "
-            "(`dlgp-gen FAMILY X --seed S`, seeds 0..N-1, unfiltered) is planned by DTS under the Panda's "
+            "(`dlgp-gen FAMILY X --seed S`, seeds 0..N-1, unfiltered; `adv` rows from `dlgp-gen --adversarial`, "
+            "layouts the tables' generator does not make) is planned by DTS under the Panda's "
             "rules (`dlgp-plan --rules panda`: the hand's footprint, the arm's reach) and its plan carried "
             "out by `dlgp-execute` (the controller at 1 kHz on the MuJoCo Panda, ground-truth poses at 30 Hz "
             "standing in for perception, no re-planning): carried out = every action done and every block "
@@ -177,7 +181,11 @@ def main(argv: list[str] | None = None) -> int:
     from dlgp_bench.sim.bench import machine
 
     parser = argparse.ArgumentParser(prog="dlgp-execute-bench", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--rows", default=DEFAULT_ROWS, help="family-X, comma separated")
+    parser.add_argument(
+        "--rows",
+        default=DEFAULT_ROWS,
+        help="family-X or adv:family-X (adversarial generator), comma separated",
+    )
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--jobs", type=int, default=1, help="problems run at once (one process each)")
     parser.add_argument("--out", default="docs/benchmarks.md")
@@ -185,10 +193,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     rows = []
     for item in args.rows.split(","):
-        family, x = item.strip().rsplit("-", 1)
-        rows.append((family, int(x)))
+        name = item.strip()
+        family, x = name.removeprefix("adv:").rsplit("-", 1)
+        rows.append((family, int(x), name.startswith("adv:")))
     started, where = time.perf_counter(), machine()
-    tasks = [(f, x, s) for f, x in rows for s in range(args.seeds)]
+    tasks = [(f, x, s, adv) for f, x, adv in rows for s in range(args.seeds)]
     runs: list[ExecuteRun] = []
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         futures = {pool.submit(run_one, *task): task for task in tasks}
@@ -201,12 +210,10 @@ def main(argv: list[str] | None = None) -> int:
                 file=sys.stderr,
                 flush=True,
             )
-    order = {task: i for i, task in enumerate(tasks)}
     from dlgp_bench.tables.planner_runs import row_label
 
-    runs.sort(
-        key=lambda r: order[next(t for t in tasks if row_label(t[0], t[1]) == r.row and t[2] == r.seed)]
-    )
+    order = {(("adv " if t[3] else "") + row_label(t[0], t[1]), t[2]): i for i, t in enumerate(tasks)}
+    runs.sort(key=lambda r: order[(r.row, r.seed)])
     write_runs(Path(args.csv), runs)
     command = recorded_command("dlgp-execute-bench", sys.argv[1:] if argv is None else argv)
     body = markdown(runs, command, where, time.perf_counter() - started)
