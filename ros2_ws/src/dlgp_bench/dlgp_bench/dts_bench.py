@@ -103,21 +103,40 @@ CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time
 
 def plan_draw(row: str, seed: int, rules: str, search: str, timeout: float, clock: str = "cpu") -> DrawRun:
     """One draw planned by DTS, its time limit and time on ``clock`` (a key of :data:`CLOCKS`)."""
+    return plan_draws(row, seed, (rules,), (search,), timeout, clock)[0]
+
+
+def plan_draws(
+    row: str,
+    seed: int,
+    rules: Sequence[str],
+    searches: Sequence[str],
+    timeout: float,
+    clock: str = "cpu",
+) -> list[DrawRun]:
+    """One draw, generated once (drawing a large layout costs more than planning it), planned by DTS
+    under each of ``rules`` with each of ``searches``; time limits and times on ``clock``."""
     from dlgp_planner.dts import dynamic_tree_search
 
     problem = _problem(row, seed)
-    r = dynamic_tree_search(problem, rules=rules, search=search, timeout=timeout, clock=CLOCKS[clock])
-    return DrawRun(
-        row,
-        seed,
-        rules,
-        search,
-        r.status,
-        r.time_s,
-        r.makespan,
-        int(r.extra.get("states", 0)),
-        r.reason[:160],
-    )
+    out = []
+    for rule in rules:
+        for search in searches:
+            r = dynamic_tree_search(problem, rules=rule, search=search, timeout=timeout, clock=CLOCKS[clock])
+            out.append(
+                DrawRun(
+                    row,
+                    seed,
+                    rule,
+                    search,
+                    r.status,
+                    r.time_s,
+                    r.makespan,
+                    int(r.extra.get("states", 0)),
+                    r.reason[:160],
+                )
+            )
+    return out
 
 
 def compare_with_reference(
@@ -298,13 +317,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.draws:
             started = time.perf_counter()
             tasks = [
-                (row, seed, rule, search, args.timeout, args.clock)
+                (row, seed, tuple(rules), SEARCHES, args.timeout, args.clock)
                 for row in args.rows.split(",")
-                for rule in rules
-                for search in SEARCHES
                 for seed in range(args.draws)
             ]
-            draws = _run_all(pool, plan_draw, tasks, "draws")
+            rows_of = {row: i for i, row in enumerate(args.rows.split(","))}
+            draws = sorted(
+                (run for runs in _run_all(pool, plan_draws, tasks, "draws") for run in runs),
+                key=lambda r: (rows_of[r.row], rules.index(r.rules), SEARCHES.index(r.search), r.seed),
+            )
             suffix = f"-{args.tag}" if args.tag else ""
             path = Path(args.csv_dir) / f"dts{suffix}.csv"
             _write(path, draws)
