@@ -13,7 +13,10 @@ Constraints, at the time of each action (the skeleton fixes which columns stand 
 - at each pull, the variable columns standing then keep out of the rectangle of half-width
   pull_sweep_clearance + PLANNER_MARGIN around the longest allowed sweep (conservative; fixed columns
   already bound the pull's s_hi);
-- a fixed table target (the tower base) lies outside K(c) of the variable columns, in c's frame.
+- a fixed table target (the tower base) lies outside K(c) of the variable columns, in c's frame;
+- under the Panda's rules (``hand=True``), the hand's rules at every grasp (:mod:`.hand_rules`), and
+  at each pull of a block at a fixed start the variable columns standing then keep out of what the
+  hand and the hook sweep (:func:`dlgp_planner.pull_reach.sweep_regions`).
 
 Since K-clearance guarantees gap >= clearance, no placement can create an obstruction, so every pick
 of the skeleton stays feasible.
@@ -47,6 +50,7 @@ from dlgp_planner.full_optimization.hand_rules import clearance_polygon, event_w
 from dlgp_planner.full_optimization.slots import Keyframe, Skeleton, Slot, event_positions
 from dlgp_planner.mip_backends import MipBackend, MipOutcome, MipSolverError, make_backend
 from dlgp_planner.placement import ForbiddenRegion, feasible_region, static_regions
+from dlgp_planner.pull_reach import sweep_regions
 
 #: The keep-out square's outward normals in the column's frame (+x, -x, +y, -y).
 SQUARE_NORMALS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
@@ -230,6 +234,27 @@ class SkeletonProgram:
                     if polygon is not None:
                         normals, offsets = pg.outward_halfplanes(polygon)
                         self.outside(p, normals, offsets, None)
+        self._pull_sweep_rules(positions)
+
+    def _pull_sweep_rules(self, positions: dict[tuple[object, ...], Keyframe]) -> None:
+        """At each pull, the variable columns standing then keep out of what the hand and the hook sweep
+        (:func:`dlgp_planner.pull_reach.sweep_regions`, for the column's height, as far as the nearest
+        stop the hand follows to). A pull of a block that the skeleton moved before (its start a slot)
+        sweeps along a ray that turns with it: not a linear rule, left to the validator's replay."""
+        sk = self.skeleton
+        for i, a in enumerate(sk.actions):
+            if a.kind != "pull":
+                continue
+            s = sk.states[i]
+            if isinstance(positions.get(("column", i, a.object)), Slot):
+                continue
+            for c in s.columns():
+                q = positions.get(("column", i, c))
+                if c == a.object or not isinstance(q, Slot):
+                    continue
+                for polygon in sweep_regions(s, a.object, s.column_height(c)):
+                    normals, offsets = pg.outward_halfplanes(polygon)
+                    self.outside(q, normals, offsets, None)
 
     def _objective(self, facets: int) -> None:
         sk, m = self.skeleton, self.backend
