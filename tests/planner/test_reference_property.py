@@ -4,6 +4,7 @@ rule sets (the full set is ``dlgp-dts-bench --reference``)."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import pytest
@@ -21,7 +22,9 @@ SLICE = [p for p in small_problems(48) if p[1] <= 3]
 def test_dts_is_never_beaten_by_the_reference(
     family: str, x: int, seed: int, adversarial: bool, rules: str
 ) -> None:
-    run = compare_with_reference(family, x, seed, adversarial, rules, timeout=30.0)
+    # no clock: both searches are bounded by states (the slowest here takes 12 s of CPU; a time limit
+    # made the outcome depend on the machine's load)
+    run = compare_with_reference(family, x, seed, adversarial, rules, timeout=math.inf)
     assert not run.violation, run
     assert run.reference != "limit", run  # these small problems are searched to the end
 
