@@ -23,7 +23,8 @@ PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").is_file()
 ALLOWED: dict[str, set[str]] = {
     "dlgp_interfaces": {"dlgp_description"},
     "dlgp_description": set(),
-    "dlgp_bringup": set(),
+    # the launcher reads problems, documents and block poses through the contracts
+    "dlgp_bringup": {"dlgp_interfaces"},
     "dlgp_planner": {"dlgp_interfaces", "dlgp_description"},
     "dlgp_sim": {"dlgp_interfaces", "dlgp_description"},
     "dlgp_perception": {"dlgp_interfaces", "dlgp_description"},

@@ -11,6 +11,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/launch", ["launch/dlgp.launch.py"]),
     ],
     install_requires=["setuptools"],
     zip_safe=False,
@@ -20,6 +21,7 @@ setup(
     license="MIT",
     entry_points={
         "console_scripts": [
+            "dlgp = dlgp_bringup.cli:main",
             "dlgp-record = dlgp_bringup.record:main",
         ],
     },

@@ -82,6 +82,12 @@ class BagWriter:
         self._writer.write(self._connections[topic], t_ns, serialize_message(msg))
         self.counts[topic] += 1
 
+    def write_raw(self, topic: str, data: bytes, t_ns: int) -> None:
+        """Store an already serialised (CDR) message on ``topic`` at ``t_ns``, as received from a raw
+        subscription (no deserialisation)."""
+        self._writer.write(self._connections[topic], t_ns, data)
+        self.counts[topic] += 1
+
     def close(self) -> None:
         self._writer.close()
 

@@ -22,14 +22,33 @@ def params(**values: object) -> list[str]:
 
 
 class NodeProcess:
-    """``python -m MODULE --ros-args ARGS`` in ROS domain ``domain``, its output in ``log``."""
+    """``python -m MODULE --ros-args ARGS`` in ROS domain ``domain``, its output in ``log``.
 
-    def __init__(self, module: str, domain: int, log: Path, args: list[str]) -> None:
+    ``command`` (an executable and its first arguments, e.g. the console script ``sim_node``) replaces
+    ``python -m MODULE``; ``new_session`` starts the node in its own session, so that a Ctrl-C in the
+    launcher's terminal reaches only the launcher, which then stops the nodes in its own order."""
+
+    def __init__(
+        self,
+        module: str,
+        domain: int,
+        log: Path,
+        args: list[str],
+        *,
+        command: list[str] | None = None,
+        new_session: bool = False,
+    ) -> None:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
         self.log = log
         self._file = log.open("w")
-        command = [sys.executable, "-m", module, "--ros-args", *args]
-        self.process = subprocess.Popen(command, env=env, stdout=self._file, stderr=subprocess.STDOUT)
+        start = command if command is not None else [sys.executable, "-m", module]
+        self.process = subprocess.Popen(
+            [*start, "--ros-args", *args],
+            env=env,
+            stdout=self._file,
+            stderr=subprocess.STDOUT,
+            start_new_session=new_session,
+        )
 
     def alive(self) -> bool:
         return self.process.poll() is None
