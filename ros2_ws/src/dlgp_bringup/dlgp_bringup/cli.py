@@ -249,6 +249,7 @@ def _bag_record(args: argparse.Namespace) -> int:
         from rclpy.qos import QoSProfile
 
         with BagWriter(output, kinds) as bag:
+
             def writer_of(topic: str) -> Any:
                 return lambda msg: bag.write(topic, msg)
 

@@ -1,0 +1,204 @@
+"""``dlgp run`` end to end (the real sim, perception and control nodes as processes, the stand-in
+planner), ``dlgp disturb`` on hostile input, and a bag recorded from ``dlgp bag play`` read back."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from dlgp_bringup.bag import BagWriter, read_bag
+from dlgp_bringup.disturbances import Push, Teleport
+from dlgp_bringup.ros_graph import DomainPool
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+TESTS = Path(__file__).resolve().parents[1]
+DLGP = [sys.executable, "-m", "dlgp_bringup.cli"]
+#: ROS domains of the launcher tests (170-189), a few per test session.
+next_domain = DomainPool(170, 20, stride=5)
+#: The one domain of the clients that must stop before they talk.
+QUIET_DOMAIN = next_domain()
+
+
+def env_in(domain: int) -> dict[str, str]:
+    return dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(domain),
+        PYTHONPATH=os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]),
+        PYTHONUNBUFFERED="1",
+    )
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["teleport", "A", "nan", "0.0"],
+        ["teleport", "A", "0.4", "inf"],
+        ["teleport", "A", "0.4", "0.0", "-inf"],
+        ["push", "A", "1e999", "0"],
+        ["push", "A", "1", "0", "--duration", "0"],
+        ["teleport", "A", "zero", "0"],
+    ],
+)
+def test_dlgp_disturb_refuses_non_finite_numbers_with_status_2(args: list[str]) -> None:
+    result = subprocess.run(
+        [*DLGP, "disturb", *args, "--wait", "0.1"], env=env_in(QUIET_DOMAIN), capture_output=True, text=True
+    )
+    assert result.returncode == 2, result
+    assert "Traceback" not in result.stderr
+    # "-inf" looks like an option to argparse, which says so itself
+    assert result.stderr.startswith("dlgp disturb: ") or "unrecognized arguments: -inf" in result.stderr
+
+
+def test_negative_numbers_are_numbers_on_the_command_line() -> None:
+    from dlgp_bringup.cli import _disturbance, parser
+
+    args = parser().parse_args(["disturb", "teleport", "A", "0.4", "-0.15", "-1.2"])
+    assert _disturbance(args) == Teleport("A", 0.4, -0.15, -1.2)
+    args = parser().parse_args(["disturb", "push", "A", "-3", "0.5", "--duration", "0.4"])
+    assert _disturbance(args) == Push("A", -3.0, 0.5, 0.4)
+
+
+def test_dlgp_disturb_without_a_simulator_says_so_with_status_1() -> None:
+    result = subprocess.run(
+        [*DLGP, "disturb", "knock", "A", "--wait", "1"],
+        env=env_in(next_domain()),
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 1 and "no /sim/ground_truth" in result.stderr, result
+
+
+def test_dlgp_run_bad_input_gives_status_2(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("format: dlgp-disturbances/1\ndisturbances:\n  - at: 1.0\n")
+    for args in (["no-such-problem"], ["fig3", "--disturb", str(bad)], ["fig3", "--budget", "nan"]):
+        result = subprocess.run(
+            [*DLGP, "run", *args], env=env_in(QUIET_DOMAIN), capture_output=True, text=True
+        )
+        assert result.returncode == 2 and "dlgp run: " in result.stderr, result
+
+
+def test_dlgp_run_builds_a_two_block_tower_through_a_teleport(tmp_path: Path) -> None:
+    """Tower-2 (seed 0) with the stand-in planner and block B teleported at t = 1 s, before its move:
+    the goal is reached, every contract rate holds, the report says so; an unknown body sent to the
+    running simulator by ``dlgp disturb`` is refused with status 2."""
+    problem_path, plan_path = tmp_path / "tower-2.json", tmp_path / "tower-2.plan.json"
+    bin_dir = Path(sys.executable).parent
+    subprocess.run([bin_dir / "dlgp-gen", "tower", "2", "--seed", "0", "-o", problem_path], check=True)
+    subprocess.run([bin_dir / "dlgp-plan", problem_path, "-o", plan_path], check=True)
+    schedule = tmp_path / "disturb.json"
+    teleport = {"body": "B", "x": 0.42, "y": -0.15, "yaw": 0.3}
+    schedule.write_text(
+        json.dumps({"format": "dlgp-disturbances/1", "disturbances": [{"at": 1.0, "teleport": teleport}]})
+    )
+    out = tmp_path / "run"
+    domain = next_domain()
+    command = [
+        *DLGP,
+        "run",
+        str(problem_path),
+        "--disturb",
+        str(schedule),
+        "--planner-module",
+        "support.scripted_planner",
+        "--planner-param",
+        f"plan:={plan_path}",
+        "--budget",
+        "40",
+        "--timeout",
+        "100",
+        "--out",
+        str(out),
+    ]
+    start = time.monotonic()
+    run = subprocess.Popen(
+        command, env=env_in(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        time.sleep(8.0)  # the nodes are up: a hostile disturbance from "another terminal"
+        hostile = subprocess.run(
+            [*DLGP, "disturb", "teleport", "Z", "0.5", "0.0"],
+            env=env_in(domain),
+            capture_output=True,
+            text=True,
+        )
+        stdout, stderr = run.communicate(timeout=150)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    wall = time.monotonic() - start
+    assert hostile.returncode == 2 and "unknown body 'Z'" in hostile.stderr, hostile
+    assert run.returncode == 0, stdout + stderr
+    assert wall < 110.0
+    report = json.loads((out / "report.json").read_text())
+    assert report["success"] and report["outcome"] == "goal reached"
+    assert [(a["seq"], a["object"]) for a in report["actions_done"]] == [(0, "A"), (1, "B")]
+    assert report["plan_ids"] == ["scripted"] and report["replans"] == 0
+    (applied,) = report["disturbances"]
+    assert applied["sim_time"] >= 1.0 and "teleport B" in applied["disturbance"] and "error" not in applied
+    rates = {r["topic"]: r for r in report["rates"]}
+    for topic in ("/clock", "/joint_states", "/sim/effort_command", "/camera/image_raw", "/dlgp/block_poses"):
+        assert rates[topic]["ok"] is True, rates[topic]
+    assert rates["/sim/effort_command"]["rate_hz"] >= 900.0  # lock-step: one answer per joint state
+    for error in report["block_errors"]:
+        assert error["horizontal_error"] <= 0.02 and abs(error["vertical_error"]) <= 0.01
+    assert all(node["exit_status"] == 0 for node in report["nodes"].values()), report["nodes"]
+    assert "**goal reached**" in (out / "report.md").read_text()
+    assert "[dlgp run] t=" in stderr  # the disturbance was announced
+
+
+def test_a_bag_played_by_dlgp_is_recorded_by_dlgp_as_it_was(tmp_path: Path) -> None:
+    source = tmp_path / "source"
+    with BagWriter(source, {"/joint_states": JointState, "/dlgp/note": String}) as bag:
+        for k in range(20):
+            msg = JointState(name=["j"], position=[0.01 * k])
+            msg.header.stamp.sec, msg.header.stamp.nanosec = 5, 50_000_000 * k
+            bag.write("/joint_states", msg)
+            if k % 5 == 0:
+                bag.write("/dlgp/note", String(data=f"note {k}"), 5_000_000_000 + 50_000_000 * k)
+    domain = next_domain()
+    copy = tmp_path / "copy"
+    recorder = subprocess.Popen(
+        [*DLGP, "bag", "record", "--topics", "/joint_states", "/clock", "-o", str(copy), "--seconds", "12"],
+        env=env_in(domain),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    player = subprocess.run(
+        [
+            *DLGP,
+            "bag",
+            "play",
+            str(source),
+            "--clock",
+            "--rate",
+            "2",
+            "--delay",
+            "4",
+            "--topics",
+            "/joint_states",
+        ],
+        env=env_in(domain),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert player.returncode == 0, player.stderr
+    assert "/joint_states 20" in player.stdout and "/clock 20" in player.stdout
+    _out, err = recorder.communicate(timeout=60)
+    assert recorder.returncode == 0, err
+    played = list(read_bag(copy))
+    joints = [m for m in played if m.topic == "/joint_states"]
+    clocks = [m for m in played if m.topic == "/clock"]
+    assert [m.t_ns for m in joints] == [5_000_000_000 + 50_000_000 * k for k in range(20)]
+    assert [list(m.msg.position) for m in joints] == [[0.01 * k] for k in range(20)]
+    assert sorted(m.t_ns for m in clocks) == [m.t_ns for m in joints]  # the recorded time on /clock
+    assert all(isinstance(m.msg, Clock) for m in clocks)
