@@ -10,7 +10,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 export MUJOCO_GL := egl
 
-.PHONY: setup test lint typecheck run bench bench-tables clean
+.PHONY: setup test lint typecheck run run-loop bench bench-tables clean
 
 setup: $(STAMP)
 
@@ -43,6 +43,14 @@ run: setup
 	@echo "plan:    out/tower_tool-4-s0.plan.json"
 	@echo "picture: out/tower_tool-4-s0.png"
 	@echo "video:   out/tower_tool-4-s0.mp4 (the plan carried out by the controller in MuJoCo)"
+
+# The closed loop (docs/launcher.md): the four nodes as processes on Tower-Tool-4, the top block
+# teleported out of the arm's reach after the first action; report, logs and bag in out/run-loop/.
+run-loop: setup
+	@mkdir -p out
+	$(BIN)/dlgp-gen tower_tool 4 --seed 0 -o out/tower_tool-4-s0.json
+	rm -rf out/run-loop
+	$(BIN)/dlgp run out/tower_tool-4-s0.json --disturb ros2_ws/src/dlgp_bringup/examples/tower_tool-4-s0-out-of-reach.yaml --out out/run-loop --record out/run-loop/bag
 
 # The committed figures of docs/benchmarks.md (each bench rewrites only its own marked section).
 bench: setup

@@ -78,7 +78,12 @@ def test_dlgp_disturb_without_a_simulator_says_so_with_status_1() -> None:
 def test_dlgp_run_bad_input_gives_status_2(tmp_path: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text("format: dlgp-disturbances/1\ndisturbances:\n  - at: 1.0\n")
-    for args in (["no-such-problem"], ["fig3", "--disturb", str(bad)], ["fig3", "--budget", "nan"]):
+    for args in (
+        ["no-such-problem"],
+        ["fig3", "--disturb", str(bad)],
+        ["fig3", "--budget", "nan"],
+        ["fig3", "--planner", "dlgp_planner/no_such_node"],
+    ):
         result = subprocess.run(
             [*DLGP, "run", *args], env=env_in(QUIET_DOMAIN), capture_output=True, text=True
         )

@@ -92,6 +92,15 @@ def test_yaml_and_json_schedules_read_the_same(tmp_path: Path) -> None:
         load_schedule(tmp_path / "missing.yaml")
 
 
+def test_the_example_schedules_are_valid() -> None:
+    examples = sorted(
+        (Path(__file__).resolve().parents[2] / "ros2_ws/src/dlgp_bringup/examples").glob("*.yaml")
+    )
+    assert examples
+    for path in examples:
+        assert load_schedule(path)
+
+
 def test_the_schedule_clock_releases_each_entry_once_at_its_time() -> None:
     entries = parse_schedule(
         schedule_doc(

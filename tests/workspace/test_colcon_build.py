@@ -1,6 +1,7 @@
 """The workspace is a real colcon workspace: every package builds, every declared executable is
 installed where ``ros2 run PKG EXE`` looks for it (``install/PKG/lib/PKG/EXE``) and every node's
-parameter file where launch files look for it (``install/PKG/share/PKG/config/NODE.yaml``)."""
+parameter file where launch files look for it (``install/PKG/share/PKG/config/NODE.yaml``), and the
+launch file where ``ros2 launch dlgp_bringup dlgp.launch.py`` looks for it."""
 
 from __future__ import annotations
 
@@ -80,6 +81,10 @@ def test_colcon_build_installs_every_executable(tmp_path: Path) -> None:
             installed = install / "share" / pkg / "config" / name
             assert installed.is_file(), f"{pkg}/config/{name} not installed at {installed}"
             assert installed.read_bytes() == (SRC / pkg / "config" / name).read_bytes()
+    launch_file = (
+        tmp_path / "install" / "dlgp_bringup" / "share" / "dlgp_bringup" / "launch" / "dlgp.launch.py"
+    )
+    assert launch_file.is_file(), f"the launch file is not installed at {launch_file}"
     # an installed executable runs from the install space
     site = next((tmp_path / "install" / "dlgp_planner" / "lib").glob("python3*/site-packages"))
     env = dict(os.environ, PYTHONPATH=f"{site}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")

@@ -103,6 +103,14 @@ def _run(args: argparse.Namespace) -> int:
         planner = NodeSpec(
             "planner", package, executable or "planner_node", tuple(_params(args.planner_param))
         )
+        if not _startable(planner.package, planner.executable):
+            print(
+                f"dlgp run: no planner executable {planner.package}/{planner.executable} (neither installed "
+                f"nor a module {planner.package}.{planner.executable}); give --planner PKG/EXE or "
+                "--planner-module MODULE",
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
     settings = RunSettings(
         problem=problem_arg,
         out=out,
@@ -150,6 +158,20 @@ def _run(args: argparse.Namespace) -> int:
     if report.outcome == "interrupted":
         return EXIT_INTERRUPTED
     return EXIT_OK if report.success else EXIT_FAILED
+
+
+def _startable(package: str, executable: str) -> bool:
+    """Whether ``executable`` of ``package`` can be started: installed, or a module of that name."""
+    import importlib.util
+
+    from dlgp_bringup.launcher import executable_command
+
+    if executable_command(package, executable) is not None:
+        return True
+    try:
+        return importlib.util.find_spec(f"{package}.{executable}") is not None
+    except ModuleNotFoundError:
+        return False
 
 
 def _params(values: list[str] | None) -> list[str]:
