@@ -85,6 +85,8 @@ def test_the_launch_file_starts_the_four_nodes_with_their_parameter_files(
         if type(e).__name__ == "DeclareLaunchArgument"
     }
     assert arguments["problem"] == "fig3" and arguments["lockstep_timeout"] == "0.5"
+    sim = next(e for e in entities if type(e).__name__ == "Node" and e.kwargs["package"] == "dlgp_sim")
+    assert any(isinstance(p, dict) and p.get("arm_start") == "ready" for p in sim.kwargs["parameters"])
     nodes = [e for e in entities if type(e).__name__ == "Node"]
     started = {
         (

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from dlgp_bench.sim.example_problems import single_block
 from dlgp_bench.sim.scripted_pick import run_pick_and_carry
-from dlgp_description.panda import JOINT_NAMES, TAU_MAX
-from dlgp_sim.simulation import SimInputError, Simulation
+from dlgp_description.panda import HOME_Q, JOINT_NAMES, TAU_MAX
+from dlgp_sim.simulation import SimConfig, SimInputError, Simulation
 from support.problems import problem_of
 
 
@@ -25,6 +26,19 @@ def test_starts_at_rest_above_ee_home(sim: Simulation) -> None:
     assert np.allclose(p, [*sim.problem.ee_home, sim.config.home_height], atol=1e-4)
     assert r[:, 2] == pytest.approx([0.0, 0.0, -1.0], abs=1e-4)
     assert sim.gripper_opening() == pytest.approx(0.08)
+
+
+def test_the_ready_start_is_home_q_at_rest_and_held_there() -> None:
+    sim = Simulation(problem_of("tower_tool"), config=replace(SimConfig(), arm_start="ready"))
+    q0 = sim.joint_state()[1][:7]
+    assert q0 == pytest.approx(HOME_Q, abs=1e-12)
+    p, r = sim.tcp_pose()
+    assert p == pytest.approx([0.3069, 0.0, 0.4869], abs=1e-3)  # near the base and high
+    assert r[:, 2] == pytest.approx([0.0, 0.0, -1.0], abs=1e-4)  # pointing down
+    sim.step(500)  # no command: held still where it started
+    assert np.abs(sim.joint_state()[1][:7] - q0).max() < 1e-3
+    with pytest.raises(ValueError, match="arm_start"):
+        Simulation(problem_of("tower_tool"), config=replace(SimConfig(), arm_start="nowhere"))  # type: ignore[arg-type]
 
 
 def test_fresh_efforts_drive_the_arm_and_stale_ones_hold_it(sim: Simulation) -> None:

@@ -161,7 +161,9 @@ def node_specs(settings: RunSettings) -> list[NodeSpec]:
     else:
         timing = params(real_time_factor=float(settings.rtf), lockstep_timeout=0.0)
     remap = [] if settings.perception else ["-r", "/dlgp/block_poses:=/sim/ground_truth"]
-    specs = [NodeSpec("sim", "dlgp_sim", "sim_node", (*common, *timing, *settings.sim_params))]
+    # the arm starts at the Panda's ready pose, where it hides no block from the default camera
+    start = params(arm_start="ready")
+    specs = [NodeSpec("sim", "dlgp_sim", "sim_node", (*common, *timing, *start, *settings.sim_params))]
     if settings.perception:
         specs.append(
             NodeSpec(

@@ -2,7 +2,7 @@
 
 Starts the same four nodes as ``dlgp run`` (sim_node, perception_node, control_node, planner_node),
 each with its package's installed YAML parameter file (``share/PKG/config/NODE.yaml``), the problem and
-``use_sim_time``; the simulator in lock-step with the controller by default (``lockstep_timeout``).
+``use_sim_time``; the arm starting at its ready pose; the simulator in lock-step with the controller by default (``lockstep_timeout``).
 Arguments: ``problem`` (path or packaged name), ``lockstep_timeout`` (wall s, 0 = free-running),
 ``real_time_factor``, ``ground_truth_poses`` (true: no perception, ground truth remapped onto
 ``/dlgp/block_poses``), ``planner_executable``.
@@ -61,6 +61,7 @@ def generate_launch_description() -> LaunchDescription:
                     {
                         "lockstep_timeout": LaunchConfiguration("lockstep_timeout"),
                         "real_time_factor": LaunchConfiguration("real_time_factor"),
+                        "arm_start": "ready",  # hides no block from the default camera
                     },
                 ],
                 output="screen",

@@ -26,3 +26,4 @@ sim_node:
     lockstep_timeout: 0.0        # > 0: after each joint state, wait up to this long (s, wall time) for the
                                  # effort command answering it before stepping on; 0.0 = free-running
     marker_board: false          # print the marker board (dlgp_interfaces.marker_board) on the table
+    arm_start: above_ee_home     # where the arm starts at rest: above_ee_home (TCP 0.30 m above ee_home) or ready (HOME_Q)

@@ -52,7 +52,7 @@ from std_msgs.msg import Float64
 from visualization_msgs.msg import MarkerArray
 
 from dlgp_sim.scene_builder import SceneConfig
-from dlgp_sim.simulation import SimConfig, SimInputError, Simulation
+from dlgp_sim.simulation import ARM_STARTS, ArmStart, SimConfig, SimInputError, Simulation
 from dlgp_sim.video import VideoRecorder
 
 OPTICAL_FRAME = "camera_optical_frame"
@@ -131,6 +131,13 @@ PARAMETERS = (
     ParameterSpec(
         "marker_board", False, "print the marker board (dlgp_interfaces.marker_board) on the table"
     ),
+    ParameterSpec(
+        "arm_start",
+        "above_ee_home",
+        "where the arm starts at rest: above_ee_home (TCP 0.30 m above the problem's ee_home) or ready "
+        "(the Panda's ready pose HOME_Q, near the base and high: it hides no block from the default camera)",
+        choices=ARM_STARTS,
+    ),
 )
 
 
@@ -151,6 +158,7 @@ class SimNode(Node):
             scene=replace(SceneConfig(), timestep=1.0 / rate, marker_board=params.get_bool("marker_board")),
             effort_timeout=params.get_float("effort_timeout"),
             wrench_duration=params.get_float("wrench_duration"),
+            arm_start=_arm_start(params.get_str("arm_start")),
         )
         self.sim = Simulation(self.problem, self.camera, config)
         self.rtf = params.get_float("real_time_factor")
@@ -369,6 +377,14 @@ class SimNode(Node):
             self.video.close()
             self.get_logger().info(f"video: {self.video.frames} frames in {self.video.path}")
         self.sim.close()
+
+
+def _arm_start(value: str) -> ArmStart:
+    """The checked ``arm_start`` parameter (its choices are :data:`ARM_STARTS`) as the config's literal."""
+    for choice in ARM_STARTS:
+        if value == choice:
+            return choice
+    raise ParameterError("arm_start", f"{value!r} is not one of {list(ARM_STARTS)}")
 
 
 def main(args: list[str] | None = None) -> None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -26,6 +27,10 @@ from dlgp_sim.gripper import MAX_OPENING
 from dlgp_sim.kinematics import solve_top_down_ik, tcp_pose
 from dlgp_sim.scene_builder import SceneConfig, build_scene
 from dlgp_sim.scene_index import SceneIndex, free_pose, set_free_pose
+
+#: The arm's start poses of :attr:`SimConfig.arm_start`.
+ArmStart = Literal["above_ee_home", "ready"]
+ARM_STARTS: tuple[ArmStart, ...] = ("above_ee_home", "ready")
 
 
 class SimInputError(ValueError):
@@ -47,8 +52,13 @@ class SimConfig:
     """Stiffness (N·m/rad) holding the arm still when commands are stale."""
     hold_kd: tuple[float, ...] = (40.0, 40.0, 40.0, 40.0, 10.0, 10.0, 4.0)
     """Damping (N·m·s/rad) of the hold."""
+    arm_start: ArmStart = "above_ee_home"
+    """Where the arm starts, at rest: ``"above_ee_home"`` (default), the TCP ``home_height`` above the
+    problem's ``ee_home`` pointing down (top-down IK), or ``"ready"``, the Panda's ready configuration
+    ``HOME_Q`` (TCP at about (0.307, 0, 0.487) m pointing down: near the base and high, so that from
+    the default camera no link hides a block's top; measured by ``dlgp_bench.perception.viewpoint``)."""
     home_height: float = 0.30
-    """Initial TCP height (m) above ``ee_home``, pointing down; the arm starts there at rest."""
+    """Initial TCP height (m) above ``ee_home`` with ``arm_start = "above_ee_home"``."""
     initial_opening: float = MAX_OPENING
 
 
@@ -80,13 +90,21 @@ class Simulation:
         self._gripper = float(np.clip(config.initial_opening, 0.0, MAX_OPENING))
         self._wrench_until: dict[int, float] = {}
         self._renderer: mujoco.Renderer | None = None
-        home = (problem.ee_home[0], problem.ee_home[1], config.home_height)
-        q0 = solve_top_down_ik(self.model, self.index, home, 0.0, HOME_Q)
+        q0 = self._start_configuration()
         self.data.qpos[self.index.arm_qpos] = q0
         self.data.qpos[self.index.finger_qpos] = self._gripper / 2.0
         self._hold_q = q0.copy()
         self._holding = True
         mujoco.mj_forward(self.model, self.data)
+
+    def _start_configuration(self) -> NDArray[np.float64]:
+        """The arm's joint values (7,) at the start (:attr:`SimConfig.arm_start`)."""
+        if self.config.arm_start == "ready":
+            return np.array(HOME_Q, dtype=float)
+        if self.config.arm_start == "above_ee_home":
+            home = (self.problem.ee_home[0], self.problem.ee_home[1], self.config.home_height)
+            return solve_top_down_ik(self.model, self.index, home, 0.0, HOME_Q)
+        raise ValueError(f"arm_start must be one of {ARM_STARTS}, got {self.config.arm_start!r}")
 
     # -- time and state ---------------------------------------------------------------------------
     @property
