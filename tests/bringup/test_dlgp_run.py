@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -14,6 +15,7 @@ import pytest
 from dlgp_bringup.bag import BagWriter, read_bag
 from dlgp_bringup.disturbances import Push, Teleport
 from dlgp_bringup.ros_graph import DomainPool
+from dlgp_interfaces.problem import resolve_problem, save_problem
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -207,3 +209,65 @@ def test_a_bag_played_by_dlgp_is_recorded_by_dlgp_as_it_was(tmp_path: Path) -> N
     assert [list(m.msg.position) for m in joints] == [[0.01 * k] for k in range(20)]
     assert sorted(m.t_ns for m in clocks) == [m.t_ns for m in joints]  # the recorded time on /clock
     assert all(isinstance(m.msg, Clock) for m in clocks)
+
+
+def _cheap_run(out: Path, planner_module: str) -> list[str]:
+    """``dlgp run fig3`` without camera and perception (ground truth as block poses)."""
+    return [
+        *DLGP,
+        "run",
+        "fig3",
+        "--ground-truth-poses",
+        "--sim-param",
+        "camera_enabled:=false",
+        "--planner-module",
+        planner_module,
+        "--budget",
+        "60",
+        "--timeout",
+        "90",
+        "--out",
+        str(out),
+    ]
+
+
+def test_a_node_that_dies_stops_the_run_cleanly(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    result = subprocess.run(
+        _cheap_run(out, "support.no_such_planner"),
+        env=env_in(next_domain()),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 1, result.stderr
+    report = json.loads((out / "report.json").read_text())
+    assert report["outcome"] == "node died: planner (exit status 1)" and not report["success"]
+    assert "No module named support.no_such_planner" in result.stderr  # the end of its log is shown
+    # the others were stopped and their exit statuses recorded (stopped in the middle of their own
+    # start-up, a node may exit with an error of its own: control_node -2 when SIGINT hits its imports)
+    assert set(report["nodes"]) == {"planner", "control", "sim"}
+    assert all(isinstance(node["exit_status"], int) for node in report["nodes"].values())
+
+
+def test_ctrl_c_stops_every_node_and_writes_the_report(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    problem, plan = tmp_path / "fig3.json", tmp_path / "fig3.plan.json"
+    save_problem(resolve_problem("fig3"), problem)
+    subprocess.run([Path(sys.executable).parent / "dlgp-plan", problem, "-o", plan], check=True)
+    command = [*_cheap_run(out, "support.scripted_planner"), "--planner-param", f"plan:={plan}"]
+    run = subprocess.Popen(command, env=env_in(next_domain()), stderr=subprocess.PIPE, text=True)
+    assert run.stderr is not None
+    for line in run.stderr:  # the first progress line: the nodes are up and the clock runs
+        if "[dlgp run] wall" in line:
+            break
+    run.send_signal(signal.SIGINT)
+    run.communicate(timeout=60)
+    assert run.returncode == 130
+    report = json.loads((out / "report.json").read_text())
+    assert report["outcome"] == "interrupted" and report["sim_time_s"] > 0.0
+    assert {name: node["exit_status"] for name, node in report["nodes"].items()} == {
+        "planner": 0,
+        "control": 0,
+        "sim": 0,
+    }

@@ -405,6 +405,7 @@ def main(args: list[str] | None = None) -> None:
     finally:
         node.close()
         executor.shutdown(timeout_sec=1.0)
+        spinner.join(timeout=2.0)
         node.destroy_node()
         rclpy.try_shutdown()
 
