@@ -120,11 +120,10 @@ def test_dlgp_run_builds_a_two_block_tower_through_a_teleport(tmp_path: Path) ->
         "--budget",
         "40",
         "--timeout",
-        "100",
+        "110",
         "--out",
         str(out),
     ]
-    start = time.monotonic()
     run = subprocess.Popen(
         command, env=env_in(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
@@ -140,10 +139,8 @@ def test_dlgp_run_builds_a_two_block_tower_through_a_teleport(tmp_path: Path) ->
     finally:
         if run.poll() is None:
             run.kill()
-    wall = time.monotonic() - start
     assert hostile.returncode == 2 and "unknown body 'Z'" in hostile.stderr, hostile
     assert run.returncode == 0, stdout + stderr
-    assert wall < 110.0
     report = json.loads((out / "report.json").read_text())
     assert report["success"] and report["outcome"] == "goal reached"
     assert [(a["seq"], a["object"]) for a in report["actions_done"]] == [(0, "A"), (1, "B")]

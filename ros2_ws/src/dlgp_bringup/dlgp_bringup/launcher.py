@@ -214,6 +214,8 @@ class _Tracker:
     current: str = "-"
     pauses: dict[str, int] = field(default_factory=dict)
     """How often the controller went into ``paused``, by reason (numbers in parentheses dropped)."""
+    problem: str | None = None
+    """The run's problem name: action documents of another problem are not counted."""
     _seen: set[tuple[Any, ...]] = field(default_factory=set)
 
     def on_status(self, doc: dict[str, Any], sim_time: float) -> None:
@@ -238,6 +240,8 @@ class _Tracker:
                 self.done.append(entry)
 
     def on_action(self, doc: dict[str, Any]) -> None:
+        if self.problem is not None and doc.get("problem") not in (None, self.problem):
+            return  # another graph's planner in the same domain: not this run's plan
         plan_id = doc.get("plan_id")
         if isinstance(plan_id, str) and plan_id not in self.plan_ids:
             self.plan_ids.append(plan_id)
@@ -420,6 +424,7 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
     folder = settings.out
     folder.mkdir(parents=True, exist_ok=True)
     observer = RunObserver(domain, settings.record, settings.window)
+    observer.tracker.problem = problem.name
     from dlgp_bringup.ros_io import DisturbanceSender
 
     sender = DisturbanceSender(observer.publish)
