@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -312,3 +315,20 @@ def test_the_report_says_what_happened_in_json_and_markdown(tmp_path: Path) -> N
     assert "**goal reached**" in text and "re-plans (plan_id changes): 2" in text
     assert "| `/camera/image_raw` | 30.0 |" in text and "block poses stale: 2" in text
     assert "t = 1.00 s (at t = 1 s): teleport B" in text
+
+
+@pytest.mark.parametrize(("given", "expected"), [(None, "LOCALHOST"), ("SUBNET", "SUBNET")])
+def test_the_dlgp_command_keeps_the_environments_discovery_range(given: str | None, expected: str) -> None:
+    """Unset: LOCALHOST; set: kept, even after every module of the command is imported."""
+    env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
+    if given is not None:
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = given
+    code = (
+        "import os\n"
+        "import dlgp_bringup.bag, dlgp_bringup.bag_play, dlgp_bringup.cli, dlgp_bringup.launcher\n"
+        "from dlgp_bringup.launcher import ros_environment\n"
+        "ros_environment()\n"
+        "print(os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == expected

@@ -16,13 +16,15 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from dlgp_bringup.ros_graph import RosGraph
+if TYPE_CHECKING:  # importing ros_graph forces localhost discovery: only for the type here, so that
+    # the dlgp command, which reads bags, keeps the environment's ROS_AUTOMATIC_DISCOVERY_RANGE
+    from dlgp_bringup.ros_graph import RosGraph
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
