@@ -332,3 +332,36 @@ def test_the_dlgp_command_keeps_the_environments_discovery_range(given: str | No
     )
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == expected
+
+
+def test_a_push_is_refreshed_and_ended_on_the_sim_clock() -> None:
+    from dlgp_bringup.ros_io import DisturbanceSender, header_stamp
+
+    sent: list[tuple[str, object]] = []
+    sender = DisturbanceSender(lambda topic, msg: sent.append((topic, msg)), refresh=0.2)
+    sender.send(Push("A", 3.0, -1.0, 0.5), scene(), 10.0)
+    forces = [(round(m.wrench.force.x, 3), round(m.wrench.force.y, 3)) for _, m in sent]  # type: ignore[attr-defined]
+    assert forces == [(3.0, -1.0)] and sender.busy
+    for t in (10.05, 10.1, 10.15, 10.2, 10.3, 10.45, 10.5):
+        sender.tick(t)
+    forces = [(round(m.wrench.force.x, 3), round(m.wrench.force.y, 3)) for _, m in sent]  # type: ignore[attr-defined]
+    # refreshed once refresh / 2 = 0.1 s passed since the last (10.1, 10.2, 10.3, 10.45), zero at 10.5
+    assert forces == [(3.0, -1.0)] * 5 + [(0.0, 0.0)]
+    assert all(topic == "/sim/wrench" and m.header.frame_id == "A" for topic, m in sent)  # type: ignore[attr-defined]
+    assert not sender.busy
+    with pytest.raises(DisturbanceError, match="unknown body"):
+        sender.send(Push("Z", 1.0, 0.0), scene(), 11.0)
+    # a teleport: world frame, resting on the table, yaw as a quaternion about z
+    sent.clear()
+    sender.send(Teleport("C", 0.3, -0.4, math.pi / 2), scene(), 12.0)
+    ((topic, msg),) = sent
+    assert topic == "/sim/teleport" and msg.header.frame_id == "world" and msg.child_frame_id == "C"  # type: ignore[attr-defined]
+    t, r = msg.transform.translation, msg.transform.rotation  # type: ignore[attr-defined]
+    assert (t.x, t.y, t.z) == pytest.approx((0.3, -0.4, 0.025))
+    assert (r.x, r.y, r.z, r.w) == pytest.approx((0.0, 0.0, math.sqrt(0.5), math.sqrt(0.5)))
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    stamped = JointState()
+    stamped.header.stamp.sec, stamped.header.stamp.nanosec = 12, 345_000_000
+    assert header_stamp(serialize_message(stamped)) == pytest.approx(12.345)
