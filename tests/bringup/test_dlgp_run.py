@@ -255,8 +255,8 @@ def test_ctrl_c_stops_every_node_and_writes_the_report(tmp_path: Path) -> None:
     command = [*_cheap_run(out, "support.scripted_planner"), "--planner-param", f"plan:={plan}"]
     run = subprocess.Popen(command, env=env_in(next_domain()), stderr=subprocess.PIPE, text=True)
     assert run.stderr is not None
-    for line in run.stderr:  # the first progress line: the nodes are up and the clock runs
-        if "[dlgp run] wall" in line:
+    for line in run.stderr:  # a progress line with the controller's status: every node is up
+        if "[dlgp run] wall" in line and "-: -" not in line:
             break
     run.send_signal(signal.SIGINT)
     run.communicate(timeout=60)
