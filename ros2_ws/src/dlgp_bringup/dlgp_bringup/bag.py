@@ -16,13 +16,15 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from dlgp_bringup.ros_graph import RosGraph
+if TYPE_CHECKING:  # importing ros_graph forces localhost discovery: only for the type here, so that
+    # the dlgp command, which reads bags, keeps the environment's ROS_AUTOMATIC_DISCOVERY_RANGE
+    from dlgp_bringup.ros_graph import RosGraph
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
@@ -80,6 +82,12 @@ class BagWriter:
         if t_ns is None:
             t_ns = time.time_ns()
         self._writer.write(self._connections[topic], t_ns, serialize_message(msg))
+        self.counts[topic] += 1
+
+    def write_raw(self, topic: str, data: bytes, t_ns: int) -> None:
+        """Store an already serialised (CDR) message on ``topic`` at ``t_ns``, as received from a raw
+        subscription (no deserialisation)."""
+        self._writer.write(self._connections[topic], t_ns, data)
         self.counts[topic] += 1
 
     def close(self) -> None:
