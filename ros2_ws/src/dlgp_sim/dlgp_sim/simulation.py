@@ -5,11 +5,19 @@ frame. Each :meth:`Simulation.step` is one physics step (``mj_step1``, controls 
 state, ``mj_step2``). The arm follows the last effort command while it is fresh (stamped no more
 than ``effort_timeout`` ago); otherwise it holds still where it was when the commands stopped
 (gravity and Coriolis compensation plus a joint PD), and resumes when fresh commands arrive.
+
+Disturbances are bounded (:mod:`dlgp_sim.disturbance_limits`): a push beyond the force, torque or
+duration limits, and a teleport outside the teleport box, below or into the table, into the robot or
+into another body, raise :class:`SimInputError` with the reason and change nothing. Each step is
+checked by a :class:`~dlgp_sim.numerical_guard.NumericalGuard`: a numerical blow-up is recorded
+(:attr:`Simulation.blowups`, with the inputs applied just before it), every push is cancelled, and the
+state is restored from the last good snapshot while sim time runs on.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
@@ -22,9 +30,18 @@ from dlgp_interfaces.hook import tool_scale
 from dlgp_interfaces.problem import Problem
 from numpy.typing import ArrayLike, NDArray
 
+from dlgp_sim.disturbance_limits import (
+    MAX_WRENCH_DURATION,
+    MAX_WRENCH_FORCE,
+    MAX_WRENCH_TORQUE,
+    TELEPORT_PENETRATION,
+    TeleportBox,
+)
 from dlgp_sim.gripper import MAX_OPENING
 from dlgp_sim.kinematics import solve_top_down_ik, tcp_pose
-from dlgp_sim.scene_builder import SceneConfig, build_scene
+from dlgp_sim.mujoco_log import ensure_mujoco_warnings_routed
+from dlgp_sim.numerical_guard import BlowUp, NumericalGuard
+from dlgp_sim.scene_builder import TABLE, SceneConfig, build_scene
 from dlgp_sim.scene_index import SceneIndex, free_pose, set_free_pose
 
 
@@ -50,6 +67,12 @@ class SimConfig:
     home_height: float = 0.30
     """Initial TCP height (m) above ``ee_home``, pointing down; the arm starts there at rest."""
     initial_opening: float = MAX_OPENING
+    snapshot_every: int = 100
+    """Physics steps between two snapshots of a good state, restored after a numerical blow-up."""
+
+
+#: Disturbances and commands remembered for the record of a blow-up.
+RECENT_INPUTS = 8
 
 
 def _finite(values: ArrayLike, what: str) -> NDArray[np.float64]:
@@ -80,6 +103,12 @@ class Simulation:
         self._gripper = float(np.clip(config.initial_opening, 0.0, MAX_OPENING))
         self._wrench_until: dict[int, float] = {}
         self._renderer: mujoco.Renderer | None = None
+        ensure_mujoco_warnings_routed()
+        self.teleport_box = self._teleport_box()
+        self._recent_inputs: deque[str] = deque(maxlen=RECENT_INPUTS)
+        self.blowups: deque[BlowUp] = deque(maxlen=100)
+        """The latest numerical blow-ups (oldest first); :attr:`blowup_count` counts them all."""
+        self.blowup_count = 0
         home = (problem.ee_home[0], problem.ee_home[1], config.home_height)
         q0 = solve_top_down_ik(self.model, self.index, home, 0.0, HOME_Q)
         self.data.qpos[self.index.arm_qpos] = q0
@@ -87,6 +116,7 @@ class Simulation:
         self._hold_q = q0.copy()
         self._holding = True
         mujoco.mj_forward(self.model, self.data)
+        self.guard = NumericalGuard(self.model, self.data, config.snapshot_every)
 
     # -- time and state ---------------------------------------------------------------------------
     @property
@@ -166,18 +196,76 @@ class Simulation:
         self._gripper = min(max(value, 0.0), MAX_OPENING)
 
     def teleport(self, name: str, position: ArrayLike, quat_wxyz: ArrayLike) -> None:
-        """Put block or tool ``name`` at a world pose, at rest."""
+        """Put block or tool ``name`` at a world pose, at rest; the quaternion is normalised.
+
+        Rejected (:class:`SimInputError`, nothing moved): another name, a non-finite or zero
+        quaternion or position, a centre outside :attr:`teleport_box`, and a pose where the body
+        overlaps the table, the robot's links (at the current configuration) or another body by more
+        than :data:`~dlgp_sim.disturbance_limits.TELEPORT_PENETRATION` (MuJoCo's geom distances)."""
         if name not in self._free:
             raise SimInputError(
                 f"cannot teleport {name!r}: not a block or the tool (known: {sorted(self._free)})"
             )
         pos = _finite(position, "teleport position")
         quat = _finite(quat_wxyz, "teleport orientation")
+        if pos.shape != (3,) or quat.shape != (4,):
+            raise SimInputError("teleport needs a position of 3 and a quaternion of 4 values")
         norm = float(np.linalg.norm(quat))
-        if norm < 1e-6:
+        if not math.isfinite(norm) or norm < 1e-6:
             raise SimInputError("teleport orientation is a zero quaternion")
-        set_free_pose(self.data, self._free[name], pos, quat / norm)
+        outside = self.teleport_box.outside((float(pos[0]), float(pos[1]), float(pos[2])))
+        if outside is not None:
+            raise SimInputError(f"cannot teleport {name!r}: {outside}")
+        body = self._free[name]
+        saved = self.data.qpos[body.qpos_adr : body.qpos_adr + 7].copy(), self.data.qvel.copy()
+        self._place(name, pos, quat / norm)
+        overlap = self._overlap(body.body_id)
+        if overlap is not None:
+            self.data.qpos[body.qpos_adr : body.qpos_adr + 7] = saved[0]
+            self.data.qvel[:] = saved[1]
+            mujoco.mj_kinematics(self.model, self.data)
+            raise SimInputError(f"cannot teleport {name!r} to {np.round(pos, 4).tolist()}: {overlap}")
+        self._recent_inputs.append(f"t={self.time:.3f} teleport {name} to {np.round(pos, 4).tolist()}")
+
+    def _place(self, name: str, pos: NDArray[np.float64], quat_wxyz: NDArray[np.float64]) -> None:
+        set_free_pose(self.data, self._free[name], pos, quat_wxyz)
         mujoco.mj_kinematics(self.model, self.data)
+
+    def _teleport_box(self) -> TeleportBox:
+        """The table's footprint (from its geom) up to the highest teleport."""
+        table = self.model.geom(TABLE)
+        centre, half = table.pos, table.size
+        return TeleportBox(
+            x=(float(centre[0] - half[0]), float(centre[0] + half[0])),
+            y=(float(centre[1] - half[1]), float(centre[1] + half[1])),
+        )
+
+    def _overlap(self, body_id: int) -> str | None:
+        """What body ``body_id`` (just placed, kinematics done) overlaps, or None: the first other
+        colliding geom whose signed distance to one of its geoms is below ``-TELEPORT_PENETRATION``."""
+        model, data = self.model, self.data
+        own = [g for g in range(model.ngeom) if model.geom_bodyid[g] == body_id]
+        fromto = np.zeros(6)
+        for other in range(model.ngeom):
+            other_body = int(model.geom_bodyid[other])
+            if other_body == body_id or not (model.geom_contype[other] or model.geom_conaffinity[other]):
+                continue
+            for geom in own:
+                distance = mujoco.mj_geomDistance(model, data, geom, other, 0.01, fromto)
+                if distance < -TELEPORT_PENETRATION:
+                    return f"it would be {-1e3 * distance:.1f} mm inside {self._what(other_body)}"
+        return None
+
+    def _what(self, body_id: int) -> str:
+        name = self.model.body(body_id).name
+        if body_id == 0:
+            return "the table"
+        if name in self._free:
+            return f"{name!r}"
+        first_link = self.model.jnt_bodyid[self.model.joint(ARM_JOINTS[0]).id]
+        if self.model.body_rootid[body_id] == self.model.body_rootid[first_link]:
+            return f"the robot ({name})"
+        return f"the fixed {name!r}"
 
     def restore(self, joint_positions: ArrayLike, poses: Iterable[BlockPose]) -> None:
         """Put the scene into a recorded state, at rest: arm and finger positions (``JOINT_NAMES``
@@ -191,8 +279,13 @@ class Simulation:
         self.data.qpos[ix.arm_qpos] = q[: len(ix.arm_qpos)]
         self.data.qpos[ix.finger_qpos] = q[len(ix.arm_qpos) :]
         for record in poses:
+            if record.name not in self._free:
+                raise SimInputError(f"cannot restore {record.name!r}: not a block or the tool")
             x, y, z, w = record.orientation
-            self.teleport(record.name, record.position, (w, x, y, z))
+            quat = _finite((w, x, y, z), "restored orientation")
+            if float(np.linalg.norm(quat)) < 1e-6:
+                raise SimInputError(f"restored orientation of {record.name!r} is a zero quaternion")
+            self._place(record.name, _finite(record.position, "restored position"), quat)
         self.data.qvel[:] = 0.0
         mujoco.mj_kinematics(self.model, self.data)
 
@@ -212,9 +305,28 @@ class Simulation:
         span = self.config.wrench_duration if duration is None else duration
         if not math.isfinite(span) or span <= 0.0:
             raise SimInputError(f"wrench duration {span} must be positive")
-        self.data.xfrc_applied[body_id, :3] = f
-        self.data.xfrc_applied[body_id, 3:] = t
+        if span > MAX_WRENCH_DURATION:
+            raise SimInputError(f"wrench duration {span:.3g} s is above the limit {MAX_WRENCH_DURATION:g} s")
+        force_n, torque_n = float(np.linalg.norm(f)), float(np.linalg.norm(t))
+        if force_n > MAX_WRENCH_FORCE:
+            raise SimInputError(f"wrench force {force_n:.3g} N is above the limit {MAX_WRENCH_FORCE:g} N")
+        if torque_n > MAX_WRENCH_TORQUE:
+            raise SimInputError(
+                f"wrench torque {torque_n:.3g} N·m is above the limit {MAX_WRENCH_TORQUE:g} N·m"
+            )
+        self._push(body_id, f, t, span)
+
+    def _push(
+        self, body_id: int, force: NDArray[np.float64], torque: NDArray[np.float64], span: float
+    ) -> None:
+        """Apply a checked (or, in tests, deliberately unchecked) push."""
+        self.data.xfrc_applied[body_id, :3] = force
+        self.data.xfrc_applied[body_id, 3:] = torque
         self._wrench_until[body_id] = self.time + span
+        self._recent_inputs.append(
+            f"t={self.time:.3f} wrench on {self.model.body(body_id).name}: force "
+            f"{np.round(force, 3).tolist()} N, torque {np.round(torque, 3).tolist()} N·m for {span:g} s"
+        )
 
     # -- stepping ---------------------------------------------------------------------------------
     def effort_fresh(self) -> bool:
@@ -241,19 +353,44 @@ class Simulation:
                 del self._wrench_until[body_id]
 
     def step(self, steps: int = 1) -> None:
-        """Advance the physics by ``steps`` time steps."""
+        """Advance the physics by ``steps`` time steps; a step that blows up is undone (module docstring)."""
         for _ in range(steps):
+            before = self.time
             mujoco.mj_step1(self.model, self.data)
             self._control()
             mujoco.mj_step2(self.model, self.data)
+            reason = self.guard.check()
+            if reason is not None:
+                self._recover(reason, before + self.timestep)
+
+    def _recover(self, reason: str, now: float) -> None:
+        """Record the blow-up, cancel every push, restore the last good state at sim time ``now``."""
+        cancelled = tuple(sorted(self.model.body(b).name for b in self._wrench_until))
+        self._wrench_until.clear()
+        inputs = [*self._recent_inputs]
+        if math.isfinite(self._effort_stamp):
+            inputs.append(
+                f"effort stamped {self._effort_stamp:.3f} (max |tau| {np.abs(self._effort).max():.3g} N·m)"
+            )
+        inputs.append(f"gripper opening {self._gripper:.4f} m")
+        restored_from = self.guard.restore()
+        self.data.time = now
+        if self._holding:
+            self._hold_q = self.data.qpos[self.index.arm_qpos].copy()
+        self.blowups.append(BlowUp(now, reason, tuple(inputs), cancelled, restored_from))
+        self.blowup_count += 1
 
     # -- camera -----------------------------------------------------------------------------------
     def render(self) -> NDArray[np.uint8]:
         """The camera image now, ``height x width x 3`` RGB (needs an OpenGL context: MUJOCO_GL=egl)."""
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.model, self.camera.height, self.camera.width)
-        self._renderer.update_scene(self.data, camera=self.index.camera)
-        image: NDArray[np.uint8] = self._renderer.render()
+        try:
+            self._renderer.update_scene(self.data, camera=self.index.camera)
+            image: NDArray[np.uint8] = self._renderer.render()
+        except Exception:
+            self.close()  # the next call starts from a new renderer
+            raise
         return image
 
     def close(self) -> None:
