@@ -4,6 +4,8 @@
   (description and units, type, range, read-only), typed getters, "not given" told apart from every
   value, and a clean exit at start-up on a bad value;
 - :mod:`~dlgp_interfaces.ros.throttled_log`: warnings about rejected input, at most one a second per topic.
+- :mod:`~dlgp_interfaces.ros.diagnostics`: health records (rates over a window, rejections by reason,
+  OK/WARN/ERROR levels) and the ``diagnostic_msgs/DiagnosticArray`` each node publishes on ``/diagnostics``.
 
 :mod:`~dlgp_interfaces.ros.parameters` imports rclpy at module level; the rest of :mod:`dlgp_interfaces`
 does not.

@@ -1,0 +1,169 @@
+"""Health of a node on the ROS convention: ``diagnostic_msgs/DiagnosticArray`` on ``/diagnostics``.
+
+The nodes keep plain-Python records of their health and turn them into one message a second:
+
+- :class:`RateMeter`: events per second over a sliding window (wall time, ``time.monotonic`` s by
+  default, so that it tells what a listener sees even when the sim runs slower than real time);
+- :class:`RejectionCounter`: rejected messages counted per topic and per reason (the reason with its
+  numbers blanked, so that "force 1e+09 N" and "force 5e+08 N" are one reason; at most
+  :data:`MAX_REASONS` reasons per topic, the rest under ``other``);
+- :class:`Health`: one status (a name such as ``sim_node: physics``, a :class:`Level`, a message, and
+  key/value pairs), and :func:`diagnostic_array` to make the message of several.
+
+A status's level is the worst of what it reports: :meth:`Health.worsen` keeps the worst level and
+joins the messages. Levels are ``DiagnosticStatus``'s: OK, WARN, ERROR (and STALE, unused here).
+``hardware_id`` is the node's name.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from collections import deque
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+#: Distinct reasons kept per topic by :class:`RejectionCounter`; further ones count as ``other``.
+MAX_REASONS = 16
+#: The topic every node publishes its health on, once a second.
+DIAGNOSTICS_TOPIC = "/diagnostics"
+#: Period (s, wall time) of the /diagnostics messages.
+DIAGNOSTICS_PERIOD_S = 1.0
+
+_NUMBER = re.compile(r"[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|\bnan\b|\binf\b)", re.IGNORECASE)
+
+
+class Level(IntEnum):
+    """``diagnostic_msgs/DiagnosticStatus`` levels."""
+
+    OK = 0
+    WARN = 1
+    ERROR = 2
+    STALE = 3
+
+
+class RateMeter:
+    """Events per second over the last ``window_s`` seconds of ``clock`` (the window starts at the first
+    call of :meth:`tick` or at construction, whichever is later, so a meter younger than its window
+    divides by its age)."""
+
+    def __init__(self, window_s: float = 2.0, clock: Callable[[], float] = time.monotonic) -> None:
+        if not window_s > 0.0:
+            raise ValueError(f"rate window must be > 0 s, got {window_s}")
+        self.window_s = window_s
+        self._clock = clock
+        self._start = clock()
+        self._times: deque[float] = deque()
+        self.total = 0
+        self.last: float | None = None
+        """Clock time of the last event (None before the first)."""
+
+    def tick(self) -> None:
+        """One event now."""
+        now = self._clock()
+        self._times.append(now)
+        self.total += 1
+        self.last = now
+        self._drop(now)
+
+    def _drop(self, now: float) -> None:
+        while self._times and self._times[0] <= now - self.window_s:
+            self._times.popleft()
+
+    def rate(self) -> float:
+        """Events per second (Hz) over the window ending now."""
+        now = self._clock()
+        self._drop(now)
+        span = min(self.window_s, now - self._start)
+        return len(self._times) / span if span > 0.0 else 0.0
+
+    def age(self) -> float | None:
+        """Seconds since the last event (None before the first)."""
+        return None if self.last is None else self._clock() - self.last
+
+
+def reason_key(reason: str) -> str:
+    """``reason`` with every number (and nan, inf) replaced by ``#``: one key for one kind of fault."""
+    return _NUMBER.sub("#", reason)
+
+
+@dataclass
+class RejectionCounter:
+    """Rejected messages by topic and by reason (:func:`reason_key`)."""
+
+    counts: dict[str, dict[str, int]] = field(default_factory=dict)
+
+    def add(self, topic: str, reason: str) -> None:
+        reasons = self.counts.setdefault(topic, {})
+        key = reason_key(reason)
+        if key not in reasons and len(reasons) >= MAX_REASONS:
+            key = "other"
+        reasons[key] = reasons.get(key, 0) + 1
+
+    def total(self, topic: str | None = None) -> int:
+        """Rejections of ``topic``, or of every topic."""
+        if topic is not None:
+            return sum(self.counts.get(topic, {}).values())
+        return sum(sum(r.values()) for r in self.counts.values())
+
+    def values(self) -> dict[str, str]:
+        """Key/value pairs: ``rejected TOPIC`` (the count) and ``rejected TOPIC: REASON`` (each count)."""
+        out: dict[str, str] = {}
+        for topic in sorted(self.counts):
+            out[f"rejected {topic}"] = str(self.total(topic))
+            for reason, count in sorted(self.counts[topic].items(), key=lambda item: -item[1]):
+                out[f"rejected {topic}: {reason}"] = str(count)
+        return out
+
+
+@dataclass
+class Health:
+    """One ``DiagnosticStatus`` in plain Python: starts OK with ``message`` "ok"."""
+
+    name: str
+    hardware_id: str
+    level: Level = Level.OK
+    message: str = "ok"
+    values: dict[str, str] = field(default_factory=dict)
+
+    def worsen(self, level: Level, message: str) -> None:
+        """Raise the level to ``level`` if that is worse, and add ``message`` (the first replaces "ok")."""
+        if level == Level.OK:
+            return
+        self.message = message if self.level == Level.OK else f"{self.message}; {message}"
+        self.level = max(self.level, level)
+
+    def put(self, key: str, value: object) -> None:
+        """A key/value pair; floats with 4 significant digits."""
+        self.values[key] = f"{value:.4g}" if isinstance(value, float) else str(value)
+
+    def status(self) -> DiagnosticStatus:
+        return DiagnosticStatus(
+            level=bytes([int(self.level)]),
+            name=self.name,
+            message=self.message,
+            hardware_id=self.hardware_id,
+            values=[KeyValue(key=k, value=v) for k, v in self.values.items()],
+        )
+
+
+def diagnostic_array(records: Iterable[Health], stamp: Time) -> DiagnosticArray:
+    """The ``/diagnostics`` message of ``records``, stamped ``stamp``."""
+    message = DiagnosticArray(status=[record.status() for record in records])
+    message.header.stamp = stamp
+    return message
+
+
+def rate_check(health: Health, what: str, meter: RateMeter, expected_hz: float) -> None:
+    """Put ``what rate (Hz)`` and make ``health`` ERROR if nothing came in the window, WARN below half
+    of ``expected_hz``."""
+    rate = meter.rate()
+    health.put(f"{what} rate (Hz)", rate)
+    if rate == 0.0:
+        health.worsen(Level.ERROR, f"no {what} for {meter.window_s:g} s")
+    elif rate < 0.5 * expected_hz:
+        health.worsen(Level.WARN, f"{what} at {rate:.1f} Hz, expected {expected_hz:g}")
