@@ -12,6 +12,9 @@ costs about as much as the whole OSC cycle), ``/dlgp/ee_pose``
 (PoseStamped, TCP in ``world``, ``ee_pose_rate``), ``/dlgp/action_status`` (String,
 ``dlgp-action-status/1``, on change and at ``status_rate``).
 Bad input is logged (throttled) and never crashes the node; stale input makes the arm hold still.
+``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``, 1 Hz of wall time): ``control_node: inputs``
+(wall-time rate of /joint_states, age of the last /dlgp/block_poses and /dlgp/action, messages
+rejected by topic and reason) and ``control_node: task`` (the state and reason of the last status).
 
 Parameters: :data:`PARAMETERS` (descriptions, units and ranges; ``config/control_node.yaml`` holds the
 defaults), all read-only. A bad value stops the node at start-up with exit status 2 and a FATAL line
@@ -28,9 +31,20 @@ from typing import Any
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from dlgp_interfaces.action_command import parse_action_command
 from dlgp_interfaces.block_poses import WORLD_FRAME, from_marker_array, seconds_to_stamp, stamp_to_seconds
 from dlgp_interfaces.documents import DocumentError
+from dlgp_interfaces.ros.diagnostics import (
+    DIAGNOSTICS_PERIOD_S,
+    DIAGNOSTICS_TOPIC,
+    Health,
+    Level,
+    RateMeter,
+    RejectionCounter,
+    diagnostic_array,
+    rate_check,
+)
 from dlgp_interfaces.ros.parameters import (
     PROBLEM,
     NodeParameters,
@@ -159,6 +173,20 @@ class ControlNode(Node):
             MarkerArray, "/dlgp/block_poses", self._on_poses, 10, event_callbacks=sub_events
         )
         self.create_timer(0.1, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.pub_diagnostics = self.create_publisher(
+            DiagnosticArray, DIAGNOSTICS_TOPIC, 10, event_callbacks=pub_events
+        )
+        self.create_timer(
+            DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
+        self.rejected = RejectionCounter()
+        self._rejected_reported = 0
+        self.meters = {
+            "/joint_states": RateMeter(),
+            "/dlgp/block_poses": RateMeter(),
+            "/dlgp/action": RateMeter(),
+        }
+        self._last_status_doc: dict[str, Any] | None = None
 
         self._effort_msg = JointState(name=list(ARM_JOINTS))
         self.stats = LoopStats()
@@ -179,11 +207,14 @@ class ControlNode(Node):
         )
 
     def _warn(self, topic: str, reason: str) -> None:
-        """Log a rejected input, at most once a second per topic (:class:`ThrottledLog`)."""
+        """Count a rejected input and log it, at most once a second per topic (:class:`ThrottledLog`)."""
+        reason = reason if len(reason) <= 300 else reason[:300] + f"... ({len(reason)} characters)"
+        self.rejected.add(topic, reason)
         self._rejects.rejected(topic, reason)
 
     # -- inputs --------------------------------------------------------------------------------------
     def _on_action(self, msg: String) -> None:
+        self.meters["/dlgp/action"].tick()
         try:
             command = parse_action_command(msg.data)
         except DocumentError as exc:
@@ -199,6 +230,7 @@ class ControlNode(Node):
         self.controller.submit(command)
 
     def _on_poses(self, msg: MarkerArray) -> None:
+        self.meters["/dlgp/block_poses"].tick()
         records, errors = from_marker_array(msg)
         for error in errors:
             self._warn("/dlgp/block_poses", error)
@@ -207,6 +239,7 @@ class ControlNode(Node):
 
     def _on_joints(self, msg: JointState) -> None:
         wall = time.perf_counter()
+        self.meters["/joint_states"].tick()
         try:
             t, q, v, width = self._read_joints(msg)
         except ValueError as exc:
@@ -289,7 +322,8 @@ class ControlNode(Node):
             return
         self._last_status_key = key
         self._next_status = t + self.status_period
-        self.pub_status.publish(String(data=json.dumps(executor.report(obs))))
+        self._last_status_doc = executor.report(obs)
+        self.pub_status.publish(String(data=json.dumps(self._last_status_doc)))
 
     def _watchdog(self) -> None:
         """Wall-clock check: with no joint states the node cannot act; it says so in the status."""
@@ -301,6 +335,41 @@ class ControlNode(Node):
         if status is None:
             return
         self.pub_status.publish(String(data=json.dumps(status)))
+
+    def health(self) -> list[Health]:
+        """The two statuses of ``/diagnostics`` now (see the module docstring)."""
+        node = self.get_name()
+        inputs = Health(f"{node}: inputs", node)
+        rate_check(inputs, "/joint_states", self.meters["/joint_states"], 100.0)
+        for topic in ("/dlgp/block_poses", "/dlgp/action"):
+            age = self.meters[topic].age()
+            inputs.put(f"{topic} age (s)", -1.0 if age is None else age)
+        inputs.values.update(self.rejected.values())
+        total = self.rejected.total()
+        inputs.put("rejected", total)
+        if total > self._rejected_reported:
+            inputs.worsen(
+                Level.WARN, f"{total - self._rejected_reported} message(s) rejected in the last period"
+            )
+        self._rejected_reported = total
+        task = Health(f"{node}: task", node)
+        doc = self._last_status_doc or {}
+        state = str(doc.get("state", "none"))
+        task.put("state", state)
+        task.put("phase", doc.get("phase"))
+        if "reason" in doc:
+            task.put("reason", doc["reason"])
+        if state in ("paused", "failed"):
+            task.worsen(Level.WARN, f"{state}: {doc.get('reason', '')}")
+        return [inputs, task]
+
+    def _publish_diagnostics(self) -> None:
+        stamp = (
+            seconds_to_stamp(self._sim_time)
+            if self._sim_time is not None
+            else self.get_clock().now().to_msg()
+        )
+        self.pub_diagnostics.publish(diagnostic_array(self.health(), stamp))
 
     def close(self) -> None:
         if self.stats_path is not None:

@@ -17,6 +17,10 @@ reprojection error is kept and logged as a ``camera_pose`` value, and estimation
 published before. Bad frames (unknown encoding, size that
 disagrees with camera_info, short data, no camera_info yet) are dropped with a throttled log line.
 
+``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``, 1 Hz of wall time, also when no image comes):
+``perception_node: input`` (wall-time image rate, age of the last image, camera_info received, messages
+rejected by topic and reason) and ``perception_node: output`` (/dlgp/block_poses rate).
+
 Parameters: :data:`PARAMETERS` (descriptions, units and ranges; ``config/perception_node.yaml`` holds
 the defaults), all read-only. A bad value (or ``camera_pose`` together with ``camera_position`` /
 ``camera_lookat``, or with ``extrinsics:=board``) stops the node at start-up with exit status 2 and a
@@ -31,9 +35,20 @@ from typing import Any
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from dlgp_interfaces.block_poses import TOOL_ID, BlockPose, stamp_to_seconds, to_marker_array
 from dlgp_interfaces.camera import camera_from_problem
 from dlgp_interfaces.marker_board import default_board
+from dlgp_interfaces.ros.diagnostics import (
+    DIAGNOSTICS_PERIOD_S,
+    DIAGNOSTICS_TOPIC,
+    Health,
+    Level,
+    RateMeter,
+    RejectionCounter,
+    diagnostic_array,
+    rate_check,
+)
 from dlgp_interfaces.ros.parameters import (
     PROBLEM,
     NodeParameters,
@@ -43,6 +58,7 @@ from dlgp_interfaces.ros.parameters import (
     problem_parameter,
 )
 from dlgp_interfaces.ros.throttled_log import ThrottledLog
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -173,6 +189,18 @@ class PerceptionNode(Node):
         self._dropped = 0
         self._busy_s = 0.0
         self._stats_t0 = time.monotonic()
+        self.rejected = RejectionCounter()
+        self._rejected_reported = 0
+        self.image_meter = RateMeter()
+        self.output_meter = RateMeter()
+        self.image_topic = params.get_str("image_topic")
+        self.info_topic = params.get_str("camera_info_topic")
+        self.output_topic = params.get_str("output_topic")
+        self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
+        # Wall-time timer: the health is reported also when images (and /clock) stop.
+        self.create_timer(
+            DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
 
         self.pub = self.create_publisher(MarkerArray, params.get_str("output_topic"), 10)
         self.create_subscription(CameraInfo, params.get_str("camera_info_topic"), self._on_info, 10)
@@ -217,6 +245,7 @@ class PerceptionNode(Node):
             intrinsics = CameraIntrinsics.from_camera_info(list(msg.k), list(msg.d), msg.width, msg.height)
         except CameraModelError as exc:
             self._warnings.warning("info", f"camera_info rejected: {exc}")
+            self.rejected.add(self.info_topic, str(exc))
             return
         self._intrinsics = intrinsics
         self._info_key = key
@@ -255,9 +284,11 @@ class PerceptionNode(Node):
         )
 
     def _on_image(self, msg: Image) -> None:
+        self.image_meter.tick()
         intr = self._intrinsics
         if intr is None:
             self._warnings.warning("no_info", "image dropped: no valid camera_info yet")
+            self.rejected.add(self.image_topic, "no valid camera_info yet")
             self._dropped += 1
             return
         try:
@@ -266,6 +297,7 @@ class PerceptionNode(Node):
             )
         except ImageError as exc:
             self._warnings.warning("image", f"image dropped: {exc}")
+            self.rejected.add(self.image_topic, str(exc)[:300])
             self._dropped += 1
             return
         if self.estimator is None:
@@ -282,9 +314,11 @@ class PerceptionNode(Node):
             result = self.estimator.process(grey, stamp)
         except Exception as exc:  # a frame must never take the node down
             self._warnings.warning("process", f"frame at {stamp:.3f} s dropped: {type(exc).__name__}: {exc}")
+            self.rejected.add(self.image_topic, f"{type(exc).__name__}: {exc}"[:300])
             self._dropped += 1
             return
         self.pub.publish(to_marker_array([self._record(t) for t in result.tracks]))
+        self.output_meter.tick()
         self._frames += 1
         self._busy_s += result.processing_s
         self._stats()
@@ -302,6 +336,31 @@ class PerceptionNode(Node):
             stamp=track.last_seen if track.last_seen is not None else 0.0,
             kind="tool" if obj.kind == TOOL else "block",
         )
+
+    def health(self) -> list[Health]:
+        """The two statuses of ``/diagnostics`` now (see the module docstring)."""
+        node = self.get_name()
+        inputs = Health(f"{node}: input", node)
+        rate_check(inputs, self.image_topic, self.image_meter, 5.0)
+        age = self.image_meter.age()
+        inputs.put("last image age (s)", -1.0 if age is None else age)
+        inputs.put("camera_info", "received" if self._intrinsics is not None else "none yet")
+        inputs.values.update(self.rejected.values())
+        total = self.rejected.total()
+        inputs.put("rejected", total)
+        if total > self._rejected_reported:
+            inputs.worsen(
+                Level.WARN, f"{total - self._rejected_reported} message(s) rejected in the last period"
+            )
+        self._rejected_reported = total
+        output = Health(f"{node}: output", node)
+        rate_check(output, self.output_topic, self.output_meter, 5.0)
+        output.put("estimating", self.estimator is not None)
+        return [inputs, output]
+
+    def _publish_diagnostics(self) -> None:
+        stamp = self.get_clock().now().to_msg()
+        self.pub_diagnostics.publish(diagnostic_array(self.health(), stamp))
 
     def _stats(self) -> None:
         elapsed = time.monotonic() - self._stats_t0

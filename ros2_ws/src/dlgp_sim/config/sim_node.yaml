@@ -20,7 +20,7 @@ sim_node:
     # camera_width: 640                  # image width (px), 8 .. 8192
     # camera_height: 480                 # image height (px), 8 .. 8192
     effort_timeout: 0.05         # an effort command older than this is stale: the arm holds still (s of sim time), >= 0
-    wrench_duration: 0.2         # how long a /sim/wrench disturbance pushes (s of sim time), >= 0
+    wrench_duration: 0.2         # how long a /sim/wrench disturbance pushes (s of sim time), 0 .. 1
     # video_path: camera.mp4     # optional: mp4 file the camera frames are recorded to (unset: no video)
     stats_period: 10.0           # wall time between two stats log lines (s); 0.0 = none
     lockstep_timeout: 0.0        # > 0: after each joint state, wait up to this long (s, wall time) for the

@@ -11,7 +11,13 @@ Subscribes: ``/sim/effort_command`` (JointState: ``name`` panda_joint1..7, ``eff
 command time), ``/sim/gripper_command`` (Float64, opening in m), ``/sim/teleport``
 (TransformStamped, ``header.frame_id`` world, ``child_frame_id`` block or tool name) and
 ``/sim/wrench`` (WrenchStamped, ``header.frame_id`` body name, world axes, for ``wrench_duration``).
-Bad messages are logged (throttled) and ignored.
+Bad messages are logged (throttled per topic and reason) and ignored; so are disturbances beyond
+:mod:`dlgp_sim.disturbance_limits`. A numerical blow-up is logged (ERROR) with its cause and undone
+(:class:`~dlgp_sim.numerical_guard.NumericalGuard`); a frame that fails to render is logged and
+skipped. MuJoCo's own warnings go to this node's log. ``/diagnostics`` (``diagnostic_msgs/
+DiagnosticArray``, 1 Hz of wall time): ``sim_node: physics`` (blow-ups, restores, the last cause),
+``sim_node: inputs`` (rejected messages by topic and reason), ``sim_node: outputs`` (wall-time rates
+of /joint_states, /camera/image_raw and /sim/ground_truth, frames that failed to render).
 
 Parameters: :data:`PARAMETERS` (descriptions, units and ranges; ``config/sim_node.yaml`` holds the
 defaults), all read-only. A bad value stops the node at start-up with exit status 2 and a FATAL line
@@ -30,9 +36,21 @@ from collections.abc import Callable
 from dataclasses import replace
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from dlgp_description.panda import ARM_JOINTS
 from dlgp_interfaces.block_poses import WORLD_FRAME, seconds_to_stamp, stamp_to_seconds, to_marker_array
 from dlgp_interfaces.camera import CameraConfig, camera_from_problem
+from dlgp_interfaces.ros.diagnostics import (
+    DIAGNOSTICS_PERIOD_S,
+    DIAGNOSTICS_TOPIC,
+    Health,
+    Level,
+    RateMeter,
+    RejectionCounter,
+    diagnostic_array,
+    rate_check,
+    reason_key,
+)
 from dlgp_interfaces.ros.parameters import (
     PROBLEM,
     NodeParameters,
@@ -51,12 +69,18 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64
 from visualization_msgs.msg import MarkerArray
 
+from dlgp_sim.disturbance_limits import MAX_WRENCH_DURATION
+from dlgp_sim.mujoco_log import route_mujoco_warnings
 from dlgp_sim.scene_builder import SceneConfig
 from dlgp_sim.simulation import SimConfig, SimInputError, Simulation
 from dlgp_sim.video import VideoRecorder
 
 OPTICAL_FRAME = "camera_optical_frame"
 _RATE_LIMITED = ("/sim/effort_command", "/sim/gripper_command")
+#: Longest reason (characters) a log line or a diagnostic key quotes: a 1 MB body name stays out.
+MAX_REASON_CHARS = 300
+#: Wall time (s) a blow-up keeps ``sim_node: physics`` at ERROR (WARN afterwards).
+BLOWUP_ERROR_S = 5.0
 
 #: The parameters that replace fields of the problem's camera (:func:`camera_from_problem`).
 CAMERA_OVERRIDES = (
@@ -113,7 +137,10 @@ PARAMETERS = (
         (0.0, math.inf),
     ),
     ParameterSpec(
-        "wrench_duration", 0.2, "how long a /sim/wrench disturbance pushes (s of sim time)", (0.0, math.inf)
+        "wrench_duration",
+        0.2,
+        "how long a /sim/wrench disturbance pushes (s of sim time)",
+        (0.0, MAX_WRENCH_DURATION),
     ),
     ParameterSpec(
         "video_path", Parameter.Type.STRING, "mp4 file the camera frames are recorded to; unset: no video"
@@ -182,6 +209,25 @@ class SimNode(Node):
         self._inbox: deque[tuple[str, Callable[[], None]]] = deque()
         self._rejects = ThrottledLog(self.get_logger())
         self._info = self._camera_info()
+        self._mujoco_log = ThrottledLog(self.get_logger())
+        route_mujoco_warnings(lambda text: self._mujoco_log.warning(reason_key(text), text))
+        self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
+        self.rejected = RejectionCounter()
+        self._rejected_reported = 0
+        self.meters = {
+            "/joint_states": RateMeter(),
+            "/camera/image_raw": RateMeter(),
+            "/sim/ground_truth": RateMeter(),
+        }
+        self.expected_hz = {
+            "/joint_states": rate / self.js_every,
+            "/camera/image_raw": 1.0 / self.camera_period,
+            "/sim/ground_truth": 1.0 / self.gt_period,
+        }
+        self.render_failures = 0
+        self._blowups_seen = 0
+        self._last_blowup_wall = -math.inf
+        self._camera_log = ThrottledLog(self.get_logger())
         self.get_logger().info(
             f"problem {self.problem.name}: {len(self.problem.blocks)} blocks, physics {rate:.0f} Hz, "
             f"real-time factor {self.rtf or 'unpaced'}, camera {self.camera.width}x{self.camera.height} "
@@ -217,11 +263,15 @@ class SimNode(Node):
 
     # -- inputs (executor thread: check, then queue for the physics loop) -------------------------
     def _reject(self, topic: str, reason: str) -> None:
-        """Log why a message was ignored: every time on the disturbance topics, at most 1/s per command topic."""
+        """Count and log why a message was ignored: at most 1/s per command topic, and per topic and
+        kind of reason on the disturbance topics (a flood costs a line a second, each new fault is seen)."""
+        if len(reason) > MAX_REASON_CHARS:
+            reason = reason[:MAX_REASON_CHARS] + f"... ({len(reason)} characters)"
+        self.rejected.add(topic, reason)
         if topic in _RATE_LIMITED:
             self._rejects.rejected(topic, reason)
         else:
-            self.get_logger().warning(f"{topic}: ignored: {reason}")
+            self._rejects.warning(f"{topic}: {reason_key(reason)}", f"{topic}: ignored: {reason}")
 
     def _on_effort(self, msg: JointState) -> None:
         if len(msg.effort) != len(msg.name):
@@ -269,13 +319,79 @@ class SimNode(Node):
         self.pub_clock.publish(Clock(clock=seconds_to_stamp(self.sim.time)))
 
     def _publish_joints(self) -> None:
+        self.meters["/joint_states"].tick()
         names, q, qd, tau = self.sim.joint_state()
         msg = JointState(name=list(names), position=q.tolist(), velocity=qd.tolist(), effort=tau.tolist())
         msg.header.stamp = seconds_to_stamp(self.sim.time)
         self.pub_joints.publish(msg)
 
     def _publish_truth(self) -> None:
+        self.meters["/sim/ground_truth"].tick()
         self.pub_truth.publish(to_marker_array(self.sim.ground_truth()))
+
+    def _publish_camera_safely(self) -> float:
+        """:meth:`_publish_camera`, or a logged failure (the renderer starts anew on the next frame)."""
+        try:
+            return self._publish_camera()
+        except Exception as exc:  # a frame must never stop the camera for good
+            if not rclpy.ok():
+                raise
+            self.render_failures += 1
+            self._camera_log.warning(
+                "render", f"t={self.sim.time:.3f}: camera frame skipped: {type(exc).__name__}: {exc}"
+            )
+            return 0.0
+
+    def _check_blowups(self) -> None:
+        """Log each new blow-up of the simulation (ERROR) with its cause."""
+        sim = self.sim
+        if sim.blowup_count == self._blowups_seen:
+            return
+        for blowup in list(sim.blowups)[-(sim.blowup_count - self._blowups_seen) :]:
+            self.get_logger().error(blowup.describe()[: 4 * MAX_REASON_CHARS])
+        self._blowups_seen = sim.blowup_count
+        self._last_blowup_wall = time.monotonic()
+
+    def health(self) -> list[Health]:
+        """The three statuses of ``/diagnostics`` now (see the module docstring)."""
+        node, sim = self.get_name(), self.sim
+        physics = Health(f"{node}: physics", node)
+        physics.put("sim time (s)", sim.time)
+        physics.put("blow-ups", sim.blowup_count)
+        physics.put("restores", sim.blowup_count)
+        if sim.blowups:
+            last = sim.blowups[-1]
+            physics.put("last blow-up time (s)", last.time)
+            physics.put("last blow-up cause", last.describe()[: 2 * MAX_REASON_CHARS])
+            recent = time.monotonic() - self._last_blowup_wall < BLOWUP_ERROR_S
+            physics.worsen(
+                Level.ERROR if recent else Level.WARN,
+                f"{sim.blowup_count} numerical blow-up(s) undone, last at t={last.time:.3f}: {last.reason}",
+            )
+        inputs = Health(f"{node}: inputs", node)
+        inputs.values.update(self.rejected.values())
+        total = self.rejected.total()
+        inputs.put("rejected", total)
+        if total > self._rejected_reported:
+            inputs.worsen(
+                Level.WARN, f"{total - self._rejected_reported} message(s) rejected in the last period"
+            )
+        self._rejected_reported = total
+        outputs = Health(f"{node}: outputs", node)
+        for topic, meter in self.meters.items():
+            if topic == "/camera/image_raw" and not self.camera_enabled:
+                continue
+            if self.rtf > 0.0:
+                rate_check(outputs, topic, meter, self.expected_hz[topic] * self.rtf)
+            else:
+                outputs.put(f"{topic} rate (Hz)", meter.rate())
+        outputs.put("render failures", self.render_failures)
+        if self.render_failures:
+            outputs.worsen(Level.WARN, f"{self.render_failures} camera frame(s) failed to render")
+        return [physics, inputs, outputs]
+
+    def _publish_diagnostics(self) -> None:
+        self.pub_diagnostics.publish(diagnostic_array(self.health(), seconds_to_stamp(self.sim.time)))
 
     def _publish_camera(self) -> float:
         start = time.perf_counter()
@@ -290,6 +406,7 @@ class SimNode(Node):
         self._info.header.stamp = stamp
         self.pub_image.publish(image)
         self.pub_info.publish(self._info)
+        self.meters["/camera/image_raw"].tick()
         if self.video is not None:
             self.video.write(frame)
         return rendered
@@ -312,12 +429,14 @@ class SimNode(Node):
         stats_wall, stats_sim, steps, render_s, frames = wall0, sim.time, 0, 0.0, 0
         step_s = 0.0
         holding = sim.holding
+        next_diagnostics = wall0
         while rclpy.ok() and not self.stop_requested.is_set():
             self._apply_inbox()
             start = time.perf_counter()
             sim.step()
             step_s += time.perf_counter() - start
             steps += 1
+            self._check_blowups()
             if sim.holding != holding:
                 holding = sim.holding
                 self.get_logger().info(
@@ -338,7 +457,7 @@ class SimNode(Node):
                 self._publish_truth()
                 next_truth += self.gt_period
             if self.camera_enabled and sim.time >= next_frame - eps:
-                render_s += self._publish_camera()
+                render_s += self._publish_camera_safely()
                 frames += 1
                 next_frame += self.camera_period
             now = time.monotonic()
@@ -348,6 +467,9 @@ class SimNode(Node):
                     time.sleep(ahead)
                 elif ahead < -0.2:  # fell behind (machine busy): do not burst to catch up
                     wall0, sim0 = now, sim.time
+            if now >= next_diagnostics:
+                self._publish_diagnostics()
+                next_diagnostics = now + DIAGNOSTICS_PERIOD_S
             if self.stats_period > 0.0 and now - stats_wall >= self.stats_period:
                 self.get_logger().info(
                     f"stats: rtf {(sim.time - stats_sim) / (now - stats_wall):.3f} "
