@@ -1,0 +1,155 @@
+"""dlgp-fault-bench: hostile input on every input topic of the running stack, then a move.
+
+For each row of :data:`dlgp_bench.faults.hostile.HOSTILE_TOPICS` whose node runs: ``--count`` hostile
+messages at up to ``--rate`` Hz; then whether every node still runs, the wall-time rates of the
+stack's outputs over 3 s, how many messages the attacked node reported rejected in its
+``/diagnostics``, and whether the next documented move (``dlgp-action/1`` move of A onto B, or back)
+is done. Writes a Markdown table into the marked section of ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from dlgp_bench.faults.graph import FaultGraph
+from dlgp_bench.faults.hostile import HOSTILE_TOPICS, HostileTopic
+from dlgp_bench.report import recorded_command, replace_marked_section
+
+BEGIN = "<!-- dlgp-fault-bench: begin -->"
+END = "<!-- dlgp-fault-bench: end -->"
+#: ROS domain of the bench's graph.
+DOMAIN = 160
+#: Outputs shown in the table (wall-time Hz after the attack).
+SHOWN = ("/joint_states", "/camera/image_raw", "/dlgp/block_poses", "/sim/effort_command")
+
+
+@dataclass(frozen=True)
+class AttackResult:
+    """One row: what was sent to whom, what the node said, what still worked afterwards."""
+
+    topic: str
+    node: str
+    sent: int
+    rate_hz: float
+    rejected: int
+    crashed: tuple[str, ...]
+    rates_after: dict[str, float]
+    move: str
+
+
+def attack(
+    graph: FaultGraph, hostile: HostileTopic, count: int, rate_hz: float, move: bool = True
+) -> AttackResult:
+    """One flood on ``graph``, its aftermath measured (see the module docstring)."""
+    before = graph.rejected(hostile.node, hostile.topic)
+    reached = graph.flood(hostile, count, rate_hz)
+    graph.listener.spin_for(2.5)  # the next /diagnostics of every node counts the whole flood
+    rejected = graph.rejected(hostile.node, hostile.topic) - before
+    rates = graph.rates(3.0)
+    crashed = tuple(name for name, alive in graph.alive().items() if not alive)
+    outcome = str(graph.move()) if move and not crashed else ("not tried" if not move else "nodes down")
+    return AttackResult(hostile.topic, hostile.node, count, reached, rejected, crashed, rates, outcome)
+
+
+def run(
+    folder: Path,
+    count: int = 1000,
+    rate_hz: float = 1000.0,
+    topics: Sequence[str] | None = None,
+    real_time_factor: float = 0.5,
+    domain: int = DOMAIN,
+    move_after_each: bool = True,
+) -> tuple[list[AttackResult], dict[str, int], str]:
+    """Every attack on one graph; the rows, the nodes' exit statuses, and the last move's outcome."""
+    graph = FaultGraph(folder, domain, real_time_factor)
+    results: list[AttackResult] = []
+    final = "not tried"
+    try:
+        if not graph.wait_ready():
+            raise RuntimeError(f"the graph did not come up: {graph.alive()}, logs in {folder}")
+        running = set(graph.nodes)
+        chosen = [h for h in HOSTILE_TOPICS if h.node in running and (topics is None or h.topic in topics)]
+        for hostile in chosen:
+            results.append(attack(graph, hostile, count, rate_hz, move_after_each))
+            print(_row(results[-1]), flush=True)
+            if results[-1].crashed:
+                break
+        if not move_after_each and all(graph.alive().values()):
+            final = str(graph.move())
+        elif results:
+            final = results[-1].move
+    finally:
+        exits = graph.close()
+    return results, exits, final
+
+
+def _row(r: AttackResult) -> str:
+    rates = " | ".join(f"{r.rates_after[t]:.0f}" for t in SHOWN)
+    crashed = ", ".join(r.crashed) or "none"
+    return f"| `{r.topic}` | {r.node} | {r.sent} | {r.rate_hz:.0f} | {r.rejected} | {crashed} | {rates} | {r.move} |"
+
+
+def table(results: Sequence[AttackResult]) -> str:
+    head = "| topic | node | sent | sent at (Hz) | rejected (its /diagnostics) | crashed | " + " | ".join(
+        f"`{t}` after (Hz)" for t in SHOWN
+    )
+    lines = [head + " | next move |", "|" + "---|" * (8 + len(SHOWN) - 1)]
+    lines += [_row(r) for r in results]
+    return "\n".join(lines)
+
+
+def report(
+    results: Sequence[AttackResult], exits: dict[str, int], command: str, seconds: float, rtf: float
+) -> str:
+    machine = f"{platform.machine()}, {platform.python_implementation()} {platform.python_version()}"
+    exit_words = ", ".join(f"{name} {code}" for name, code in exits.items())
+    return "\n".join(
+        [
+            "## Hostile input (dlgp-fault-bench)",
+            "",
+            f"`{command}` ({seconds / 60:.1f} min on {machine}; sim at real-time factor {rtf}).",
+            "Each row: the hostile messages of one input topic (malformed and empty documents, wrong types,",
+            "non-finite and absurd numbers, unknown names and frames, 1 MB strings, 10 000 markers; cases in",
+            "`dlgp_bench/faults/hostile.py`) sent to the running sim, perception and control nodes; then the",
+            "messages the node reported rejected on `/diagnostics` (fewer than sent where its subscription's",
+            "queue dropped part of the flood: `/camera/image_raw` keeps 3, `/joint_states` on control 1), the",
+            "nodes that died, wall-time rates of the outputs over 3 s, and the next move of A (onto B, or back).",
+            "",
+            table(results),
+            "",
+            f"Exit statuses at the end (SIGINT): {exit_words}.",
+        ]
+    )
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument(
+        "--out", type=Path, required=True, help="Markdown file whose marked section is rewritten"
+    )
+    parser.add_argument("--count", type=int, default=1000, help="hostile messages per topic")
+    parser.add_argument("--rate", type=float, default=1000.0, help="flood rate (Hz, wall time)")
+    parser.add_argument("--topics", nargs="*", help="only these input topics (default: all)")
+    parser.add_argument("--rtf", type=float, default=0.5, help="sim_node real_time_factor")
+    parser.add_argument("--logs", type=Path, help="folder for the nodes' logs (default: a temporary one)")
+    args = parser.parse_args(argv)
+    start = time.monotonic()
+    with tempfile.TemporaryDirectory(prefix="dlgp-fault-bench-") as scratch:
+        folder = args.logs if args.logs is not None else Path(scratch)
+        folder.mkdir(parents=True, exist_ok=True)
+        results, exits, _ = run(folder, args.count, args.rate, args.topics, args.rtf)
+    command = recorded_command("dlgp-fault-bench", sys.argv[1:] if argv is None else argv)
+    body = report(results, exits, command, time.monotonic() - start, args.rtf)
+    replace_marked_section(args.out, BEGIN, END, body)
+    print(body)
+
+
+if __name__ == "__main__":
+    main()
