@@ -69,6 +69,24 @@ def test_targets_are_object_centric() -> None:
             text(Action("pick", "A")).replace('"yaw": 0.0', '"yaw": NaN'),
             "finite",
         ),
+        (  # finite but absurd: made the controller's torques overflow before it was refused
+            text(
+                Action("pick", "A"),
+                targets=[{"role": "grasp", "object": "A", "frame": "A", "position": [1e308, 0, 0], "yaw": 0}],
+            ),
+            "targets[0]: position [1e+308, 0.0, 0.0] is beyond 10 m",
+        ),
+        (
+            text(
+                Action("pick", "A"),
+                targets=[{"role": "grasp", "object": "A", "frame": "A", "position": [0, 0, 0], "yaw": 1e9}],
+            ),
+            "yaw 1e+09 is beyond 100 rad",
+        ),
+        (
+            text(Action("move", "A", TableTarget((0.5, 11.0, 0.0)))),
+            "action.to.pose: position [0.5, 11.0] is beyond",
+        ),
     ],
 )
 def test_malformed_documents_are_rejected_with_a_reason(document: str, fragment: str) -> None:

@@ -71,6 +71,9 @@ from dlgp_control.loop_stats import LoopStats
 from dlgp_control.osc import OscGains
 from dlgp_control.panda import ARM_JOINTS, FINGER_JOINTS
 
+#: A joint state stamped more than this (s) ahead of the node's clock is rejected.
+JOINT_STATE_LEAD_S = 1.0
+
 #: Every parameter of control_node (config/control_node.yaml holds the defaults); all read once at
 #: start-up.
 PARAMETERS = (
@@ -245,12 +248,22 @@ class ControlNode(Node):
         except ValueError as exc:
             self._warn("/joint_states", str(exc))
             return
+        clock_now = self.get_clock().now().nanoseconds * 1e-9  # /clock with use_sim_time; 0 before it
+        if clock_now > 0.0 and t > clock_now + JOINT_STATE_LEAD_S:
+            # one joint state stamped far ahead would make every real one look old: never take it
+            self._warn("/joint_states", f"stamped {t:.3f} s, {t - clock_now:.3f} s ahead of the clock")
+            return
         if self._sim_time is not None and t <= self._sim_time:
             return  # an old sample (or the same one again): never act twice on it
         self._sim_time = t
         self._last_joints_wall = time.monotonic()
         self._check_action_freshness(t)
-        out = self.controller.step(t, q, v, width)
+        try:
+            out = self.controller.step(t, q, v, width)
+        except ValueError as exc:  # a non-finite command: never sent, the node never dies of it
+            self._warn("control cycle", f"t={t:.3f}: {exc}: no command sent, action rejected")
+            self.controller.reject(f"control cycle failed: {exc}")
+            return
         self._publish_commands(msg, out)
         self._publish_ee(t, out)
         self._publish_status(t)

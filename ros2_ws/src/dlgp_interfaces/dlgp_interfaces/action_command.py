@@ -113,9 +113,23 @@ def make_action_command(
     return ActionCommand(plan_id, seq, stamp, action, object_targets(action, problem), problem.name)
 
 
+#: Largest coordinate (m) of a target position or a table pose: a target 10 m away is no target on a
+#: table, and 1e308 made the controller's arithmetic overflow into non-finite torques.
+MAX_TARGET_COORDINATE = 10.0
+#: Largest yaw (rad, absolute) of a target or a table pose.
+MAX_TARGET_YAW = 100.0
+
+
 def _finite(values: list[float], where: str) -> None:
     if not all(math.isfinite(v) for v in values):
         raise DocumentError(where, "must be finite")
+
+
+def _bounded(position: list[float], yaw: float, where: str) -> None:
+    if max(abs(v) for v in position) > MAX_TARGET_COORDINATE:
+        raise DocumentError(where, f"position {position} is beyond {MAX_TARGET_COORDINATE:g} m")
+    if abs(yaw) > MAX_TARGET_YAW:
+        raise DocumentError(where, f"yaw {yaw:g} is beyond {MAX_TARGET_YAW:g} rad")
 
 
 def parse_action_command(text: str) -> ActionCommand:
@@ -129,9 +143,11 @@ def parse_action_command(text: str) -> ActionCommand:
     _finite([float(doc["stamp"])], "stamp")
     if isinstance(action.to, TableTarget):
         _finite(list(action.to.pose), "action.to.pose")
+        _bounded(list(action.to.pose[:2]), action.to.pose[2], "action.to.pose")
     targets = []
     for i, entry in enumerate(doc["targets"]):
         _finite([*entry["position"], entry["yaw"]], f"targets[{i}]")
+        _bounded([float(v) for v in entry["position"]], float(entry["yaw"]), f"targets[{i}]")
         if entry["object"] != action.object:
             raise DocumentError(
                 f"targets[{i}].object", f"is {entry['object']!r}, the action's is {action.object!r}"

@@ -145,7 +145,11 @@ def main(argv: list[str] | None = None) -> None:
         folder = args.logs if args.logs is not None else Path(scratch)
         folder.mkdir(parents=True, exist_ok=True)
         results, exits, _ = run(folder, args.count, args.rate, args.topics, args.rtf)
-    command = recorded_command("dlgp-fault-bench", sys.argv[1:] if argv is None else argv)
+    given = sys.argv[1:] if argv is None else argv
+    topics = {h.topic for h in HOSTILE_TOPICS}  # not paths: recorded as they are
+    command = recorded_command("dlgp-fault-bench", [a for a in given if a not in topics])
+    if args.topics:
+        command = command.replace(" --topics", " --topics " + " ".join(args.topics), 1)
     body = report(results, exits, command, time.monotonic() - start, args.rtf)
     replace_marked_section(args.out, BEGIN, END, body)
     print(body)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -187,24 +188,24 @@ class FaultGraph:
             return Action("move", "A", BlockTarget("B"))
         return Action("move", "A", TableTarget(A_POSE))
 
+    def publisher_of(self, action: Action, seq: int) -> Callable[[], None]:
+        """A function publishing ``action`` as document ``seq`` of plan ``fault-bench`` (call at 10 Hz)."""
+        text = json.dumps(make_action_command("fault-bench", seq, 0.0, action, self.problem).to_dict())
+        return lambda: self.listener.action.publish(String(data=text))
+
+    def finished(self, seq: int) -> bool:
+        """Whether the latest status is document ``seq`` done or failed."""
+        status = self.status()
+        return (status.get("action") or {}).get("seq") == seq and status.get("state") in ("done", "failed")
+
     def move(self, timeout: float = 150.0, action: Action | None = None) -> MoveOutcome:
         """Publish the next move at 10 Hz (as the planner would) until it is done or failed."""
         action = action if action is not None else self.next_move()
         seq = self.moves
-        text = json.dumps(make_action_command("fault-bench", seq, 0.0, action, self.problem).to_dict())
         start = time.monotonic()
-
-        def publish() -> None:
-            self.listener.action.publish(String(data=text))
-
-        def finished() -> bool:
-            status = self.status()
-            return (status.get("action") or {}).get("seq") == seq and status.get("state") in (
-                "done",
-                "failed",
-            )
-
-        ended = self.listener.spin_until(finished, timeout, every=publish)
+        ended = self.listener.spin_until(
+            lambda: self.finished(seq), timeout, every=self.publisher_of(action, seq)
+        )
         self.moves += 1
         status = self.status()
         state = str(status.get("state")) if ended else "timeout"

@@ -138,15 +138,13 @@ def _joints(
 
 
 def effort_cases() -> tuple[Case, ...]:
-    far_future = JointState(name=ARM, effort=[0.0] * 7)
-    far_future.header.stamp = Time(sec=2_000_000_000)
     return (
         Case("empty", JointState),
         Case("NaN efforts", lambda: JointState(name=ARM, effort=[math.nan] * 7)),
         Case("one joint", lambda: JointState(name=ARM[:1], effort=[1.0])),
         Case("names without efforts", lambda: JointState(name=ARM, effort=[])),
         Case("unknown joints", lambda: JointState(name=[f"j{i}" for i in range(7)], effort=[1.0] * 7)),
-        Case("stamped in 63 years", lambda: far_future),
+        Case("stamped in 63 years", lambda: _future(JointState(name=ARM, effort=[0.0] * 7))),
         Case(
             "10 000 names",
             lambda: JointState(name=[f"j{i}" for i in range(10_000)], effort=[0.0] * 10_000),
@@ -173,7 +171,13 @@ def joint_state_cases() -> tuple[Case, ...]:
         Case("short positions", lambda: _joints(names, [0.0] * 3, [0.0] * 9, [0.0] * 9)),
         Case("unknown joints", lambda: _joints([f"j{i}" for i in range(9)], [0.0] * 9, [0.0] * 9, [0.0] * 9)),
         Case("1 MB joint name", lambda: _joints([MEGABYTE], [0.0], [0.0], [0.0]), limit=20),
+        Case("stamped in 63 years", lambda: _future(_joints(names, [0.0] * 9, [0.0] * 9, [0.0] * 9))),
     )
+
+
+def _future(msg: JointState) -> JointState:
+    msg.header.stamp = Time(sec=2_000_000_000)
+    return msg
 
 
 # -- /camera/image_raw, /camera/camera_info ---------------------------------------------------------

@@ -1,0 +1,118 @@
+"""kill -9 of a node mid-task: the others hold the arm still, and the task goes on when it is back.
+
+The graph is sim, perception and control on the fault bench's two-block problem
+(:class:`dlgp_bench.faults.graph.FaultGraph`), each a subprocess in its own ROS domain; the move is
+A onto B, published at 10 Hz as the planner would.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from dlgp_bench.faults.graph import FaultGraph
+from dlgp_bringup.ros_graph import DomainPool, stamp_s
+from dlgp_description.panda import JOINT_NAMES
+from dlgp_interfaces.actions import Action, BlockTarget
+from dlgp_interfaces.block_poses import from_marker_array
+from dlgp_sim.kinematics import tcp_pose
+from dlgp_sim.scene_builder import build_scene
+from dlgp_sim.scene_index import SceneIndex
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import JointState
+
+#: ROS domains of these tests (160-189 hold the fault bench's too).
+domains = DomainPool(190, 20, stride=5)
+#: Largest drift (m) of the hand allowed while a node is down.
+HOLD_TOLERANCE = 0.002
+MOVE = Action("move", "A", BlockTarget("B"))
+
+
+def _carrying(graph: FaultGraph) -> bool:
+    status = graph.status()
+    return status.get("phase") == "transit" and (status.get("hand") or {}).get("holds") == "A"
+
+
+def _start_carrying(graph: FaultGraph) -> None:
+    assert graph.wait_ready(), {n: p.output()[-2000:] for n, p in graph.nodes.items()}
+    publish = graph.publisher_of(MOVE, 0)
+    assert graph.listener.spin_until(lambda: _carrying(graph), 120.0, every=publish), graph.status()
+    graph.listener.spin_for(0.3)  # well into the transit: the hand moves
+
+
+def _block(graph: FaultGraph, name: str = "A") -> np.ndarray:
+    poses, _ = from_marker_array(graph.listener.last["/sim/ground_truth"])
+    return np.array(next(p.position for p in poses if p.name == name))
+
+
+def test_perception_killed_mid_task_the_arm_holds_and_the_task_completes_after_a_restart(
+    tmp_path: Path,
+) -> None:
+    graph = FaultGraph(tmp_path, domains(), real_time_factor=0.5)
+    try:
+        _start_carrying(graph)
+        publish = graph.publisher_of(MOVE, 0)
+        graph.kill("perception_node")
+        paused = graph.listener.spin_until(
+            lambda: "block poses stale" in graph.status().get("reason", ""), 20.0, every=publish
+        )
+        assert paused, graph.status()
+        graph.listener.spin_until(lambda: False, 0.5, every=publish)  # the hold settles
+        ee: list[np.ndarray] = []
+        graph.listener.subscribe(
+            "/dlgp/ee_pose",
+            PoseStamped,
+            depth=100,
+            callback=lambda m: ee.append(np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z])),
+            keep_all=False,
+        )
+        block_before = _block(graph)
+        graph.listener.spin_until(lambda: False, 3.0, every=publish)
+        assert graph.status()["state"] == "paused" and "block poses stale" in graph.status()["reason"]
+        assert len(ee) > 50, len(ee)
+        drift = max(float(np.linalg.norm(p - ee[0])) for p in ee)
+        assert drift <= HOLD_TOLERANCE, f"the hand drifted {drift * 1e3:.2f} mm while poses were stale"
+        assert np.linalg.norm(_block(graph) - block_before) <= HOLD_TOLERANCE, "A stays in the hand"
+        assert graph.status()["hand"]["holds"] == "A"
+        graph.start("perception_node")
+        done = graph.listener.spin_until(lambda: graph.finished(0), 150.0, every=publish)
+        assert done and graph.status()["state"] == "done", graph.status()
+        a, b = _block(graph, "A"), _block(graph, "B")
+        assert np.linalg.norm(a[:2] - b[:2]) < 0.02 and abs(a[2] - b[2] - 0.05) < 0.005, (a, b)
+    finally:
+        exits = graph.close()
+    assert exits["sim_node"] == 0 and exits["control_node"] == 0
+
+
+def test_control_killed_mid_task_the_sim_holds_the_arm_on_stale_commands(tmp_path: Path) -> None:
+    graph = FaultGraph(tmp_path, domains(), real_time_factor=0.5)
+    model = build_scene(graph.problem)
+    index = SceneIndex.of(model, graph.problem)
+    fk = mujoco.MjData(model)
+    states: list[tuple[float, np.ndarray]] = []
+
+    def tcp_of(msg: JointState) -> None:
+        order = [list(msg.name).index(name) for name in JOINT_NAMES]
+        fk.qpos[np.concatenate([index.arm_qpos, index.finger_qpos])] = np.array(msg.position)[order]
+        mujoco.mj_kinematics(model, fk)
+        states.append((stamp_s(msg), tcp_pose(model, fk, index)[0].copy()))
+
+    try:
+        _start_carrying(graph)
+        graph.kill("control_node")
+        graph.listener.subscribe("/joint_states", JointState, depth=1000, callback=tcp_of, keep_all=False)
+        graph.listener.spin_until(lambda: bool(states) and states[-1][0] - states[0][0] > 0.3, 10.0)
+        block_before = _block(graph)
+        settled = states[-1]
+        graph.listener.spin_until(lambda: states[-1][0] - settled[0] >= 2.0, 20.0)
+        held = [p for t, p in states if t >= settled[0]]
+        assert states[-1][0] - settled[0] >= 2.0, "2 s of sim time observed"
+        drift = max(float(np.linalg.norm(p - settled[1])) for p in held)
+        assert drift <= HOLD_TOLERANCE, f"the hand drifted {drift * 1e3:.2f} mm over 2 s on stale commands"
+        assert np.linalg.norm(_block(graph) - block_before) <= HOLD_TOLERANCE, "A stays in the hand"
+        assert graph.alive() == {"sim_node": True, "perception_node": True, "control_node": False}
+        assert "no fresh effort command: holding the arm still" in graph.nodes["sim_node"].output()
+    finally:
+        exits = graph.close()
+    assert exits["sim_node"] == 0 and exits["perception_node"] == 0
