@@ -72,6 +72,7 @@ def test_perception_killed_mid_task_the_arm_holds_and_the_task_completes_after_a
         assert graph.status()["state"] == "paused" and "block poses stale" in graph.status()["reason"]
         assert len(ee) > 50, len(ee)
         drift = max(float(np.linalg.norm(p - ee[0])) for p in ee)
+        print(f"perception killed: the hand drifted {drift * 1e3:.3f} mm over 3 s of stale poses")
         assert drift <= HOLD_TOLERANCE, f"the hand drifted {drift * 1e3:.2f} mm while poses were stale"
         assert np.linalg.norm(_block(graph) - block_before) <= HOLD_TOLERANCE, "A stays in the hand"
         assert graph.status()["hand"]["holds"] == "A"
@@ -102,13 +103,20 @@ def test_control_killed_mid_task_the_sim_holds_the_arm_on_stale_commands(tmp_pat
         _start_carrying(graph)
         graph.kill("control_node")
         graph.listener.subscribe("/joint_states", JointState, depth=1000, callback=tcp_of, keep_all=False)
-        graph.listener.spin_until(lambda: bool(states) and states[-1][0] - states[0][0] > 0.3, 10.0)
+        # The last command is obeyed for effort_timeout (0.05 s), then the sim's joint PD catches the arm
+        # from transit speed: it stops within a few cm and has settled 0.7 s later (measured: 16 mm, then
+        # 0.00 mm from 0.7 s on). The hold is measured from 1 s after the kill, over 2 s of sim time.
+        graph.listener.spin_until(lambda: bool(states) and states[-1][0] - states[0][0] > 1.0, 20.0)
         block_before = _block(graph)
         settled = states[-1]
         graph.listener.spin_until(lambda: states[-1][0] - settled[0] >= 2.0, 20.0)
-        held = [p for t, p in states if t >= settled[0]]
         assert states[-1][0] - settled[0] >= 2.0, "2 s of sim time observed"
-        drift = max(float(np.linalg.norm(p - settled[1])) for p in held)
+        stopping = max(float(np.linalg.norm(p - states[0][1])) for _, p in states)
+        assert stopping < 0.03, f"the arm took {stopping * 1e3:.1f} mm to stop"
+        drift = max(float(np.linalg.norm(p - settled[1])) for t, p in states if t >= settled[0])
+        print(
+            f"control killed: stopped within {stopping * 1e3:.1f} mm, then drifted {drift * 1e3:.3f} mm over 2 s"
+        )
         assert drift <= HOLD_TOLERANCE, f"the hand drifted {drift * 1e3:.2f} mm over 2 s on stale commands"
         assert np.linalg.norm(_block(graph) - block_before) <= HOLD_TOLERANCE, "A stays in the hand"
         assert graph.alive() == {"sim_node": True, "perception_node": True, "control_node": False}
