@@ -98,17 +98,17 @@ class Simulation:
         self._limits = np.array(TAU_MAX)
         self._hold_kp = np.array(config.hold_kp)
         self._hold_kd = np.array(config.hold_kd)
-        self._effort = np.zeros(len(ARM_JOINTS))
-        self._effort_stamp = -math.inf
-        self._gripper = float(np.clip(config.initial_opening, 0.0, MAX_OPENING))
-        self._wrench_until: dict[int, float] = {}
-        self._renderer: mujoco.Renderer | None = None
         ensure_mujoco_warnings_routed()
         self.teleport_box = self._teleport_box()
         self._recent_inputs: deque[str] = deque(maxlen=RECENT_INPUTS)
         self.blowups: deque[BlowUp] = deque(maxlen=100)
         """The latest numerical blow-ups (oldest first); :attr:`blowup_count` counts them all."""
         self.blowup_count = 0
+        self._effort = np.zeros(len(ARM_JOINTS))
+        self._effort_stamp = -math.inf
+        self._gripper = float(np.clip(config.initial_opening, 0.0, MAX_OPENING))
+        self._wrench_until: dict[int, float] = {}
+        self._renderer: mujoco.Renderer | None = None
         home = (problem.ee_home[0], problem.ee_home[1], config.home_height)
         q0 = solve_top_down_ik(self.model, self.index, home, 0.0, HOME_Q)
         self.data.qpos[self.index.arm_qpos] = q0
