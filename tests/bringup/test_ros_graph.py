@@ -15,7 +15,7 @@ def test_domain_pool_stays_in_its_range() -> None:
     with pytest.raises(RuntimeError, match="too many ROS graphs"):
         while True:
             ids.append(pool())
-    assert ids and all(200 <= d < 220 for d in ids) and len(set(ids)) == len(ids)
+    assert sorted(ids) == list(range(200, 220))  # every domain of the range, whatever the process id
     with pytest.raises(ValueError, match="outside"):
         DomainPool(230, 10)
 

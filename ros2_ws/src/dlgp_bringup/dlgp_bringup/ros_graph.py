@@ -29,21 +29,22 @@ class DomainPool:
     """Fresh ``ROS_DOMAIN_ID`` values in ``[first, first + size)`` for the graphs of one process.
 
     The pool starts at an offset chosen by the process id, so that two test sessions running at once
-    are unlikely to share a domain.
+    are unlikely to share a domain, and wraps around within its range: every process gets all ``size``
+    domains, whatever its id (it used to start near the range's end for some ids and run out after a few).
     """
 
     def __init__(self, first: int, size: int, stride: int = 10) -> None:
         if first < 0 or first + size > 233:
             raise ValueError(f"domains {first}..{first + size - 1} are outside 0..232")
         self.first, self.size = first, size
-        start = first + (os.getpid() % max(1, size // stride)) * stride
-        self._ids: Iterator[int] = itertools.count(start)
+        self._offset = (os.getpid() % max(1, size // stride)) * stride
+        self._ids: Iterator[int] = itertools.count()
 
     def __call__(self) -> int:
-        domain = next(self._ids)
-        if domain >= self.first + self.size:
+        k = next(self._ids)
+        if k >= self.size:
             raise RuntimeError(f"too many ROS graphs in one process (domains {self.first}..)")
-        return domain
+        return self.first + (self._offset + k) % self.size
 
 
 class RosGraph:

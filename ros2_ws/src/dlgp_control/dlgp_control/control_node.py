@@ -403,6 +403,10 @@ def main(args: list[str] | None = None) -> None:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise
+        # a callback that published while SIGINT shut the context down: the node is stopping anyway
     finally:
         node.close()
         node.destroy_node()

@@ -380,8 +380,9 @@ def main(args: list[str] | None = None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
-        # rclpy may fail to take a message that arrives while SIGINT shuts the context down.
+    except Exception:
+        # rclpy may fail to take or publish a message while SIGINT shuts the context down: the node is
+        # stopping anyway
         if rclpy.ok():
             raise
     finally:
