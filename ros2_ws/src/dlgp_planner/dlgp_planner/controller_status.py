@@ -1,0 +1,66 @@
+"""The controller's ``dlgp-action-status/1`` document as the planner reads it (docs/action-format.md).
+
+Plain Python, no ROS: the planner node hands the text of each ``/dlgp/action_status`` message to
+:func:`parse_controller_status` and keeps the latest :class:`ControllerStatus`. What the planner needs of
+it: what the hand holds (``hand.holds``), and whether the action it refers to (``plan_id``, ``seq``) is
+executing, paused, done or failed. A document that is not JSON, breaks the schema, carries a non-finite
+stamp or names an object the problem does not have raises :class:`~dlgp_interfaces.documents.DocumentError`
+with the reason; the caller logs it and keeps its previous status.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+from dlgp_interfaces.action_status import State
+from dlgp_interfaces.documents import DocumentError, check_schema
+from dlgp_interfaces.problem import Problem
+
+
+@dataclass(frozen=True)
+class ControllerStatus:
+    """One status of the controller.
+
+    ``stamp``: sim time (s) of the control cycle that made it; ``state``: idle / executing / paused /
+    done / failed; ``plan_id`` and ``seq``: the action it refers to (None before the first);
+    ``holds``: the block or tool in the hand (None: empty); ``reason``: why (paused, failed)."""
+
+    stamp: float
+    state: State
+    plan_id: str | None = None
+    seq: int | None = None
+    holds: str | None = None
+    reason: str = ""
+
+    def refers_to(self, plan_id: str, seq: int) -> bool:
+        """Whether this status is about action ``seq`` of plan ``plan_id``."""
+        return self.plan_id == plan_id and self.seq == seq
+
+
+def parse_controller_status(text: str, problem: Problem) -> ControllerStatus:
+    """Parse and check one ``dlgp-action-status/1`` document of ``problem``'s controller."""
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise DocumentError("", f"malformed JSON: {exc.msg}") from exc
+    check_schema(doc, "status")
+    stamp = float(doc["stamp"])
+    if not math.isfinite(stamp):
+        raise DocumentError("stamp", "must be finite")
+    known = set(problem.block_names) | ({problem.tool.name} if problem.tool is not None else set())
+    holds = doc["hand"]["holds"]
+    if holds is not None and holds not in known:
+        raise DocumentError("hand.holds", f"{holds!r} is no block or tool of problem {problem.name!r}")
+    action = doc["action"]
+    if action is not None and action["object"] not in known:
+        raise DocumentError("action.object", f"{action['object']!r} is no block or tool of {problem.name!r}")
+    return ControllerStatus(
+        stamp=stamp,
+        state=State(doc["state"]),
+        plan_id=None if action is None else str(action["plan_id"]),
+        seq=None if action is None else int(action["seq"]),
+        holds=holds,
+        reason=str(doc.get("reason", "")),
+    )

@@ -1,0 +1,207 @@
+"""The planner's :class:`~dlgp_planner.state.WorldState` from perceived block poses and the hand's contents.
+
+Plain Python, no ROS. Input: the latest :class:`~dlgp_interfaces.block_poses.BlockPose` of each object
+(world frame, m, unit quaternion; ``stamp`` = sim time it was last seen, s), the current sim time and
+what the controller says the hand holds (``dlgp-action-status/1``'s ``hand.holds``; None = empty, also
+before the first status). Output: a :class:`PerceivedState` whose ``state`` is the WorldState, or None
+with the ``reason`` why none can be built; never a guess.
+
+Rules, in order (tolerances in :class:`PerceptionTolerances`):
+
+1. **Held**: the block the hand holds has ``support = hand`` and keeps its last pose, however old (it
+   is hidden under the hand); the tool in the hand makes ``held`` the tool and ``tool_in_holder`` false.
+2. **Unknown**: a block the problem has and no pose names, or (not held) whose pose is older than
+   ``max_age`` (0.5 s of sim time) and that no block stands on, is unknown: no state. A stale block
+   under another one is kept (a block lower in a stack is hidden from the camera and keeps its old
+   stamp, docs/spec/ros-graph.md), so a column is known while its top block is fresh; a block counts
+   as standing on another when rule 4 finds it stacked there.
+3. **Not flat**: a block (not held) whose z axis leans more than ``max_tilt_deg`` (10 deg) from the
+   vertical is tilted: no state. One whose centre is more than ``z_tolerance`` below the table's
+   ``height / 2`` fell off the table: no state.
+4. **Supports, from the heights**, bottom up: a block whose bottom (centre z - height / 2) lies within
+   ``z_tolerance`` (1.5 cm) of the table (z = 0) stands on the table and takes its perceived
+   (x, y, yaw); otherwise it stands on the clear block whose top (the sum of the heights of that
+   block's column, as the rules compute it) is within ``z_tolerance`` of its bottom and whose column
+   centre is within ``xy_tolerance`` (2 cm) of its centre in xy (the nearest such one); it then takes
+   its column's (x, y) (as the WorldState wants) and its own perceived yaw. A block that rests on
+   neither is floating (no block top at its bottom's height within one block size in xy), or lies
+   off-centre on a block (more than ``xy_tolerance``, less than a block size): no state.
+5. **The tool**: in the hand (rule 1), or in its holder when its perceived grasp point is within
+   ``holder_tolerance`` (3 cm) of the holder's (x, y); anywhere else, unknown or stale: no state (the
+   WorldState has no place for a tool lying on the table).
+
+A block on a held block, two blocks on one block, a hand holding something while the problem says it
+cannot, are all reasons too. The reason always names the block and the measured number.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+from dlgp_interfaces.block_poses import BlockPose
+from dlgp_interfaces.problem import Problem
+
+from dlgp_planner.state import HAND, TABLE, WorldState
+
+
+@dataclass(frozen=True)
+class PerceptionTolerances:
+    """How the perceived poses are read (lengths in m, angles in deg, ages in s of sim time)."""
+
+    max_age: float = 0.5
+    """A pose older than this is unknown unless the block is held or a fresh block stands on it."""
+    z_tolerance: float = 0.015
+    """Largest gap between a block's bottom and its support's top (the table or a column's top)."""
+    xy_tolerance: float = 0.02
+    """Largest xy distance between a stacked block's centre and its support column's centre."""
+    max_tilt_deg: float = 10.0
+    """Largest lean of a block's z axis from the vertical for it to count as resting flat."""
+    holder_tolerance: float = 0.03
+    """Largest xy distance of the tool's grasp point from the holder for it to count as in the holder."""
+
+
+@dataclass(frozen=True)
+class PerceivedState:
+    """A WorldState built from perception (``state``), or None and the ``reason`` why not."""
+
+    state: WorldState | None
+    reason: str = ""
+
+    @property
+    def known(self) -> bool:
+        return self.state is not None
+
+
+def tilt_deg(orientation: tuple[float, float, float, float]) -> float:
+    """Angle (deg) between an object's z axis and the world's z axis; quaternion (x, y, z, w)."""
+    x, y, _, _ = orientation
+    cos_tilt = 1.0 - 2.0 * (x * x + y * y)
+    return math.degrees(math.acos(max(-1.0, min(1.0, cos_tilt))))
+
+
+def latest_poses(poses: Iterable[BlockPose]) -> dict[str, BlockPose]:
+    """The newest pose of each name (a later record wins on equal stamps)."""
+    out: dict[str, BlockPose] = {}
+    for pose in poses:
+        old = out.get(pose.name)
+        if old is None or pose.stamp >= old.stamp:
+            out[pose.name] = pose
+    return out
+
+
+def perceive_state(
+    problem: Problem,
+    poses: Mapping[str, BlockPose],
+    now: float,
+    holds: str | None = None,
+    tolerances: PerceptionTolerances | None = None,
+) -> PerceivedState:
+    """The WorldState of ``problem`` that ``poses`` (by name) show at sim time ``now`` (s), with the hand
+    holding ``holds`` (a block, the tool, or None); see the module docstring for the rules."""
+    tol = tolerances if tolerances is not None else PerceptionTolerances()
+    tool = problem.tool
+    names = problem.block_names
+    if holds is not None and holds not in names and (tool is None or holds != tool.name):
+        return PerceivedState(None, f"the hand holds {holds!r}, which the problem does not have")
+
+    support: dict[str, str] = {}
+    pose: dict[str, tuple[float, float, float]] = {}
+    missing = [b for b in names if b not in poses]
+    if missing:
+        return PerceivedState(None, f"no pose known for {', '.join(repr(b) for b in missing)}")
+    if holds in names:
+        held_pose = poses[holds]
+        support[holds] = HAND
+        pose[holds] = (held_pose.position[0], held_pose.position[1], held_pose.yaw)
+
+    resting = [b for b in names if b != holds]
+    for b in resting:
+        p = poses[b]
+        tilt = tilt_deg(p.orientation)
+        if tilt > tol.max_tilt_deg:
+            return PerceivedState(
+                None, f"{b!r} is tilted {tilt:.0f} deg (more than {tol.max_tilt_deg:g}): not flat"
+            )
+        height = problem.block(b).height
+        if p.position[2] < height / 2.0 - tol.z_tolerance:
+            return PerceivedState(
+                None, f"{b!r} fell off the table (centre at z = {p.position[2]:.3f} m, below the table top)"
+            )
+
+    # Bottom up: the table's blocks first, then each block onto the clear column top under it.
+    top_of_column: dict[str, float] = {}  # every placed block -> height (m) of its top by the rules
+    base_of: dict[str, str] = {}
+    carries: dict[str, str] = {}
+    for b in sorted(resting, key=lambda n: poses[n].position[2] - problem.block(n).height / 2.0):
+        p = poses[b]
+        height = problem.block(b).height
+        bottom = p.position[2] - height / 2.0
+        if abs(bottom) <= tol.z_tolerance:
+            support[b] = TABLE
+            pose[b] = (p.position[0], p.position[1], p.yaw)
+            top_of_column[b] = height
+            base_of[b] = b
+            continue
+        best: tuple[float, str] | None = None
+        for s, top in top_of_column.items():
+            if abs(top - bottom) > tol.z_tolerance:
+                continue
+            bx, by, _ = pose[base_of[s]]
+            dist = math.hypot(p.position[0] - bx, p.position[1] - by)
+            if dist >= problem.size:
+                continue  # the footprints do not overlap: it cannot rest on that block
+            if best is None or dist < best[0]:
+                best = (dist, s)
+        if best is None:
+            return PerceivedState(
+                None,
+                f"{b!r} is floating: its bottom at z = {bottom:.3f} m rests on neither the table nor a block",
+            )
+        dist, s = best
+        if dist > tol.xy_tolerance:
+            return PerceivedState(
+                None,
+                f"{b!r} lies {dist:.3f} m off the centre of {s!r} (more than {tol.xy_tolerance:g}): not stacked",
+            )
+        if s in carries:
+            return PerceivedState(None, f"{b!r} and {carries[s]!r} both rest on {s!r}")
+        carries[s] = b
+        support[b] = s
+        base = base_of[s]
+        pose[b] = (pose[base][0], pose[base][1], p.yaw)
+        top_of_column[b] = top_of_column[s] + height
+        base_of[b] = base
+
+    for b in resting:
+        age = now - poses[b].stamp
+        if age > tol.max_age and b not in carries:
+            return PerceivedState(
+                None, f"pose of {b!r} is {age:.2f} s old (more than {tol.max_age:g} s): unknown"
+            )
+
+    tool_in_holder = False
+    if tool is not None and holds != tool.name:
+        tp = poses.get(tool.name)
+        if tp is None:
+            return PerceivedState(None, f"no pose known for the tool {tool.name!r}")
+        age = now - tp.stamp
+        if age > tol.max_age:
+            return PerceivedState(None, f"pose of the tool {tool.name!r} is {age:.2f} s old: unknown")
+        off = math.hypot(tp.position[0] - tool.holder[0], tp.position[1] - tool.holder[1])
+        if off > tol.holder_tolerance:
+            return PerceivedState(
+                None, f"the tool {tool.name!r} is neither in the hand nor in its holder ({off:.3f} m from it)"
+            )
+        tool_in_holder = True
+
+    state = WorldState(
+        problem=problem,
+        support={b: support[b] for b in names},
+        pose={b: pose[b] for b in names},
+        held=holds,
+        tool_in_holder=tool_in_holder,
+        above={s: b for s, b in carries.items()},
+    )
+    return PerceivedState(state)

@@ -1,0 +1,221 @@
+"""The WorldState from perceived block poses: stacks from heights, the hand, the tool, and the reasons
+for every pose that cannot be read as a state (synthetic poses, with and without noise)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
+from dlgp_interfaces.block_poses import TOOL_ID, BlockPose
+from dlgp_interfaces.transforms import yaw_quaternion
+from dlgp_planner.perceived_state import PerceptionTolerances, latest_poses, perceive_state, tilt_deg
+from dlgp_planner.state import WorldState
+from support.problems import problem_of
+
+
+def true_poses(
+    state: WorldState, stamp: float, rng: np.random.Generator | None = None, noise: float = 0.0
+) -> dict[str, BlockPose]:
+    """Ground-truth-like poses of every block of ``state`` not in the hand (and of the tool in its
+    holder), stamped ``stamp``; ``noise`` (m, and the same number in deg for the yaw) of uniform noise."""
+    problem = state.problem
+    out: dict[str, BlockPose] = {}
+    for b in problem.block_names:
+        spec = problem.block(b)
+        x, y, yaw = state.pose[b]
+        z = state.top_height(b) - spec.height / 2.0 if state.support[b] != "hand" else 0.3
+        if rng is not None:
+            x, y, z = (v + rng.uniform(-noise, noise) for v in (x, y, z))
+            yaw += math.radians(rng.uniform(-1000 * noise, 1000 * noise))
+        out[b] = BlockPose(
+            b, spec.marker_id, (x, y, z), yaw_quaternion(yaw), (spec.size, spec.size, spec.height), stamp
+        )
+    if problem.tool is not None:
+        hx, hy, hyaw = problem.tool.holder
+        out[problem.tool.name] = BlockPose(
+            problem.tool.name, TOOL_ID, (hx, hy, 0.01), yaw_quaternion(hyaw), (0.4, 0.03, 0.02), stamp, "tool"
+        )
+    return out
+
+
+def assert_same_state(got: WorldState, want: WorldState, tol: float = 1e-9) -> None:
+    assert got.support == want.support
+    assert got.above == want.above
+    assert got.held == want.held and got.tool_in_holder == want.tool_in_holder
+    for b, (x, y, _yaw) in want.pose.items():
+        gx, gy, _ = got.pose[b]
+        assert math.hypot(gx - x, gy - y) <= tol, (b, got.pose[b], want.pose[b])
+
+
+@pytest.mark.parametrize("family", ["fig3", "op", "tower", "tower_tool"])
+def test_exact_poses_give_back_the_problems_state(family: str) -> None:
+    problem = problem_of(family)
+    want = WorldState.initial(problem)
+    got = perceive_state(problem, true_poses(want, 1.0), now=1.0)
+    assert got.state is not None, got.reason
+    assert_same_state(got.state, want)
+    # a stacked block takes its column's xy exactly, whatever its own marker says
+    for b, s in want.support.items():
+        if s not in ("table", "hand"):
+            assert got.state.pose[b][:2] == got.state.pose[got.state.column_base(b)][:2]
+
+
+def test_noisy_poses_give_the_same_supports_and_table_poses_within_the_noise() -> None:
+    problem = problem_of("fig3")  # B on C, A alone
+    want = WorldState.initial(problem)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        got = perceive_state(problem, true_poses(want, 2.0, rng, noise=0.004), now=2.1)
+        assert got.state is not None, got.reason
+        assert_same_state(got.state, want, tol=0.004 * math.sqrt(2) + 1e-12)
+
+
+def test_a_three_block_tower_is_inferred_from_heights_and_its_hidden_blocks_may_be_stale() -> None:
+    problem = problem_of("fig3")
+    tower = WorldState.initial(problem)
+    tower = tower.apply(_move("B", "table", (0.53, -0.25, 0.0))).apply(_move("C", "table", (0.6, 0.0, 0.0)))
+    tower = tower.apply(_move("B", "C")).apply(_move("A", "B"))
+    poses = true_poses(tower, 10.0)
+    # C and B are hidden under A: their poses were last seen long ago
+    for b in ("B", "C"):
+        poses[b] = _restamped(poses[b], 3.0)
+    got = perceive_state(problem, poses, now=10.05)
+    assert got.state is not None, got.reason
+    assert got.state.support == {"C": "table", "B": "C", "A": "B"}
+    assert got.state.column("C") == ["C", "B", "A"]
+    # the top one stale too: unknown, with the reason
+    poses["A"] = _restamped(poses["A"], 9.0)
+    got = perceive_state(problem, poses, now=10.05)
+    assert got.state is None and "'A'" in got.reason and "1.05 s old" in got.reason
+
+
+def test_the_held_block_is_in_the_hand_whatever_its_last_pose_and_age() -> None:
+    problem = problem_of("fig3")
+    start = WorldState.initial(problem)
+    poses = true_poses(start, 0.0)
+    poses["A"] = _restamped(poses["A"], 0.0)  # last seen on the table, seconds ago
+    for b in ("B", "C"):
+        poses[b] = _restamped(poses[b], 5.0)
+    got = perceive_state(problem, poses, now=5.0, holds="A")
+    assert got.state is not None, got.reason
+    assert got.state.support["A"] == "hand" and got.state.held == "A"
+    assert got.state.support["B"] == "C"
+
+
+def test_the_tool_is_in_its_holder_or_in_the_hand_and_anywhere_else_a_reason() -> None:
+    problem = problem_of("tower_tool")
+    assert problem.tool is not None
+    start = WorldState.initial(problem)
+    poses = true_poses(start, 1.0)
+    got = perceive_state(problem, poses, now=1.0)
+    assert got.state is not None and got.state.tool_in_holder and got.state.held is None
+    held = perceive_state(problem, poses, now=1.0, holds=problem.tool.name)
+    assert held.state is not None and not held.state.tool_in_holder and held.state.held == problem.tool.name
+    tool = poses[problem.tool.name]
+    poses[problem.tool.name] = BlockPose(
+        tool.name,
+        tool.marker_id,
+        (tool.position[0] + 0.1, tool.position[1], 0.01),
+        tool.orientation,
+        tool.scale,
+        1.0,
+        "tool",
+    )
+    lying = perceive_state(problem, poses, now=1.0)
+    assert lying.state is None and "neither in the hand nor in its holder (0.100 m" in lying.reason
+    del poses[problem.tool.name]
+    assert "no pose known for the tool" in perceive_state(problem, poses, now=1.0).reason
+
+
+@pytest.mark.parametrize(
+    ("change", "says"),
+    [
+        ("missing", "no pose known for 'A'"),
+        ("stale", "pose of 'A' is 0.80 s old"),
+        ("tilted", "'A' is tilted 30 deg"),
+        ("fallen", "'A' fell off the table"),
+        ("floating", "'A' is floating"),
+        ("off_centre", "'B' lies 0.030 m off the centre of 'C'"),
+        ("unknown_hand", "the hand holds 'Z'"),
+    ],
+)
+def test_poses_that_make_no_state_say_why(change: str, says: str) -> None:
+    problem = problem_of("fig3")
+    poses = true_poses(WorldState.initial(problem), 1.0)
+    holds: str | None = None
+    a = poses["A"]
+    if change == "missing":
+        del poses["A"]
+    elif change == "stale":
+        poses["A"] = _restamped(a, 0.2)
+    elif change == "tilted":
+        half = math.radians(30.0) / 2.0
+        poses["A"] = _with(a, orientation=(math.sin(half), 0.0, 0.0, math.cos(half)))
+    elif change == "fallen":
+        poses["A"] = _with(a, position=(1.2, 0.0, -0.5))
+    elif change == "floating":
+        poses["A"] = _with(a, position=(a.position[0], a.position[1], a.position[2] + 0.04))
+    elif change == "off_centre":
+        b = poses["B"]
+        poses["B"] = _with(b, position=(b.position[0] + 0.03, b.position[1], b.position[2]))
+    elif change == "unknown_hand":
+        holds = "Z"
+    got = perceive_state(problem, poses, now=1.0, holds=holds)
+    assert got.state is None
+    assert says in got.reason, got.reason
+
+
+def test_the_tolerances_are_the_documented_thresholds() -> None:
+    problem = problem_of("fig3")
+    poses = true_poses(WorldState.initial(problem), 1.0)
+    tol = PerceptionTolerances()
+    b = poses["B"]
+    inside = dict(poses, B=_with(b, position=(b.position[0] + 0.019, b.position[1], b.position[2] + 0.014)))
+    outside = dict(poses, B=_with(b, position=(b.position[0], b.position[1], b.position[2] + 0.016)))
+    assert perceive_state(problem, inside, 1.0, tolerances=tol).known
+    assert not perceive_state(problem, outside, 1.0, tolerances=tol).known
+    assert perceive_state(problem, poses, now=1.0 + 0.5, tolerances=tol).known
+    assert not perceive_state(problem, poses, now=1.0 + 0.51, tolerances=tol).known
+
+
+def test_two_blocks_on_one_block_are_refused() -> None:
+    problem = problem_of("fig3")
+    poses = true_poses(WorldState.initial(problem), 1.0)
+    b = poses["B"]
+    poses["A"] = _with(poses["A"], position=(b.position[0] + 0.005, b.position[1], b.position[2]))
+    got = perceive_state(problem, poses, now=1.0)
+    assert got.state is None and "both rest on 'C'" in got.reason
+
+
+def test_tilt_and_latest_poses() -> None:
+    assert tilt_deg(yaw_quaternion(1.0)) == pytest.approx(0.0, abs=1e-6)
+    half = math.radians(40.0) / 2.0
+    assert tilt_deg((0.0, math.sin(half), 0.0, math.cos(half))) == pytest.approx(40.0)
+    old = BlockPose("A", 0, (0, 0, 0), (0, 0, 0, 1), (1, 1, 1), 1.0)
+    new = BlockPose("A", 0, (1, 0, 0), (0, 0, 0, 1), (1, 1, 1), 2.0)
+    assert latest_poses([new, old])["A"] is new
+
+
+def _move(obj: str, on: str, pose: tuple[float, float, float] | None = None) -> Action:
+    target = TableTarget(pose) if on == "table" and pose is not None else BlockTarget(on)
+    return Action("move", obj, target)
+
+
+def _restamped(p: BlockPose, stamp: float) -> BlockPose:
+    return BlockPose(p.name, p.marker_id, p.position, p.orientation, p.scale, stamp, p.kind)
+
+
+def _with(p: BlockPose, **fields: object) -> BlockPose:
+    values = {
+        "name": p.name,
+        "marker_id": p.marker_id,
+        "position": p.position,
+        "orientation": p.orientation,
+        "scale": p.scale,
+        "stamp": p.stamp,
+        "kind": p.kind,
+    }
+    values.update(fields)
+    return BlockPose(**values)  # type: ignore[arg-type]
