@@ -8,9 +8,15 @@ import math
 import numpy as np
 import pytest
 from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
-from dlgp_interfaces.block_poses import TOOL_ID, BlockPose
+from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.transforms import yaw_quaternion
-from dlgp_planner.perceived_state import PerceptionTolerances, latest_poses, perceive_state, tilt_deg
+from dlgp_planner.perceived_state import (
+    PerceptionTolerances,
+    latest_poses,
+    perceive_state,
+    poses_of_state,
+    tilt_deg,
+)
 from dlgp_planner.state import WorldState
 from support.problems import problem_of
 
@@ -18,26 +24,17 @@ from support.problems import problem_of
 def true_poses(
     state: WorldState, stamp: float, rng: np.random.Generator | None = None, noise: float = 0.0
 ) -> dict[str, BlockPose]:
-    """Ground-truth-like poses of every block of ``state`` not in the hand (and of the tool in its
-    holder), stamped ``stamp``; ``noise`` (m, and the same number in deg for the yaw) of uniform noise."""
-    problem = state.problem
-    out: dict[str, BlockPose] = {}
-    for b in problem.block_names:
-        spec = problem.block(b)
-        x, y, yaw = state.pose[b]
-        z = state.top_height(b) - spec.height / 2.0 if state.support[b] != "hand" else 0.3
-        if rng is not None:
-            x, y, z = (v + rng.uniform(-noise, noise) for v in (x, y, z))
-            yaw += math.radians(rng.uniform(-1000 * noise, 1000 * noise))
-        out[b] = BlockPose(
-            b, spec.marker_id, (x, y, z), yaw_quaternion(yaw), (spec.size, spec.size, spec.height), stamp
-        )
-    if problem.tool is not None:
-        hx, hy, hyaw = problem.tool.holder
-        out[problem.tool.name] = BlockPose(
-            problem.tool.name, TOOL_ID, (hx, hy, 0.01), yaw_quaternion(hyaw), (0.4, 0.03, 0.02), stamp, "tool"
-        )
-    return out
+    """:func:`poses_of_state` with uniform noise of ``noise`` (m on x, y, z; the same number x 1000 in
+    deg on the yaw) on the blocks."""
+    poses = poses_of_state(state, stamp)
+    if rng is None:
+        return poses
+    for b in state.problem.block_names:
+        p = poses[b]
+        x, y, z = (v + rng.uniform(-noise, noise) for v in p.position)
+        yaw = p.yaw + math.radians(rng.uniform(-1000 * noise, 1000 * noise))
+        poses[b] = BlockPose(b, p.marker_id, (x, y, z), yaw_quaternion(yaw), p.scale, stamp)
+    return poses
 
 
 def assert_same_state(got: WorldState, want: WorldState, tol: float = 1e-9) -> None:

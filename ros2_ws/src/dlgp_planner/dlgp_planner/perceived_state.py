@@ -40,8 +40,9 @@ import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
-from dlgp_interfaces.block_poses import BlockPose
+from dlgp_interfaces.block_poses import TOOL_ID, BlockPose
 from dlgp_interfaces.problem import Problem
+from dlgp_interfaces.transforms import yaw_quaternion
 
 from dlgp_planner.state import HAND, TABLE, WorldState
 
@@ -111,7 +112,7 @@ def perceive_state(
     missing = [b for b in names if b not in poses]
     if missing:
         return PerceivedState(None, f"no pose known for {', '.join(repr(b) for b in missing)}")
-    if holds in names:
+    if holds is not None and holds in names:
         held_pose = poses[holds]
         support[holds] = HAND
         pose[holds] = (held_pose.position[0], held_pose.position[1], held_pose.yaw)
@@ -205,3 +206,35 @@ def perceive_state(
         above={s: b for s, b in carries.items()},
     )
     return PerceivedState(state)
+
+
+#: Height (m) of the tool's grasp point above the table in :func:`poses_of_state` (half the hook's height).
+TOOL_REST_Z = 0.01
+#: Height (m) at which :func:`poses_of_state` puts a held block's centre.
+HELD_Z = 0.3
+
+
+def poses_of_state(state: WorldState, stamp: float) -> dict[str, BlockPose]:
+    """Ground-truth-like poses of ``state`` (the inverse of :func:`perceive_state`), all stamped
+    ``stamp``: every block at its column's (x, y) and the yaw it has on the robot's table
+    (:meth:`~dlgp_planner.state.WorldState.seated_yaw`: a pulled block turned), its centre at its support's top plus
+    half its height (a held block at :data:`HELD_Z`); the tool, when in its holder, at the holder's pose.
+    For tests and benchmarks that replay states as perception would report them."""
+    problem = state.problem
+    out: dict[str, BlockPose] = {}
+    for b in problem.block_names:
+        spec = problem.block(b)
+        x, y, _ = state.pose[b]
+        held = state.support[b] == HAND
+        yaw = state.pose[b][2] if held else state.seated_yaw(b)
+        z = HELD_Z if held else state.top_height(b) - spec.height / 2.0
+        out[b] = BlockPose(
+            b, spec.marker_id, (x, y, z), yaw_quaternion(yaw), (spec.size, spec.size, spec.height), stamp
+        )
+    tool = problem.tool
+    if tool is not None and state.tool_in_holder:
+        hx, hy, hyaw = tool.holder
+        out[tool.name] = BlockPose(
+            tool.name, TOOL_ID, (hx, hy, TOOL_REST_Z), yaw_quaternion(hyaw), (0.4, 0.03, 0.02), stamp, "tool"
+        )
+    return out

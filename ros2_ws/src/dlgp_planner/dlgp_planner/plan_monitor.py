@@ -1,0 +1,230 @@
+"""Plan monitor: keep the current plan while the world agrees with it, advance it when an action is done,
+re-plan when an action failed or the world went its own way. Plain Python, no ROS.
+
+A tracked plan is a solved DTS plan a_0..a_{K-1} made from a state s_0 (the perceived state at the
+time), its expected states s_k = succ(s_{k-1}, a_{k-1}) and the index ``seq`` of its current action
+(:class:`TrackedPlan`). Every cycle, the perceived state is compared with the expected one
+(:func:`state_differences`): the same support for every block, the same hand contents and tool place,
+every block's centre within ``position`` (2 cm) in xy and its yaw within ``yaw_deg`` (5 deg, modulo a
+quarter turn: the blocks are square) of where the plan expects it. With the controller's status
+(:class:`~dlgp_planner.controller_status.ControllerStatus`) the verdict (:meth:`PlanMonitor.assess`) is:
+
+- the status says the current action (``plan_id``, ``seq``) is **done**: ADVANCE (``seq + 1``, same
+  ``plan_id``) if the world matches s_{seq+1}, else REPLAN;
+- it says the current action **failed**: REPLAN;
+- it says the current action is **executing** or **paused**: KEEP while the world matches s_seq on
+  everything the action does not move (its object, what stands on it, the hand, and the tool for
+  tool actions and pulls), else REPLAN (a block moved or fell);
+- otherwise (the controller has not taken the action up yet): KEEP while the world matches s_seq, else
+  REPLAN.
+
+Perception noise of a few mm and a degree stays far inside the tolerances, so an unchanged world
+never flips between equivalent plans: ``plan_id`` changes only on a re-plan.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+from dlgp_interfaces.action_status import State
+from dlgp_interfaces.actions import Action
+from dlgp_interfaces.plan import PlanResult
+from dlgp_interfaces.transforms import angle_difference, nearest_equivalent
+
+from dlgp_planner.controller_status import ControllerStatus
+from dlgp_planner.state import HAND, WorldState
+
+QUARTER_TURN = math.pi / 2.0
+
+
+@dataclass(frozen=True)
+class MonitorTolerances:
+    """How far the world may be from the plan's expected state and still agree with it."""
+
+    position: float = 0.02
+    """Largest xy distance (m) of a block's centre from where the plan expects it."""
+    yaw_deg: float = 5.0
+    """Largest yaw difference (deg, modulo a quarter turn) of a block from the plan's."""
+
+
+class Verdict(StrEnum):
+    """What the monitor says to do with the current plan."""
+
+    KEEP = "keep"
+    ADVANCE = "advance"
+    REPLAN = "replan"
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """A verdict and why."""
+
+    verdict: Verdict
+    reason: str
+
+
+@dataclass
+class TrackedPlan:
+    """A solved plan (``result``), its identity, the states it expects (``states[k]`` before action k,
+    ``states[K]`` after the last) and the index ``seq`` of its current action."""
+
+    plan_id: str
+    result: PlanResult
+    states: list[WorldState]
+    seq: int = 0
+    revision: int = 0
+    """How often the plan's later placements were improved (full optimisation) under this plan_id."""
+
+    @property
+    def actions(self) -> list[Action]:
+        return self.result.actions
+
+    @property
+    def finished(self) -> bool:
+        """Every action is done."""
+        return self.seq >= len(self.result.actions)
+
+    @property
+    def current(self) -> Action | None:
+        """The action to carry out now (None when finished)."""
+        return None if self.finished else self.result.actions[self.seq]
+
+    @property
+    def expected(self) -> WorldState:
+        """The state the plan expects before its current action (after the last when finished)."""
+        return self.states[self.seq]
+
+
+def expected_states(start: WorldState, actions: list[Action]) -> list[WorldState]:
+    """The states before each action and after the last (K + 1), from ``start``."""
+    states = [start]
+    for action in actions:
+        states.append(states[-1].apply(action))
+    return states
+
+
+def moved_by(state: WorldState, action: Action) -> set[str]:
+    """What ``action`` taken in ``state`` moves: its object, the blocks standing on it, and the tool for
+    the tool's own actions and for pulls (the hook is in the hand)."""
+    moving = {action.object}
+    if state.is_block(action.object) and state.support[action.object] != HAND:
+        moving.update(
+            state.column(state.column_base(action.object))[_index_in_column(state, action.object) :]
+        )
+    if action.kind == "pull" and state.problem.tool is not None:
+        moving.add(state.problem.tool.name)
+    return moving
+
+
+def _index_in_column(state: WorldState, block: str) -> int:
+    return state.column(state.column_base(block)).index(block)
+
+
+def state_differences(
+    perceived: WorldState, expected: WorldState, tolerances: MonitorTolerances, ignore: set[str] | None = None
+) -> list[str]:
+    """How ``perceived`` disagrees with ``expected`` beyond ``tolerances`` (empty: they agree); names
+    in ``ignore`` (blocks or the tool, and then the hand too) are not compared."""
+    skip = ignore or set()
+    out: list[str] = []
+    if not skip and perceived.held != expected.held:
+        out.append(f"the hand holds {perceived.held!r}, the plan expects {expected.held!r}")
+    tool = expected.problem.tool
+    if tool is not None and tool.name not in skip and perceived.tool_in_holder != expected.tool_in_holder:
+        where = "in its holder" if perceived.tool_in_holder else "out of its holder"
+        out.append(f"the tool is {where}, the plan expects otherwise")
+    max_yaw = math.radians(tolerances.yaw_deg)
+    for b in expected.problem.block_names:
+        if b in skip:
+            continue
+        got, want = perceived.support[b], expected.support[b]
+        if got != want:
+            out.append(f"{b!r} is on {got!r}, the plan expects it on {want!r}")
+            continue
+        if want == HAND:
+            continue
+        (x, y, _), (ex, ey, _) = perceived.pose[b], expected.pose[b]
+        dist = math.hypot(x - ex, y - ey)
+        if dist > tolerances.position:
+            out.append(f"{b!r} is {dist:.3f} m from where the plan expects it")
+            continue
+        yaw, want_yaw = perceived.seated_yaw(b), expected.seated_yaw(b)
+        turn = angle_difference(nearest_equivalent(yaw, want_yaw, QUARTER_TURN), want_yaw)
+        if turn > max_yaw:
+            out.append(f"{b!r} is turned {math.degrees(turn):.1f} deg from the plan's yaw")
+    return out
+
+
+def default_plan_ids() -> Callable[[], str]:
+    """``p-XXXXXX-1``, ``p-XXXXXX-2``, ...: a random prefix per planner, so that a restarted planner never
+    reuses an id the controller still reports as done."""
+    prefix = uuid.uuid4().hex[:6]
+    counter = itertools.count(1)
+    return lambda: f"p-{prefix}-{next(counter)}"
+
+
+@dataclass
+class PlanMonitor:
+    """Keeps the current plan (``plan``) and judges it against the world (see the module docstring)."""
+
+    tolerances: MonitorTolerances = field(default_factory=MonitorTolerances)
+    plan_ids: Callable[[], str] = field(default_factory=default_plan_ids)
+    plan: TrackedPlan | None = None
+
+    def adopt(self, result: PlanResult, start: WorldState) -> TrackedPlan:
+        """Make the solved ``result`` (planned from ``start``) the current plan, under a new plan_id."""
+        if not result.solved:
+            raise ValueError(f"only a solved plan can be followed, not {result.status!r}")
+        self.plan = TrackedPlan(self.plan_ids(), result, expected_states(start, result.actions))
+        return self.plan
+
+    def drop(self) -> None:
+        """No current plan (the next assessment asks for one)."""
+        self.plan = None
+
+    def in_progress(self, status: ControllerStatus | None) -> bool:
+        """Whether the controller reports the current action as executing or paused."""
+        plan = self.plan
+        return (
+            plan is not None
+            and not plan.finished
+            and status is not None
+            and status.refers_to(plan.plan_id, plan.seq)
+            and status.state in (State.EXECUTING, State.PAUSED)
+        )
+
+    def assess(self, perceived: WorldState, status: ControllerStatus | None) -> Assessment:
+        """The verdict on the current plan given the perceived state and the controller's status."""
+        plan = self.plan
+        if plan is None:
+            return Assessment(Verdict.REPLAN, "no plan")
+        tol = self.tolerances
+        ours = status is not None and not plan.finished and status.refers_to(plan.plan_id, plan.seq)
+        if ours and status is not None and status.state == State.FAILED:
+            return Assessment(Verdict.REPLAN, f"action {plan.seq} failed: {status.reason}")
+        if ours and status is not None and status.state == State.DONE:
+            diffs = state_differences(perceived, plan.states[plan.seq + 1], tol)
+            if diffs:
+                return Assessment(Verdict.REPLAN, f"action {plan.seq} done, but {diffs[0]}")
+            return Assessment(Verdict.ADVANCE, f"action {plan.seq} done")
+        if self.in_progress(status):
+            current = plan.current
+            assert current is not None
+            diffs = state_differences(perceived, plan.expected, tol, moved_by(plan.expected, current))
+            if diffs:
+                return Assessment(Verdict.REPLAN, f"the world changed during action {plan.seq}: {diffs[0]}")
+            return Assessment(Verdict.KEEP, f"action {plan.seq} in progress")
+        diffs = state_differences(perceived, plan.expected, tol)
+        if diffs:
+            return Assessment(Verdict.REPLAN, f"the world changed: {diffs[0]}")
+        return Assessment(Verdict.KEEP, "the world agrees with the plan")
+
+    def advance(self) -> None:
+        """The current action is done: the next one becomes current (same plan_id)."""
+        assert self.plan is not None and not self.plan.finished
+        self.plan.seq += 1

@@ -1,0 +1,119 @@
+"""The plan monitor's verdicts and tolerances: keep under noise, advance on done, re-plan on failure and
+on disagreement, and ignore what the current action moves while it runs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from dlgp_interfaces.action_status import State
+from dlgp_planner.controller_status import ControllerStatus
+from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, Verdict, moved_by, state_differences
+from dlgp_planner.state import WorldState
+from support.problems import problem_of
+
+
+def followed_fig3() -> tuple[PlanMonitor, WorldState]:
+    problem = problem_of("fig3")
+    start = WorldState.initial(problem)
+    monitor = PlanMonitor(plan_ids=iter(f"p{i}" for i in range(100)).__next__)
+    monitor.adopt(dynamic_tree_search(problem, initial=start), start)
+    return monitor, start
+
+
+def shifted(state: WorldState, block: str, dx: float = 0.0, dyaw_deg: float = 0.0) -> WorldState:
+    out = state.copy()
+    for b in out.column(out.column_base(block)) if out.support[block] == "table" else [block]:
+        x, y, yaw = out.pose[b]
+        out.pose[b] = (x + dx, y, yaw + math.radians(dyaw_deg))
+    return out
+
+
+def test_differences_respect_the_tolerances_and_quarter_turns() -> None:
+    _, start = followed_fig3()
+    tol = MonitorTolerances(position=0.02, yaw_deg=5.0)
+    assert state_differences(shifted(start, "A", 0.019), start, tol) == []
+    assert "'A' is 0.021 m from where the plan expects it" in state_differences(
+        shifted(start, "A", 0.021), start, tol
+    )
+    assert state_differences(shifted(start, "A", dyaw_deg=4.9), start, tol) == []
+    assert state_differences(shifted(start, "A", dyaw_deg=90.0 + 4.0), start, tol) == []  # square block
+    assert state_differences(shifted(start, "A", dyaw_deg=45.0), start, tol) == [
+        "'A' is turned 45.0 deg from the plan's yaw"
+    ]
+    moved = start.apply(next(a for a in dynamic_tree_search(start.problem).actions if a.object == "B"))
+    assert any(
+        "'B' is on 'table', the plan expects it on 'C'" in d for d in state_differences(moved, start, tol)
+    )
+
+
+def test_noise_of_a_few_mm_keeps_the_plan_every_time() -> None:
+    monitor, start = followed_fig3()
+    rng = np.random.default_rng(0)
+    verdicts = set()
+    for _ in range(500):
+        noisy = start.copy()
+        for b, (x, y, yaw) in start.pose.items():
+            noisy.pose[b] = (
+                x + rng.normal(0, 0.003),
+                y + rng.normal(0, 0.003),
+                yaw + math.radians(rng.normal(0, 1)),
+            )
+        for b, s in noisy.support.items():  # stacked blocks share their column's xy
+            if s not in ("table", "hand"):
+                base = noisy.column_base(b)
+                noisy.pose[b] = (*noisy.pose[base][:2], noisy.pose[b][2])
+        verdicts.add(monitor.assess(noisy, None).verdict)
+    assert verdicts == {Verdict.KEEP}
+
+
+def test_done_advances_only_when_the_world_shows_the_next_state() -> None:
+    monitor, start = followed_fig3()
+    plan = monitor.plan
+    assert plan is not None
+    done = ControllerStatus(2.0, State.DONE, plan.plan_id, 0)
+    after = plan.states[1]
+    assert monitor.assess(after, done).verdict == Verdict.ADVANCE
+    not_done = monitor.assess(start, done)
+    assert not_done.verdict == Verdict.REPLAN and "action 0 done, but" in not_done.reason
+    monitor.advance()
+    assert plan.seq == 1 and plan.plan_id == "p0"
+    # the old done status (seq 0) is about an action already passed: it does not advance again
+    assert monitor.assess(after, done).verdict == Verdict.KEEP
+
+
+def test_a_failed_action_asks_for_a_new_plan() -> None:
+    monitor, start = followed_fig3()
+    assert monitor.plan is not None
+    failed = ControllerStatus(2.0, State.FAILED, monitor.plan.plan_id, 0, reason="grasp of B missed")
+    verdict = monitor.assess(start, failed)
+    assert verdict.verdict == Verdict.REPLAN and "grasp of B missed" in verdict.reason
+    # a failure of another plan's action is not this plan's
+    other = ControllerStatus(2.0, State.FAILED, "someone-else", 0, reason="x")
+    assert monitor.assess(start, other).verdict == Verdict.KEEP
+
+
+def test_while_an_action_runs_its_object_is_free_and_the_rest_is_watched() -> None:
+    monitor, start = followed_fig3()
+    plan = monitor.plan
+    assert plan is not None and plan.current is not None
+    obj = plan.current.object
+    assert moved_by(start, plan.current) == {obj}
+    running = ControllerStatus(1.5, State.EXECUTING, plan.plan_id, 0, holds=obj)
+    carried = start.apply(type(plan.current)("pick", obj))
+    assert monitor.assess(carried, running).verdict == Verdict.KEEP
+    # the same hand contents without the controller saying it runs: the world disagrees
+    assert monitor.assess(carried, None).verdict == Verdict.REPLAN
+    other = next(b for b in ("A", "B", "C") if b != obj and start.support[b] == "table" and start.is_clear(b))
+    pushed = shifted(carried, other, 0.05)
+    verdict = monitor.assess(pushed, running)
+    assert verdict.verdict == Verdict.REPLAN and f"'{other}'" in verdict.reason
+
+
+def test_a_new_plan_gets_a_new_plan_id() -> None:
+    monitor, start = followed_fig3()
+    first = monitor.plan
+    assert first is not None
+    second = monitor.adopt(dynamic_tree_search(start.problem, initial=start), start)
+    assert (first.plan_id, second.plan_id) == ("p0", "p1") and second.seq == 0
