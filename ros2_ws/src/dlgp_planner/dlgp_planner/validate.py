@@ -28,9 +28,14 @@ class ValidationReport:
 
 
 def validate_plan(
-    problem: Problem, actions: list[Action], doc: dict[str, Any] | None = None, metric_tol: float = 1e-4
+    problem: Problem,
+    actions: list[Action],
+    doc: dict[str, Any] | None = None,
+    metric_tol: float = 1e-4,
+    initial: WorldState | None = None,
 ) -> ValidationReport:
-    """Replay ``actions`` from the problem's initial state; ``doc``'s reported metrics are checked too."""
+    """Replay ``actions`` from the problem's initial state (or from ``initial``, e.g. a perceived
+    state); ``doc``'s reported metrics are checked too."""
     report = ValidationReport(makespan=len(actions))
     if doc is not None and doc.get("problem") != problem.name:
         report.errors.append(f"plan is for problem {doc.get('problem')!r}, not {problem.name!r}")
@@ -38,7 +43,8 @@ def validate_plan(
         if actions:
             report.errors.append(f"a plan with status {doc.get('status')!r} must have no actions")
         return report
-    state = WorldState.initial(problem)
+    start = initial if initial is not None else WorldState.initial(problem)
+    state = start
     for i, action in enumerate(actions):
         conflicts = action_conflicts(state, action)
         if conflicts:
@@ -46,7 +52,7 @@ def validate_plan(
             return report
         state = state.apply(action)
     report.errors += [f"goal: {c}" for c in goal_conflicts(state)]
-    report.ee_displacement = ee_displacement(WorldState.initial(problem), actions)
+    report.ee_displacement = ee_displacement(start, actions)
     if doc is not None:
         if doc.get("makespan") != len(actions):
             report.errors.append(f"makespan {doc.get('makespan')} != number of actions {len(actions)}")

@@ -1,0 +1,204 @@
+"""The planner's closed loop, one cycle at a time: perceived state -> plan monitor -> DTS when needed ->
+the ``dlgp-plan/1`` document and the action to send. Plain Python, no ROS: ``planner_node`` calls
+:meth:`ClosedLoopPlanner.cycle` from its 10 Hz timer, the benchmark calls it on replayed poses.
+
+One cycle (sim time ``now``, s):
+
+1. the WorldState from the latest block poses and the hand's contents
+   (:func:`~dlgp_planner.perceived_state.perceive_state`);
+2. if there is none (a pose unknown, a block tilted, fallen, floating): while the controller reports
+   the current action executing or paused, the plan and its action stay as they are (the block in
+   transit is often hidden for a moment); otherwise the document says ``exhausted`` with the reason
+   ``no world state: ...`` and no action is sent (the plan is kept, and followed again once the world
+   agrees with it);
+3. if the controller reports the current action done but its object (not in the hand) has not been
+   seen since (its pose still shows it before the action), ``hold``: the plan is published, no action
+   is sent, until a fresh pose shows the result; then the plan monitor's verdict (:class:`~dlgp_planner.plan_monitor.PlanMonitor`): keep, advance (same
+   ``plan_id``, ``seq + 1``) or re-plan;
+4. a re-plan runs :func:`~dlgp_planner.dts.dynamic_tree_search` from the perceived state with the
+   cycle's time limit; a solved plan gets a new ``plan_id`` (a state where the goal holds gives a solved
+   plan with no actions); ``infeasible``, ``exhausted`` or ``timeout`` is published with DTS's reason,
+   no action is sent, and the next cycle searches again (planning resumes by itself);
+5. the document: the plan (every action from the state it was made in: ``seq`` indexes them) with the
+   fields the node adds (below), and the current action as a ``dlgp-action/1`` command, stamped now.
+
+Fields added to the ``dlgp-plan/1`` document: ``plan_id`` and ``seq`` (null without a plan), ``stamp``
+(sim time, s), ``revision`` (improvements of later placements adopted under this plan_id),
+``monitor`` (``{"verdict": keep | advance | replan | hold | wait, "reason": ...}``) and ``cycle``
+(``{"last_ms", "p50_ms", "p95_ms", "count"}``: wall time of steps 1-4 of this cycle and over the last
+:data:`CYCLE_WINDOW` cycles).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from dlgp_interfaces.action_command import ActionCommand, make_action_command
+from dlgp_interfaces.action_status import State
+from dlgp_interfaces.block_poses import BlockPose
+from dlgp_interfaces.plan import PlanResult
+from dlgp_interfaces.problem import Problem
+
+from dlgp_planner.controller_status import ControllerStatus
+from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.perceived_state import PerceptionTolerances, perceive_state
+from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, TrackedPlan, Verdict, default_plan_ids
+
+#: Cycles over which the published p50 / p95 cycle times are taken.
+CYCLE_WINDOW = 200
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """The loop's settings (the planner node's parameters)."""
+
+    perception: PerceptionTolerances = field(default_factory=PerceptionTolerances)
+    monitor: MonitorTolerances = field(default_factory=MonitorTolerances)
+    dts_timeout: float = 1.0
+    """Time limit (s of wall time) of one DTS search."""
+    rules: str = "panda"
+    """DTS's rules: ``panda`` (the robot's) or ``spec``."""
+
+
+@dataclass(frozen=True)
+class CycleOutput:
+    """What one cycle publishes: the plan document, and the action command (None: send nothing)."""
+
+    plan: dict[str, Any]
+    action: ActionCommand | None
+    verdict: str
+    reason: str
+    cycle_s: float
+
+
+class ClosedLoopPlanner:
+    """The closed loop over one problem; feed it poses and statuses, call :meth:`cycle` at 10 Hz."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        config: LoopConfig | None = None,
+        plan_ids: Callable[[], str] | None = None,
+        clock: Callable[[], float] = time.perf_counter,
+    ) -> None:
+        self.problem = problem
+        self.config = config if config is not None else LoopConfig()
+        self.monitor = PlanMonitor(
+            self.config.monitor, plan_ids if plan_ids is not None else default_plan_ids()
+        )
+        self.poses: dict[str, BlockPose] = {}
+        self.status: ControllerStatus | None = None
+        self.clock = clock
+        self.cycle_times: deque[float] = deque(maxlen=CYCLE_WINDOW)
+        self.last_failure: PlanResult | None = None
+        self.replans = 0
+
+    # -- inputs ------------------------------------------------------------------------------------
+    def update_poses(self, records: Iterable[BlockPose]) -> list[str]:
+        """Take the newest pose of each known object; returns one reason per record ignored (a name the
+        problem does not have)."""
+        known = set(self.problem.block_names) | (
+            {self.problem.tool.name} if self.problem.tool is not None else set()
+        )
+        ignored = []
+        for pose in records:
+            if pose.name not in known:
+                ignored.append(f"unknown object {pose.name!r}")
+                continue
+            old = self.poses.get(pose.name)
+            if old is None or pose.stamp >= old.stamp:
+                self.poses[pose.name] = pose
+        return ignored
+
+    def update_status(self, status: ControllerStatus) -> None:
+        """The controller's latest status (an older stamp than the one kept is ignored)."""
+        if self.status is None or status.stamp >= self.status.stamp:
+            self.status = status
+
+    # -- the cycle ---------------------------------------------------------------------------------
+    def cycle(self, now: float) -> CycleOutput:
+        """One cycle at sim time ``now`` (s); see the module docstring."""
+        start = self.clock()
+        verdict, reason = self._decide(now)
+        elapsed = self.clock() - start
+        self.cycle_times.append(elapsed)
+        plan = self.monitor.plan
+        action = None
+        if verdict not in ("wait", "hold") and plan is not None and plan.current is not None:
+            action = make_action_command(plan.plan_id, plan.seq, now, plan.current, self.problem)
+        doc = self._document(now, verdict, reason, elapsed, plan if verdict != "wait" else None)
+        return CycleOutput(doc, action, verdict, reason, elapsed)
+
+    def _decide(self, now: float) -> tuple[str, str]:
+        holds = self.status.holds if self.status is not None else None
+        perceived = perceive_state(self.problem, self.poses, now, holds, self.config.perception)
+        monitor = self.monitor
+        if perceived.state is None:
+            if monitor.in_progress(self.status):
+                return Verdict.KEEP.value, f"world state unknown during the action ({perceived.reason})"
+            return "wait", f"no world state: {perceived.reason}"
+        unseen = self._done_but_unseen()
+        if unseen:
+            return "hold", unseen
+        assessment = monitor.assess(perceived.state, self.status)
+        if assessment.verdict == Verdict.ADVANCE:
+            monitor.advance()
+            return assessment.verdict.value, assessment.reason
+        if assessment.verdict == Verdict.KEEP:
+            return assessment.verdict.value, assessment.reason
+        result = dynamic_tree_search(
+            self.problem, initial=perceived.state, timeout=self.config.dts_timeout, rules=self.config.rules
+        )
+        self.replans += 1
+        if result.solved:
+            self.last_failure = None
+            monitor.adopt(result, perceived.state)
+        else:
+            self.last_failure = result
+            monitor.drop()
+        return Verdict.REPLAN.value, assessment.reason
+
+    def _done_but_unseen(self) -> str:
+        """Why the current action, reported done, cannot be judged yet: its object (not in the hand)
+        has not been seen since the status said so (its pose still shows it before the action)."""
+        plan, status = self.monitor.plan, self.status
+        if plan is None or plan.current is None or status is None:
+            return ""
+        if not (status.refers_to(plan.plan_id, plan.seq) and status.state == State.DONE):
+            return ""
+        obj = plan.current.object
+        pose = self.poses.get(obj)
+        if status.holds == obj or (pose is not None and pose.stamp >= status.stamp):
+            return ""
+        return f"action {plan.seq} done: waiting for a pose of {obj!r} seen after it"
+
+    def _document(
+        self, now: float, verdict: str, reason: str, elapsed: float, plan: TrackedPlan | None
+    ) -> dict[str, Any]:
+        if plan is not None:
+            doc = plan.result.to_dict(self.problem.name)
+        elif verdict == "wait":
+            doc = PlanResult("exhausted", [], "dts", 0.0, 0, reason=reason).to_dict(self.problem.name)
+        else:
+            assert self.last_failure is not None
+            doc = self.last_failure.to_dict(self.problem.name)
+        times = np.array(self.cycle_times) * 1e3
+        doc.update(
+            plan_id=None if plan is None else plan.plan_id,
+            seq=None if plan is None else plan.seq,
+            stamp=round(now, 6),
+            revision=0 if plan is None else plan.revision,
+            monitor={"verdict": verdict, "reason": reason},
+            cycle={
+                "last_ms": round(elapsed * 1e3, 3),
+                "p50_ms": round(float(np.percentile(times, 50)), 3),
+                "p95_ms": round(float(np.percentile(times, 95)), 3),
+                "count": len(times),
+            },
+        )
+        return doc

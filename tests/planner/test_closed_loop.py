@@ -1,0 +1,226 @@
+"""The planner's closed loop against a scripted world and controller: it reaches the goal, keeps its
+plan_id under perception noise (no flip-flops), re-plans within two cycles when a block is moved or an
+action fails, holds back actions when no state can be built, and resumes by itself."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import pytest
+from dlgp_interfaces.action_status import State
+from dlgp_interfaces.block_poses import BlockPose
+from dlgp_interfaces.documents import check_schema
+from dlgp_planner.closed_loop import ClosedLoopPlanner, CycleOutput
+from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.feasibility import goal_conflicts
+from dlgp_planner.perceived_state import perceive_state
+from dlgp_planner.validate import validate_plan
+from support.problems import problem_of
+from support.scripted_world import ScriptedWorld
+
+DT = 0.1  # s of sim time per cycle (10 Hz)
+
+
+def run(
+    loop: ClosedLoopPlanner,
+    world: ScriptedWorld,
+    cycles: int,
+    t0: float = 1.0,
+    before: Callable[[int], None] | None = None,
+) -> list[CycleOutput]:
+    """``cycles`` cycles of poses and status -> loop -> action -> world."""
+    outputs = []
+    for i in range(cycles):
+        if before is not None:
+            before(i)
+        now = t0 + i * DT
+        loop.update_poses(world.poses(now).values())
+        loop.update_status(world.status(now))
+        out = loop.cycle(now)
+        world.receive(out.action)
+        world.step()
+        outputs.append(out)
+    return outputs
+
+
+def plan_ids(outputs: list[CycleOutput]) -> list[str]:
+    """The distinct plan_ids in the order they appeared."""
+    seen: list[str] = []
+    for out in outputs:
+        pid = out.plan["plan_id"]
+        if pid is not None and (not seen or seen[-1] != pid):
+            seen.append(pid)
+    return seen
+
+
+@pytest.mark.parametrize("family", ["fig3", "tower", "tower_tool"])
+def test_the_loop_reaches_the_goal_with_one_plan_and_advances_seq(family: str) -> None:
+    problem = problem_of(family)
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem)
+    outputs = run(loop, world, 200)
+    assert not goal_conflicts(world.state)
+    assert len(plan_ids(outputs)) == 1  # never re-planned: every action went as planned
+    plan = outputs[0].plan
+    assert plan["status"] == "solved" and world.done_actions == [a for a in loop.monitor.plan.actions]  # type: ignore[union-attr]
+    seqs = [o.plan["seq"] for o in outputs]
+    assert seqs == sorted(seqs) and seqs[-1] == plan["makespan"]
+    assert outputs[-1].action is None and outputs[-1].plan["status"] == "solved"
+    for out in outputs:
+        check_schema(out.plan, "plan")
+        if out.action is not None:
+            check_schema(out.action.to_dict(), "action")
+            assert out.action.seq == out.plan["seq"] and out.action.plan_id == out.plan["plan_id"]
+
+
+def test_the_first_plan_is_dts_on_the_perceived_state_and_validates_from_it() -> None:
+    problem = problem_of("fig3")
+    world = ScriptedWorld(problem, noise_m=0.002, noise_deg=0.5, seed=3)
+    loop = ClosedLoopPlanner(problem)
+    poses = world.poses(1.0)
+    loop.update_poses(poses.values())
+    out = loop.cycle(1.0)
+    state = perceive_state(problem, poses, 1.0).state
+    assert state is not None
+    dts = dynamic_tree_search(problem, initial=state)
+    assert out.action is not None and out.action.action == dts.actions[0]
+    report = validate_plan(problem, loop.monitor.plan.actions, initial=state)  # type: ignore[union-attr]
+    assert report.ok, report.errors
+
+
+@pytest.mark.parametrize("family", ["fig3", "tower"])
+def test_perception_noise_never_flips_the_plan(family: str) -> None:
+    """3 mm and 1 deg of noise on every pose, every cycle: one plan_id from start to goal."""
+    problem = problem_of(family)
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem, noise_m=0.003, noise_deg=1.0, seed=7)
+    outputs = run(loop, world, 250)
+    assert not goal_conflicts(world.state)
+    assert len(plan_ids(outputs)) == 1, [o.reason for o in outputs if o.verdict == "replan"]
+    assert loop.replans == 1
+    # and the still world, seen for a long time after the goal: not one re-plan
+    more = run(loop, world, 100, t0=100.0)
+    assert all(o.verdict == "keep" for o in more) and loop.replans == 1
+
+
+def test_a_teleported_block_gives_a_new_plan_id_within_two_cycles() -> None:
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem, cycles_per_action=5, noise_m=0.002, seed=1)
+    first = run(loop, world, 3)
+    pid = first[-1].plan["plan_id"]
+    assert world.state_name == State.EXECUTING and world.command is not None
+    moving = world.command.action.object
+    still = next(
+        b
+        for b in ("A", "B", "C")
+        if b != moving and world.state.support[b] == "table" and world.state.is_clear(b)
+    )
+    x, y, _ = world.state.pose[still]
+    world.teleport(still, x, y + 0.08)
+    after = run(loop, world, 2, t0=2.0)
+    assert any(o.plan["plan_id"] != pid for o in after), [o.reason for o in after]
+    replan = next(o for o in after if o.verdict == "replan")
+    assert f"'{still}'" in replan.reason and "changed" in replan.reason
+    rest = run(loop, world, 300, t0=3.0)
+    assert not goal_conflicts(world.state)
+    assert rest[-1].plan["status"] == "solved"
+
+
+def test_a_block_moved_by_2_mm_is_not_a_disturbance_but_3_cm_is() -> None:
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem, cycles_per_action=1000)  # the first action never ends
+    run(loop, world, 2)
+    pid = loop.monitor.plan.plan_id  # type: ignore[union-attr]
+    world.teleport("A", world.state.pose["A"][0] + 0.002, world.state.pose["A"][1])
+    assert all(o.verdict == "keep" for o in run(loop, world, 5, t0=2.0))
+    assert loop.monitor.plan.plan_id == pid  # type: ignore[union-attr]
+    world.teleport("A", world.state.pose["A"][0] + 0.03, world.state.pose["A"][1])
+    out = run(loop, world, 1, t0=3.0)[0]
+    assert out.verdict == "replan" and out.plan["plan_id"] != pid
+
+
+def test_a_failed_action_is_planned_again_under_a_new_plan_id() -> None:
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem)
+    world.fail_next = True
+    outputs = run(loop, world, 120)
+    replans = [o for o in outputs if o.verdict == "replan"]
+    assert len(replans) == 2 and "action 0 failed: scripted failure" in replans[1].reason
+    assert len(plan_ids(outputs)) == 2
+    assert not goal_conflicts(world.state)
+
+
+def test_without_a_world_state_no_action_is_sent_and_the_loop_resumes_by_itself() -> None:
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem)
+    first = run(loop, world, 1)[0]
+    assert first.action is not None
+    pid = first.plan["plan_id"]
+    # no poses for a while (perception stopped): stale after 0.5 s; the first action, done meanwhile
+    # by the scripted controller, cannot be judged: wait, send nothing
+    outputs = []
+    for i in range(12):
+        now = 1.1 + i * DT
+        loop.update_status(world.status(now))
+        out = loop.cycle(now)
+        world.receive(out.action)
+        world.step()
+        outputs.append(out)
+    waiting = [o for o in outputs if o.verdict == "wait"]
+    assert waiting and all(o.action is None for o in waiting)
+    assert (
+        waiting[-1].plan["status"] == "exhausted" and "no world state: pose of" in waiting[-1].plan["reason"]
+    )
+    check_schema(waiting[-1].plan, "plan")
+    resumed = run(loop, world, 100, t0=3.0)
+    assert resumed[0].plan["plan_id"] == pid  # the plan is taken up again, unchanged
+    assert not goal_conflicts(world.state)
+
+
+def test_an_unreachable_goal_says_why_sends_nothing_and_plans_when_the_world_allows() -> None:
+    problem = problem_of("fig3")
+    world = ScriptedWorld(problem)
+    loop = ClosedLoopPlanner(problem)
+    x, y, _ = world.state.pose["A"]
+    world.teleport("A", 0.95, 0.0)  # beyond every reach: infeasible, with a proof
+    outputs = run(loop, world, 3)
+    assert all(o.action is None for o in outputs)
+    assert outputs[-1].plan["status"] == "infeasible" and outputs[-1].plan["reason"]
+    assert outputs[-1].plan["plan_id"] is None
+    world.teleport("A", x, y)
+    resumed = run(loop, world, 100, t0=2.0)
+    assert resumed[0].action is not None
+    assert not goal_conflicts(world.state)
+
+
+def test_the_goal_state_is_solved_with_no_actions() -> None:
+    problem = problem_of("fig3")
+    world = ScriptedWorld(problem)
+    loop = ClosedLoopPlanner(problem)
+    run(loop, world, 200)
+    again = ClosedLoopPlanner(problem)  # a planner started on the finished tower
+    out = run(again, world, 1, t0=50.0)[0]
+    assert out.plan["status"] == "solved" and out.plan["actions"] == [] and out.action is None
+
+
+def test_poses_of_unknown_names_are_ignored_with_a_reason() -> None:
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    bogus = BlockPose("Z", 9, (0.5, 0.0, 0.025), (0.0, 0.0, 0.0, 1.0), (0.05, 0.05, 0.05), 1.0)
+    assert loop.update_poses([bogus]) == ["unknown object 'Z'"]
+    assert "Z" not in loop.poses
+
+
+def test_the_cycle_time_is_measured_and_published() -> None:
+    problem = problem_of("tower")
+    loop = ClosedLoopPlanner(problem)
+    outputs = run(loop, ScriptedWorld(problem), 30)
+    cycle = outputs[-1].plan["cycle"]
+    assert cycle["count"] == 30 and 0.0 < cycle["p50_ms"] <= cycle["p95_ms"]
+    assert (
+        outputs[0].plan["cycle"]["last_ms"] >= outputs[1].plan["cycle"]["last_ms"]
+    )  # the first one searched
