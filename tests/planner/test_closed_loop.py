@@ -4,53 +4,17 @@ action fails, holds back actions when no state can be built, and resumes by itse
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import pytest
 from dlgp_interfaces.action_status import State
 from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.documents import check_schema
-from dlgp_planner.closed_loop import ClosedLoopPlanner, CycleOutput
+from dlgp_planner.closed_loop import ClosedLoopPlanner
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.feasibility import goal_conflicts
 from dlgp_planner.perceived_state import perceive_state
 from dlgp_planner.validate import validate_plan
 from support.problems import problem_of
-from support.scripted_world import ScriptedWorld
-
-DT = 0.1  # s of sim time per cycle (10 Hz)
-
-
-def run(
-    loop: ClosedLoopPlanner,
-    world: ScriptedWorld,
-    cycles: int,
-    t0: float = 1.0,
-    before: Callable[[int], None] | None = None,
-) -> list[CycleOutput]:
-    """``cycles`` cycles of poses and status -> loop -> action -> world."""
-    outputs = []
-    for i in range(cycles):
-        if before is not None:
-            before(i)
-        now = t0 + i * DT
-        loop.update_poses(world.poses(now).values())
-        loop.update_status(world.status(now))
-        out = loop.cycle(now)
-        world.receive(out.action)
-        world.step()
-        outputs.append(out)
-    return outputs
-
-
-def plan_ids(outputs: list[CycleOutput]) -> list[str]:
-    """The distinct plan_ids in the order they appeared."""
-    seen: list[str] = []
-    for out in outputs:
-        pid = out.plan["plan_id"]
-        if pid is not None and (not seen or seen[-1] != pid):
-            seen.append(pid)
-    return seen
+from support.scripted_world import DT, ScriptedWorld, plan_ids, run
 
 
 @pytest.mark.parametrize("family", ["fig3", "tower", "tower_tool"])

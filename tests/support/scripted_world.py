@@ -5,6 +5,7 @@ and control_node would (poses of the world, optionally noisy; ``dlgp-action-stat
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,6 +15,7 @@ from dlgp_interfaces.actions import Action
 from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.problem import Problem
 from dlgp_interfaces.transforms import yaw_quaternion
+from dlgp_planner.closed_loop import ClosedLoopPlanner, CycleOutput
 from dlgp_planner.controller_status import ControllerStatus
 from dlgp_planner.perceived_state import poses_of_state
 from dlgp_planner.state import WorldState
@@ -106,7 +108,47 @@ class ScriptedWorld:
         self.state_name = State.DONE
 
     def teleport(self, block: str, x: float, y: float) -> None:
-        """Put a table-level block elsewhere (a disturbance)."""
-        self.state = self.state.copy()
-        _, _, yaw = self.state.pose[block]
-        self.state.pose[block] = (x, y, yaw)
+        """Put a clear block on the table at (x, y) (a disturbance), keeping its yaw."""
+        state = self.state.copy()
+        assert state.is_clear(block) and state.support[block] != "hand"
+        below = state.support[block]
+        if below != "table":
+            del state.above[below]
+        state.support[block] = "table"
+        state.pose[block] = (x, y, state.pose[block][2])
+        self.state = state
+
+
+DT = 0.1  # s of sim time per cycle (10 Hz)
+
+
+def run(
+    loop: ClosedLoopPlanner,
+    world: ScriptedWorld,
+    cycles: int,
+    t0: float = 1.0,
+    before: Callable[[int], None] | None = None,
+) -> list[CycleOutput]:
+    """``cycles`` cycles of poses and status -> loop -> action -> world."""
+    outputs = []
+    for i in range(cycles):
+        if before is not None:
+            before(i)
+        now = t0 + i * DT
+        loop.update_poses(world.poses(now).values())
+        loop.update_status(world.status(now))
+        out = loop.cycle(now)
+        world.receive(out.action)
+        world.step()
+        outputs.append(out)
+    return outputs
+
+
+def plan_ids(outputs: list[CycleOutput]) -> list[str]:
+    """The distinct plan_ids in the order they appeared."""
+    seen: list[str] = []
+    for out in outputs:
+        pid = out.plan["plan_id"]
+        if pid is not None and (not seen or seen[-1] != pid):
+            seen.append(pid)
+    return seen

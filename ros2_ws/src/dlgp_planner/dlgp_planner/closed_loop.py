@@ -22,6 +22,10 @@ One cycle (sim time ``now``, s):
 5. the document: the plan (every action from the state it was made in: ``seq`` indexes them) with the
    fields the node adds (below), and the current action as a ``dlgp-action/1`` command, stamped now.
 
+With a :class:`~dlgp_planner.plan_improvement.PlanImprover`, every new plan is handed to the full
+optimisation in a background thread; its placements are adopted for the actions after the current one
+in a cycle where the world agrees with the plan (``revision`` counts them).
+
 Fields added to the ``dlgp-plan/1`` document: ``plan_id`` and ``seq`` (null without a plan), ``stamp``
 (sim time, s), ``revision`` (improvements of later placements adopted under this plan_id),
 ``monitor`` (``{"verdict": keep | advance | replan | hold | wait, "reason": ...}``) and ``cycle``
@@ -46,7 +50,9 @@ from dlgp_interfaces.problem import Problem
 
 from dlgp_planner.controller_status import ControllerStatus
 from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.full_optimization import FullOptResult
 from dlgp_planner.perceived_state import PerceptionTolerances, perceive_state
+from dlgp_planner.plan_improvement import PlanImprover, adopt_improvement, merge_improvement
 from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, TrackedPlan, Verdict, default_plan_ids
 
 #: Cycles over which the published p50 / p95 cycle times are taken.
@@ -85,6 +91,7 @@ class ClosedLoopPlanner:
         config: LoopConfig | None = None,
         plan_ids: Callable[[], str] | None = None,
         clock: Callable[[], float] = time.perf_counter,
+        improver: PlanImprover | None = None,
     ) -> None:
         self.problem = problem
         self.config = config if config is not None else LoopConfig()
@@ -97,6 +104,9 @@ class ClosedLoopPlanner:
         self.cycle_times: deque[float] = deque(maxlen=CYCLE_WINDOW)
         self.last_failure: PlanResult | None = None
         self.replans = 0
+        self.improver = improver
+        self._improved: tuple[str, FullOptResult] | None = None
+        self.improvements = 0
 
     # -- inputs ------------------------------------------------------------------------------------
     def update_poses(self, records: Iterable[BlockPose]) -> list[str]:
@@ -125,6 +135,8 @@ class ClosedLoopPlanner:
         """One cycle at sim time ``now`` (s); see the module docstring."""
         start = self.clock()
         verdict, reason = self._decide(now)
+        if self.improver is not None:
+            self._improve(verdict)
         elapsed = self.clock() - start
         self.cycle_times.append(elapsed)
         plan = self.monitor.plan
@@ -157,11 +169,42 @@ class ClosedLoopPlanner:
         self.replans += 1
         if result.solved:
             self.last_failure = None
-            monitor.adopt(result, perceived.state)
+            plan = monitor.adopt(result, perceived.state)
+            if self.improver is not None:
+                self.improver.submit(plan)
         else:
             self.last_failure = result
             monitor.drop()
         return Verdict.REPLAN.value, assessment.reason
+
+    def _improve(self, verdict: str) -> None:
+        """Collect a finished full optimisation; adopt its later placements into the current plan in a
+        cycle where the world agrees with that plan (:func:`~dlgp_planner.plan_improvement.merge_improvement`)."""
+        assert self.improver is not None
+        finished = self.improver.poll()
+        if finished is not None and finished[1] is not None:
+            self._improved = (finished[0], finished[1])
+        plan = self.monitor.plan
+        if self._improved is None or plan is None:
+            return
+        plan_id, result = self._improved
+        if plan_id != plan.plan_id:
+            self._improved = None  # for a plan given up since
+            return
+        if verdict not in (Verdict.KEEP.value, Verdict.ADVANCE.value):
+            return  # not now: the world does not agree with the plan this cycle
+        self._improved = None
+        if result.status == "kept_dts":
+            return
+        merged = merge_improvement(plan, result.actions, self.config.rules)
+        if merged is not None:
+            adopt_improvement(plan, merged, result.summary())
+            self.improvements += 1
+
+    def close(self) -> None:
+        """Let a running background job go (it is a daemon thread)."""
+        if self.improver is not None:
+            self.improver.close()
 
     def _done_but_unseen(self) -> str:
         """Why the current action, reported done, cannot be judged yet: its object (not in the hand)
