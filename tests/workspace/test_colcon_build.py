@@ -17,6 +17,7 @@ NODE_CONFIGS = {
     "dlgp_sim": ["sim_node.yaml"],
     "dlgp_perception": ["perception_node.yaml"],
     "dlgp_control": ["control_node.yaml"],
+    "dlgp_planner": ["planner_node.yaml"],
 }
 
 

@@ -119,3 +119,24 @@ def test_runtime_nodes_do_not_import_the_simulator() -> None:
     """control_node runs on a real Franka, perception on a real camera: neither loads MuJoCo."""
     assert "mujoco" not in imported_top_levels("dlgp_control")
     assert "mujoco" not in imported_top_levels("dlgp_perception")
+
+
+ROS_CLIENT = {"rclpy", "rcl_interfaces"}
+
+
+@pytest.mark.parametrize("package", ["dlgp_planner", "dlgp_sim", "dlgp_perception", "dlgp_control"])
+def test_only_the_node_modules_of_the_runtime_packages_import_rclpy(package: str) -> None:
+    """Each node is a thin adapter over a ROS-free core (docs/architecture.md)."""
+    offenders = []
+    for path in (SRC / package / package).rglob("*.py"):
+        if path.stem.endswith("_node"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [alias.name.split(".")[0] for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names = [node.module.split(".")[0]]
+            if ROS_CLIENT & set(names):
+                offenders.append(str(path.relative_to(SRC)))
+    assert not offenders, f"rclpy imported outside the *_node modules: {sorted(set(offenders))}"

@@ -7,6 +7,9 @@
   <maintainer email="dlgp@example.org">D-LGP stack developers</maintainer>
   <license>MIT</license>
 
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>dlgp_interfaces</exec_depend>
   <exec_depend>python3-casadi-pip</exec_depend>
   <exec_depend>python3-cvxpy-pip</exec_depend>

@@ -11,6 +11,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", ["config/planner_node.yaml"]),
     ],
     install_requires=["setuptools"],
     zip_safe=False,
@@ -23,6 +24,7 @@ setup(
             "dlgp-gen = dlgp_planner.cli.gen:main",
             "dlgp-plan = dlgp_planner.cli.plan:main",
             "dlgp-validate = dlgp_planner.cli.validate:main",
+            "planner_node = dlgp_planner.planner_node:main",
         ],
     },
 )
