@@ -5,6 +5,7 @@ action fails, holds back actions when no state can be built, and resumes by itse
 from __future__ import annotations
 
 import pytest
+from dlgp_bench.planner.scripted_world import DT, ScriptedWorld, plan_ids, run
 from dlgp_interfaces.action_status import State
 from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.documents import check_schema
@@ -14,7 +15,6 @@ from dlgp_planner.feasibility import goal_conflicts
 from dlgp_planner.perceived_state import perceive_state
 from dlgp_planner.validate import validate_plan
 from support.problems import problem_of
-from support.scripted_world import DT, ScriptedWorld, plan_ids, run
 
 
 @pytest.mark.parametrize("family", ["fig3", "tower", "tower_tool"])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from dlgp_bench.planner.scripted_world import ScriptedWorld, run
 from dlgp_interfaces.actions import Action, TableTarget
 from dlgp_planner.closed_loop import ClosedLoopPlanner
 from dlgp_planner.dts import dynamic_tree_search
@@ -15,7 +16,6 @@ from dlgp_planner.plan_monitor import PlanMonitor
 from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
 from support.problems import problem_of
-from support.scripted_world import ScriptedWorld, run
 
 
 def test_problem_at_a_state_starts_in_that_state_and_refuses_a_held_block() -> None:

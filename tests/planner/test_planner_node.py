@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from dlgp_bench.planner.scripted_world import ScriptedWorld
 from dlgp_bringup.node_process import NodeProcess, params
 from dlgp_bringup.ros_graph import DomainPool, RosGraph
 from dlgp_interfaces.action_command import ActionCommand, parse_action_command
@@ -28,7 +29,6 @@ from dlgp_planner.perceived_state import perceive_state
 from dlgp_planner.validate import validate_plan
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
-from support.scripted_world import ScriptedWorld
 from visualization_msgs.msg import MarkerArray
 
 #: ROS domains (170-199) of the planner node's test graphs.

@@ -1,6 +1,8 @@
-"""A scripted world and controller for the planner's closed loop: it carries out the actions it is sent
-symbolically (WorldState.apply) over a few cycles, and reports block poses and statuses as perception
-and control_node would (poses of the world, optionally noisy; ``dlgp-action-status/1`` rules)."""
+"""A scripted world and controller for the planner's closed loop (its tests and
+``dlgp-planner-cycle-bench``): it carries out the actions it is sent symbolically (WorldState.apply)
+over a few cycles, and reports block poses and statuses as perception and control_node would (poses
+of the world, optionally noisy; the controller's rules of docs/action-format.md for replacing and
+finishing actions). No ROS, no physics."""
 
 from __future__ import annotations
 

@@ -1,0 +1,1 @@
+"""Benches and scripted worlds of the planner's closed loop."""
