@@ -14,7 +14,7 @@ from dlgp_bench.planner.cycle_bench import bench, main, table
 def test_a_small_row_is_measured_and_reaches_the_goal_with_one_plan() -> None:
     (result,) = bench(["tower-4"], seeds=2, clock=time.process_time)
     assert result.seeds and result.reached == len(result.seeds)
-    assert result.replans == [1] * len(result.seeds)  # the first plan only: no flip-flop under 3 mm noise
+    assert result.plans == [1] * len(result.seeds)  # one plan_id per episode: no flip-flop under 3 mm noise
     assert len(result.loop_ms) > 10 * len(result.seeds) and min(result.loop_ms) >= 0.0
     assert result.replan_ms and max(result.replan_ms) < 5000.0
     text = table([result], "cpu")

@@ -6,8 +6,9 @@ Per row (``tower-8``, ``op-12`` by default) and seed, on problems DTS solves fro
 - **closed loop**: :class:`~dlgp_planner.closed_loop.ClosedLoopPlanner` against a scripted world and
   controller (:class:`~dlgp_bench.planner.scripted_world.ScriptedWorld`: each action takes
   ``--cycles-per-action`` cycles, poses with ``--noise-mm`` of uniform noise): every cycle of the
-  episode, from the first plan to the goal, is timed as the node times it. Also counted: re-plans
-  (1 = the first plan only: no flip-flop) and whether the goal was reached;
+  episode, from the first plan to the goal, is timed as the node times it. Also counted: DTS runs
+  (more than one when DTS fails on a noisy first state: a problem at the margin of a rule), plans
+  followed (distinct plan_ids; 1 = no flip-flop) and whether the goal was reached;
 - **re-plan every cycle**: the same states along the solved plan (the world after each action, with
   the same noise), each planned by DTS from scratch as a re-plan cycle does: the worst case of a cycle.
 
@@ -52,6 +53,7 @@ class RowResult:
     loop_ms: list[float] = field(default_factory=list)
     replan_ms: list[float] = field(default_factory=list)
     replans: list[int] = field(default_factory=list)
+    plans: list[int] = field(default_factory=list)
     reached: int = 0
 
 
@@ -90,6 +92,7 @@ def bench_problem(
             break
     result.loop_ms += [1e3 * o.cycle_s for o in outputs]
     result.replans.append(loop.replans)
+    result.plans.append(len({o.plan["plan_id"] for o in outputs} - {None}))
     result.reached += int(not goal_conflicts(world.state))
 
     plan = dynamic_tree_search(problem, timeout=dts_timeout)
@@ -137,14 +140,14 @@ def table(results: list[RowResult], clock_name: str) -> str:
     """The Markdown table of the results."""
     lines = [
         f"| row | solved seeds (skipped) | closed loop: cycles, p50 / p95 / max ({clock_name}, ms) | "
-        "re-plans per episode | goal reached | re-plan every cycle: states, p50 / p95 / max (ms) | "
+        "DTS runs / plans per episode | goal reached | re-plan every cycle: states, p50 / p95 / max (ms) | "
         f"p95 <= {GOAL_P95_MS:g} ms |",
         "|---|---|---|---|---|---|---|",
     ]
     for r in results:
         lp, rp = _percentiles(r.loop_ms), _percentiles(r.replan_ms)
         ok = "yes" if lp[1] <= GOAL_P95_MS and rp[1] <= GOAL_P95_MS else "no"
-        replans = f"{min(r.replans)}-{max(r.replans)}" if r.replans else "-"
+        replans = f"{min(r.replans)}-{max(r.replans)} / {min(r.plans)}-{max(r.plans)}" if r.replans else "-"
         lines.append(
             f"| {r.row} | {len(r.seeds)} ({len(r.skipped)}) | {len(r.loop_ms)}: {lp[0]:.2f} / {lp[1]:.2f} / "
             f"{lp[2]:.1f} | {replans} | {r.reached}/{len(r.seeds)} | {len(r.replan_ms)}: {rp[0]:.2f} / "
