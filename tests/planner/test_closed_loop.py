@@ -4,6 +4,8 @@ action fails, holds back actions when no state can be built, and resumes by itse
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 from dlgp_bench.planner.scripted_world import DT, ScriptedWorld, plan_ids, run
 from dlgp_interfaces.action_status import State
@@ -188,3 +190,39 @@ def test_the_cycle_time_is_measured_and_published() -> None:
     assert (
         outputs[0].plan["cycle"]["last_ms"] >= outputs[1].plan["cycle"]["last_ms"]
     )  # the first one searched
+
+
+def test_a_placed_block_hidden_under_the_hand_is_believed_where_the_plan_put_it() -> None:
+    """A camera above cannot see the block the hand hovers over after placing it: done, not seen since,
+    it is where the plan put it until a newer pose says otherwise."""
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem)
+    run(loop, world, 1)
+    plan = loop.monitor.plan
+    assert plan is not None and plan.current is not None
+    obj = plan.current.object
+    frozen = world.poses(1.0)  # what perception saw before the action
+    for i in range(1, 4):  # the action runs and is done; the camera never sees obj again
+        now = 1.0 + i * DT
+        poses = world.poses(now)
+        poses[obj] = frozen[obj]
+        loop.update_poses(poses.values())
+        status = world.status(now)
+        x, y, _ = plan.states[1].pose[obj]
+        loop.update_status(replace(status, ee=(x, y, 0.2)))
+        out = loop.cycle(now)
+        world.receive(out.action)
+        world.step()
+    assert plan.seq == 1 and out.verdict == "advance", out.reason
+    assert obj in loop.beliefs
+    # a real pose, newer than the belief, elsewhere: the belief goes, and the plan is judged on it
+    now_poses = world.poses(2.0)
+    seen = now_poses[obj]
+    moved = BlockPose(
+        obj, seen.marker_id, (seen.position[0] + 0.05, *seen.position[1:]), seen.orientation, seen.scale, 2.0
+    )
+    loop.update_poses([*now_poses.values(), moved])
+    loop.update_status(replace(world.status(2.0), ee=None))
+    out = loop.cycle(2.0)
+    assert obj not in loop.beliefs and out.verdict == "replan" and f"'{obj}'" in out.reason

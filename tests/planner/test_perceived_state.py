@@ -12,6 +12,7 @@ from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.transforms import yaw_quaternion
 from dlgp_planner.perceived_state import (
     PerceptionTolerances,
+    arm_shadow_distance,
     latest_poses,
     perceive_state,
     poses_of_state,
@@ -216,3 +217,20 @@ def _with(p: BlockPose, **fields: object) -> BlockPose:
     }
     values.update(fields)
     return BlockPose(**values)  # type: ignore[arg-type]
+
+
+def test_a_stale_pose_under_the_arm_is_kept_and_elsewhere_unknown() -> None:
+    problem = problem_of("fig3")  # A alone at (0.45, 0.25)
+    poses = true_poses(WorldState.initial(problem), 1.0)
+    poses["A"] = _restamped(poses["A"], 0.0)
+    assert not perceive_state(problem, poses, now=1.4).known  # no hand position: unknown
+    over = perceive_state(problem, poses, now=1.4, hand_xy=(0.45, 0.25 + 0.14))
+    assert over.state is not None and over.state.pose["A"][:2] == poses["A"].position[:2]
+    # the arm reaches from the base over A to beyond it: A lies under the arm, 0.1 m from the TCP's line
+    beyond = perceive_state(problem, poses, now=1.4, hand_xy=(0.9, 0.3))
+    assert beyond.known
+    away = perceive_state(problem, poses, now=1.4, hand_xy=(0.45, -0.25))
+    assert not away.known and "pose of 'A' is 1.40 s old" in away.reason
+    assert arm_shadow_distance(0.45, 0.25, (0.9, 0.5)) == pytest.approx(0.0, abs=1e-12)  # under the arm
+    assert arm_shadow_distance(0.6, 0.0, (0.5, 0.0)) == pytest.approx(0.1)  # beyond the TCP
+    assert arm_shadow_distance(-0.1, 0.0, (0.5, 0.0)) == pytest.approx(0.1)  # behind the base

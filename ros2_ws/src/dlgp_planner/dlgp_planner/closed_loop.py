@@ -4,16 +4,17 @@ the ``dlgp-plan/1`` document and the action to send. Plain Python, no ROS: ``pla
 
 One cycle (sim time ``now``, s):
 
-1. the WorldState from the latest block poses and the hand's contents
-   (:func:`~dlgp_planner.perceived_state.perceive_state`);
+1. the WorldState from the latest block poses, the hand's contents and the TCP's position
+   (:func:`~dlgp_planner.perceived_state.perceive_state`); when the controller reports the current
+   action done and its object has not been seen since, the object is believed where the plan puts it
+   until a pose at least as new arrives (a camera above cannot see a block the hand hovers over after
+   placing it);
 2. if there is none (a pose unknown, a block tilted, fallen, floating): while the controller reports
    the current action executing or paused, the plan and its action stay as they are (the block in
    transit is often hidden for a moment); otherwise the document says ``exhausted`` with the reason
    ``no world state: ...`` and no action is sent (the plan is kept, and followed again once the world
    agrees with it);
-3. if the controller reports the current action done but its object (not in the hand) has not been
-   seen since (its pose still shows it before the action), ``hold``: the plan is published, no action
-   is sent, until a fresh pose shows the result; then the plan monitor's verdict (:class:`~dlgp_planner.plan_monitor.PlanMonitor`): keep, advance (same
+3. the plan monitor's verdict (:class:`~dlgp_planner.plan_monitor.PlanMonitor`): keep, advance (same
    ``plan_id``, ``seq + 1``) or re-plan;
 4. a re-plan runs :func:`~dlgp_planner.dts.dynamic_tree_search` from the perceived state with the
    cycle's time limit; a solved plan gets a new ``plan_id`` (a state where the goal holds gives a solved
@@ -28,7 +29,7 @@ in a cycle where the world agrees with the plan (``revision`` counts them).
 
 Fields added to the ``dlgp-plan/1`` document: ``plan_id`` and ``seq`` (null without a plan), ``stamp``
 (sim time, s), ``revision`` (improvements of later placements adopted under this plan_id),
-``monitor`` (``{"verdict": keep | advance | replan | hold | wait, "reason": ...}``) and ``cycle``
+``monitor`` (``{"verdict": keep | advance | replan | wait, "reason": ...}``) and ``cycle``
 (``{"last_ms", "p50_ms", "p95_ms", "count"}``: wall time of steps 1-4 of this cycle and over the last
 :data:`CYCLE_WINDOW` cycles).
 """
@@ -51,7 +52,7 @@ from dlgp_interfaces.problem import Problem
 from dlgp_planner.controller_status import ControllerStatus
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.full_optimization import FullOptResult
-from dlgp_planner.perceived_state import PerceptionTolerances, perceive_state
+from dlgp_planner.perceived_state import PerceptionTolerances, perceive_state, poses_of_state
 from dlgp_planner.plan_improvement import PlanImprover, adopt_improvement, merge_improvement
 from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, TrackedPlan, Verdict, default_plan_ids
 
@@ -100,6 +101,7 @@ class ClosedLoopPlanner:
         )
         self.poses: dict[str, BlockPose] = {}
         self.status: ControllerStatus | None = None
+        self.beliefs: dict[str, BlockPose] = {}
         self.clock = clock
         self.cycle_times: deque[float] = deque(maxlen=CYCLE_WINDOW)
         self.last_failure: PlanResult | None = None
@@ -141,22 +143,23 @@ class ClosedLoopPlanner:
         self.cycle_times.append(elapsed)
         plan = self.monitor.plan
         action = None
-        if verdict not in ("wait", "hold") and plan is not None and plan.current is not None:
+        if verdict != "wait" and plan is not None and plan.current is not None:
             action = make_action_command(plan.plan_id, plan.seq, now, plan.current, self.problem)
         doc = self._document(now, verdict, reason, elapsed, plan if verdict != "wait" else None)
         return CycleOutput(doc, action, verdict, reason, elapsed)
 
     def _decide(self, now: float) -> tuple[str, str]:
-        holds = self.status.holds if self.status is not None else None
-        perceived = perceive_state(self.problem, self.poses, now, holds, self.config.perception)
+        status = self.status
+        holds = status.holds if status is not None else None
+        hand_xy = None if status is None or status.ee is None else (status.ee[0], status.ee[1])
+        self._believe_done()
+        poses = self.believed_poses()
+        perceived = perceive_state(self.problem, poses, now, holds, self.config.perception, hand_xy)
         monitor = self.monitor
         if perceived.state is None:
             if monitor.in_progress(self.status):
                 return Verdict.KEEP.value, f"world state unknown during the action ({perceived.reason})"
             return "wait", f"no world state: {perceived.reason}"
-        unseen = self._done_but_unseen()
-        if unseen:
-            return "hold", unseen
         assessment = monitor.assess(perceived.state, self.status)
         if assessment.verdict == Verdict.ADVANCE:
             monitor.advance()
@@ -206,19 +209,32 @@ class ClosedLoopPlanner:
         if self.improver is not None:
             self.improver.close()
 
-    def _done_but_unseen(self) -> str:
-        """Why the current action, reported done, cannot be judged yet: its object (not in the hand)
-        has not been seen since the status said so (its pose still shows it before the action)."""
+    def _believe_done(self) -> None:
+        """The controller reports the current action done but its object (not in the hand) has not been
+        seen since (a camera above sees the hand hovering over it, or the poses lag the status): until
+        perception shows it, the object is believed where the plan puts it (``beliefs``, stamped with the
+        status's time). A belief goes as soon as a pose at least as new arrives."""
         plan, status = self.monitor.plan, self.status
         if plan is None or plan.current is None or status is None:
-            return ""
+            return
         if not (status.refers_to(plan.plan_id, plan.seq) and status.state == State.DONE):
-            return ""
+            return
         obj = plan.current.object
-        pose = self.poses.get(obj)
-        if status.holds == obj or (pose is not None and pose.stamp >= status.stamp):
-            return ""
-        return f"action {plan.seq} done: waiting for a pose of {obj!r} seen after it"
+        seen = self.poses.get(obj)
+        if status.holds == obj or (seen is not None and seen.stamp >= status.stamp):
+            return
+        expected = poses_of_state(plan.states[plan.seq + 1], status.stamp).get(obj)
+        if expected is not None and obj not in self.beliefs:
+            self.beliefs[obj] = expected
+
+    def believed_poses(self) -> dict[str, BlockPose]:
+        """The latest poses, each replaced by a newer belief (:meth:`_believe_done`); stale beliefs are
+        dropped."""
+        for name, belief in list(self.beliefs.items()):
+            seen = self.poses.get(name)
+            if seen is not None and seen.stamp >= belief.stamp:
+                del self.beliefs[name]
+        return {**self.poses, **self.beliefs}
 
     def _document(
         self, now: float, verdict: str, reason: str, elapsed: float, plan: TrackedPlan | None

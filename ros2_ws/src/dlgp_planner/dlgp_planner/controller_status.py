@@ -25,7 +25,8 @@ class ControllerStatus:
 
     ``stamp``: sim time (s) of the control cycle that made it; ``state``: idle / executing / paused /
     done / failed; ``plan_id`` and ``seq``: the action it refers to (None before the first);
-    ``holds``: the block or tool in the hand (None: empty); ``reason``: why (paused, failed)."""
+    ``holds``: the block or tool in the hand (None: empty); ``reason``: why (paused, failed); ``ee``:
+    the TCP's position (m, world)."""
 
     stamp: float
     state: State
@@ -33,6 +34,8 @@ class ControllerStatus:
     seq: int | None = None
     holds: str | None = None
     reason: str = ""
+    ee: tuple[float, float, float] | None = None
+    """The TCP's position in world (m), if the status gives it."""
 
     def refers_to(self, plan_id: str, seq: int) -> bool:
         """Whether this status is about action ``seq`` of plan ``plan_id``."""
@@ -56,7 +59,11 @@ def parse_controller_status(text: str, problem: Problem) -> ControllerStatus:
     action = doc["action"]
     if action is not None and action["object"] not in known:
         raise DocumentError("action.object", f"{action['object']!r} is no block or tool of {problem.name!r}")
+    ee = doc.get("ee")
+    if ee is not None and not all(math.isfinite(float(v)) for v in ee):
+        raise DocumentError("ee", "must be finite")
     return ControllerStatus(
+        ee=None if ee is None else (float(ee[0]), float(ee[1]), float(ee[2])),
         stamp=stamp,
         state=State(doc["state"]),
         plan_id=None if action is None else str(action["plan_id"]),

@@ -11,10 +11,13 @@ Rules, in order (tolerances in :class:`PerceptionTolerances`):
 1. **Held**: the block the hand holds has ``support = hand`` and keeps its last pose, however old (it
    is hidden under the hand); the tool in the hand makes ``held`` the tool and ``tool_in_holder`` false.
 2. **Unknown**: a block the problem has and no pose names, or (not held) whose pose is older than
-   ``max_age`` (0.5 s of sim time) and that no block stands on, is unknown: no state. A stale block
-   under another one is kept (a block lower in a stack is hidden from the camera and keeps its old
-   stamp, docs/spec/ros-graph.md), so a column is known while its top block is fresh; a block counts
-   as standing on another when rule 4 finds it stacked there.
+   ``max_age`` (0.5 s of sim time), that no block stands on and that is not under the hand, is
+   unknown: no state. A stale block under another one is kept (a block lower in a stack is hidden
+   from the camera and keeps its old stamp, docs/spec/ros-graph.md), so a column is known while its top
+   block is fresh; a block counts as standing on another when rule 4 finds it stacked there. So is a
+   stale block (or tool) within ``occlusion_radius`` (0.15 m) in xy of the arm seen from above, the
+   segment from the robot's base (the world origin) to the TCP (the status's ``ee``): the arm hides it
+   from a camera above (after a place, the arm hovers over the block and its neighbours).
 3. **Not flat**: a block (not held) whose z axis leans more than ``max_tilt_deg`` (10 deg) from the
    vertical is tilted: no state. One whose centre is more than ``z_tolerance`` below the table's
    ``height / 2`` fell off the table: no state.
@@ -27,8 +30,8 @@ Rules, in order (tolerances in :class:`PerceptionTolerances`):
    neither is floating (no block top at its bottom's height within one block size in xy), or lies
    off-centre on a block (more than ``xy_tolerance``, less than a block size): no state.
 5. **The tool**: in the hand (rule 1), or in its holder when its perceived grasp point is within
-   ``holder_tolerance`` (3 cm) of the holder's (x, y); anywhere else, unknown or stale: no state (the
-   WorldState has no place for a tool lying on the table).
+   ``holder_tolerance`` (3 cm) of the holder's (x, y); anywhere else, unknown or stale (and not under
+   the hand): no state (the WorldState has no place for a tool lying on the table).
 
 A block on a held block, two blocks on one block, a hand holding something while the problem says it
 cannot, are all reasons too. The reason always names the block and the measured number.
@@ -61,6 +64,9 @@ class PerceptionTolerances:
     """Largest lean of a block's z axis from the vertical for it to count as resting flat."""
     holder_tolerance: float = 0.03
     """Largest xy distance of the tool's grasp point from the holder for it to count as in the holder."""
+    occlusion_radius: float = 0.15
+    """A stale pose within this xy distance of the arm seen from above (the segment from the base to the
+    TCP) is kept: the arm hides it from a camera above."""
 
 
 @dataclass(frozen=True)
@@ -82,6 +88,15 @@ def tilt_deg(orientation: tuple[float, float, float, float]) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, cos_tilt))))
 
 
+def arm_shadow_distance(x: float, y: float, hand_xy: tuple[float, float]) -> float:
+    """Distance (m) in xy from (x, y) to the arm seen from above: the segment from the robot's base (the
+    world origin) to the TCP at ``hand_xy``."""
+    hx, hy = hand_xy
+    length2 = hx * hx + hy * hy
+    t = 0.0 if length2 == 0.0 else max(0.0, min(1.0, (x * hx + y * hy) / length2))
+    return math.hypot(x - t * hx, y - t * hy)
+
+
 def latest_poses(poses: Iterable[BlockPose]) -> dict[str, BlockPose]:
     """The newest pose of each name (a later record wins on equal stamps)."""
     out: dict[str, BlockPose] = {}
@@ -98,10 +113,18 @@ def perceive_state(
     now: float,
     holds: str | None = None,
     tolerances: PerceptionTolerances | None = None,
+    hand_xy: tuple[float, float] | None = None,
 ) -> PerceivedState:
     """The WorldState of ``problem`` that ``poses`` (by name) show at sim time ``now`` (s), with the hand
-    holding ``holds`` (a block, the tool, or None); see the module docstring for the rules."""
+    holding ``holds`` (a block, the tool, or None) and its TCP at ``hand_xy`` (world, m; None: not
+    known, then no pose counts as hidden by the arm); see the module docstring for the rules."""
     tol = tolerances if tolerances is not None else PerceptionTolerances()
+
+    def hidden_by_hand(pose: BlockPose) -> bool:
+        if hand_xy is None:
+            return False
+        return arm_shadow_distance(pose.position[0], pose.position[1], hand_xy) <= tol.occlusion_radius
+
     tool = problem.tool
     names = problem.block_names
     if holds is not None and holds not in names and (tool is None or holds != tool.name):
@@ -177,7 +200,7 @@ def perceive_state(
 
     for b in resting:
         age = now - poses[b].stamp
-        if age > tol.max_age and b not in carries:
+        if age > tol.max_age and b not in carries and not hidden_by_hand(poses[b]):
             return PerceivedState(
                 None, f"pose of {b!r} is {age:.2f} s old (more than {tol.max_age:g} s): unknown"
             )
@@ -188,7 +211,7 @@ def perceive_state(
         if tp is None:
             return PerceivedState(None, f"no pose known for the tool {tool.name!r}")
         age = now - tp.stamp
-        if age > tol.max_age:
+        if age > tol.max_age and not hidden_by_hand(tp):
             return PerceivedState(None, f"pose of the tool {tool.name!r} is {age:.2f} s old: unknown")
         off = math.hypot(tp.position[0] - tool.holder[0], tp.position[1] - tool.holder[1])
         if off > tol.holder_tolerance:
