@@ -1,7 +1,8 @@
 """The closed loop end to end: sim_node, control_node and planner_node as processes on a 2-block tower,
-the simulator's ground truth standing in for perception. The planner plans, the controller carries the
-actions out in MuJoCo, the planner advances on each done, and the tower stands at the end; a block
-teleported away while the arm works on the other one gives a new plan, and the tower still stands."""
+with the simulator's ground truth standing in for perception, and once with perception_node on the
+camera. The planner plans, the controller carries the actions out in MuJoCo, the planner advances on
+each done, and the tower stands at the end; a block teleported away while the arm works on the other
+one gives a new plan, and the tower still stands."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from dlgp_bench.control.ros_harness import Listener, NodeProcess, control_on_ground_truth, next_domain, params
+from dlgp_bench.control.ros_harness import Listener, NodeProcess, params
+from dlgp_bringup.ros_graph import DomainPool
 from dlgp_interfaces.block_poses import from_marker_array
 from dlgp_interfaces.problem import Problem, save_problem
 from dlgp_planner.feasibility import goal_conflicts
@@ -24,6 +26,8 @@ from visualization_msgs.msg import MarkerArray
 
 #: Wall-time limit (s) of one episode (the sim runs at half real time: the machine is shared).
 EPISODE_S = 400.0
+#: ROS domains (185-199) of these graphs (the planner's tests have 170-199).
+_DOMAINS = DomainPool(185, 15, stride=5)
 
 
 @dataclass
@@ -57,28 +61,27 @@ class Episode:
         return [p for p in self.plans if p["status"] == "solved" and p["plan_id"]]
 
 
-@pytest.fixture
-def episode(tmp_path: Path) -> Iterator[Episode]:
+def start_episode(folder: Path, perception: bool) -> Episode:
+    """The graph on tower-2 seed 0: block poses from the ground truth, or from perception_node."""
     problem = generate("tower", 2, 0)  # DTS: A to the tower base, B onto A
-    path = tmp_path / "tower-2.json"
+    path = folder / "tower-2.json"
     save_problem(problem, path)
-    domain = next_domain()
-    sim = NodeProcess(
-        "dlgp_sim.sim_node",
-        domain,
-        tmp_path / "sim.log",
-        params(problem=str(path), camera_enabled="false", real_time_factor=0.5, stats_period=0.0),
+    domain = _DOMAINS()
+    sim_params = params(problem=str(path), real_time_factor=0.5, stats_period=0.0)
+    if not perception:
+        sim_params += params(camera_enabled="false")
+    common = params(problem=str(path), use_sim_time="true", stats_period=0.0)
+    remap = [] if perception else ["-r", "/dlgp/block_poses:=/sim/ground_truth"]
+    nodes = {"sim": NodeProcess("dlgp_sim.sim_node", domain, folder / "sim.log", sim_params)}
+    if perception:
+        nodes["perception"] = NodeProcess(
+            "dlgp_perception.perception_node", domain, folder / "perception.log", common
+        )
+    nodes["control"] = NodeProcess(
+        "dlgp_control.control_node", domain, folder / "control.log", [*common, *remap]
     )
-    control = control_on_ground_truth(domain, tmp_path, problem=str(path))
-    planner = NodeProcess(
-        "dlgp_planner.planner_node",
-        domain,
-        tmp_path / "planner.log",
-        [
-            *params(problem=str(path), use_sim_time="true", stats_period=0.0),
-            "-r",
-            "/dlgp/block_poses:=/sim/ground_truth",
-        ],
+    nodes["planner"] = NodeProcess(
+        "dlgp_planner.planner_node", domain, folder / "planner.log", [*common, *remap]
     )
     listener = Listener(domain)
     plans: list[dict[str, Any]] = []
@@ -86,14 +89,25 @@ def episode(tmp_path: Path) -> Iterator[Episode]:
         "/dlgp/plan", String, callback=lambda m: plans.append(json.loads(m.data)), keep_all=False
     )
     listener.subscribe("/sim/ground_truth", MarkerArray, depth=10, keep_all=False)
-    yield Episode(problem, listener, {"sim": sim, "control": control, "planner": planner}, plans)
-    listener.close()
-    assert planner.stop() == 0, planner.output()
-    control.stop()
-    sim.stop()
+    return Episode(problem, listener, nodes, plans)
 
 
-def test_a_two_block_tower_is_built_by_the_three_nodes(episode: Episode) -> None:
+def stop_episode(episode: Episode) -> None:
+    episode.listener.close()
+    assert episode.nodes["planner"].stop() == 0, episode.nodes["planner"].output()
+    for name, node in episode.nodes.items():
+        if name != "planner":
+            node.stop()
+
+
+@pytest.fixture
+def episode(tmp_path: Path) -> Iterator[Episode]:
+    started = start_episode(tmp_path, perception=False)
+    yield started
+    stop_episode(started)
+
+
+def assert_built_with_one_plan(episode: Episode) -> None:
     built = episode.listener.spin_until(lambda: episode.tower_stands() or not episode.alive(), EPISODE_S)
     assert built and episode.alive(), episode.logs()
     solved = episode.solved()
@@ -104,6 +118,20 @@ def test_a_two_block_tower_is_built_by_the_three_nodes(episode: Episode) -> None
         (solved[0]["plan_id"], k) for k in range(solved[0]["makespan"])
     }
     assert solved[-1]["cycle"]["p95_ms"] < 100.0
+
+
+def test_a_two_block_tower_is_built_by_the_three_nodes(episode: Episode) -> None:
+    assert_built_with_one_plan(episode)
+
+
+def test_a_two_block_tower_is_built_on_perceived_block_poses(tmp_path: Path) -> None:
+    """With the camera and perception_node: the block the hand hovers over after placing it is hidden
+    from the camera above (believed where the plan put it, kept while under the arm)."""
+    started = start_episode(tmp_path, perception=True)
+    try:
+        assert_built_with_one_plan(started)
+    finally:
+        stop_episode(started)
 
 
 def test_a_block_teleported_during_the_next_action_is_planned_around(episode: Episode) -> None:

@@ -31,8 +31,8 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
-#: ROS domains (170-199) of the planner node's test graphs.
-_DOMAINS = DomainPool(170, 30, stride=5)
+#: ROS domains (170-184) of the planner node's test graphs (185-199: the episodes).
+_DOMAINS = DomainPool(170, 15, stride=5)
 TICK = 0.02  # s of sim time (and about as much wall time) per step of the scripted world's clock
 
 
