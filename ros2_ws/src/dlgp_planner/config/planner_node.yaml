@@ -12,6 +12,7 @@ planner_node:
     stack_xy_tolerance: 0.02     # largest xy offset of a stacked block from its column's centre (m), 0 .. 1
     max_tilt_deg: 10.0           # largest lean of a block from vertical to rest flat (deg), 0 .. 90
     holder_tolerance: 0.03       # largest xy distance of the tool from its holder to be there (m), 0 .. 1
+    occlusion_radius: 0.15       # a stale pose this close to the arm seen from above is kept (m), 0 .. 1
     position_tolerance: 0.02     # the plan is kept while blocks are this close to where it expects them (m), 0 .. 1
     yaw_tolerance_deg: 5.0       # ... and their yaw this close, modulo 90 deg (deg), 0 .. 45
     dts_timeout: 1.0             # time limit of one DTS search (s of wall time), 0.001 .. 600

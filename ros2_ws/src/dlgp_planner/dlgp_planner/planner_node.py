@@ -92,6 +92,12 @@ PARAMETERS = (
         (0.0, 1.0),
     ),
     ParameterSpec(
+        "occlusion_radius",
+        PerceptionTolerances.occlusion_radius,
+        "a stale pose this close (xy) to the arm seen from above (base to TCP) is kept: the arm hides it (m)",
+        (0.0, 1.0),
+    ),
+    ParameterSpec(
         "position_tolerance",
         MonitorTolerances.position,
         "the plan is kept while every block is within this xy distance of where it expects it (m)",
@@ -145,6 +151,7 @@ class PlannerNode(Node):
                 xy_tolerance=params.get_float("stack_xy_tolerance"),
                 max_tilt_deg=params.get_float("max_tilt_deg"),
                 holder_tolerance=params.get_float("holder_tolerance"),
+                occlusion_radius=params.get_float("occlusion_radius"),
             ),
             monitor=MonitorTolerances(
                 position=params.get_float("position_tolerance"), yaw_deg=params.get_float("yaw_tolerance_deg")
