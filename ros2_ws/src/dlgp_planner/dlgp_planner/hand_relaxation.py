@@ -60,11 +60,11 @@ class Relaxation:
         return "; ".join(parts)
 
 
-def _tool_available(scene: WorldState) -> bool:
+def _tool_available(scene: WorldState, in_hand: bool) -> bool:
     p = scene.problem
     if p.tool is None:
         return False
-    if scene.held == p.tool.name:
+    if in_hand:
         return True
     site = tool_site(scene)
     return scene.tool_in_holder and grasp_reachable(site, PICK_REL_MAX) and not blockers(scene, site, ())
@@ -76,8 +76,12 @@ def _takeable(scene: WorldState, block: str) -> bool:
     return any(c.usable for c in option_checks(scene, block, None, pick_options(scene, block)))
 
 
-def _pullable(scene: WorldState, block: str) -> bool:
-    if scene.support.get(block) != TABLE or not scene.is_clear(block) or not _tool_available(scene):
+def _pullable(scene: WorldState, block: str, tool_in_hand: bool) -> bool:
+    if (
+        scene.support.get(block) != TABLE
+        or not scene.is_clear(block)
+        or not _tool_available(scene, tool_in_hand)
+    ):
         return False
     p = scene.problem
     assert p.tool is not None
@@ -94,8 +98,12 @@ def _pullable(scene: WorldState, block: str) -> bool:
 def relax(state: WorldState) -> Relaxation:
     """Remove every block that can be taken or pulled, until nothing changes."""
     scene = state.copy()
-    if scene.held is not None and not scene.is_tool(scene.held):
-        scene.support.pop(scene.held, None)  # a block in the hand is as good as removed
+    # the hook in the hand stays there for every pull (removing a block must not drop it: a state in
+    # the middle of a tool episode was proved infeasible so)
+    tool_in_hand = scene.held is not None and scene.is_tool(scene.held)
+    if scene.held is not None:
+        if not tool_in_hand:
+            scene.support.pop(scene.held, None)  # a block in the hand is as good as removed
         scene.held = None
     removed: list[str] = []
     changed = True
@@ -103,7 +111,7 @@ def relax(state: WorldState) -> Relaxation:
         changed = False
         for base in list(scene.columns()):
             top = scene.top_of(base)
-            if _takeable(scene, top) or _pullable(scene, top):
+            if _takeable(scene, top) or _pullable(scene, top, tool_in_hand):
                 removed.append(top)
                 scene = scene.apply(Action("pick", top))
                 scene.support.pop(top, None)
