@@ -234,3 +234,22 @@ def test_a_stale_pose_under_the_arm_is_kept_and_elsewhere_unknown() -> None:
     assert arm_shadow_distance(0.45, 0.25, (0.9, 0.5)) == pytest.approx(0.0, abs=1e-12)  # under the arm
     assert arm_shadow_distance(0.6, 0.0, (0.5, 0.0)) == pytest.approx(0.1)  # beyond the TCP
     assert arm_shadow_distance(-0.1, 0.0, (0.5, 0.0)) == pytest.approx(0.1)  # behind the base
+
+
+def test_a_stale_pose_beyond_the_tcp_is_kept_while_the_hand_holds_the_hook() -> None:
+    """During a pull the hook's foot lies behind the block it drags, out past the TCP, and hides it from
+    the camera: within the hook's reach beyond the TCP a stale pose counts as hidden, only then."""
+    problem = problem_of("tower_tool")
+    assert problem.tool is not None
+    state = WorldState.initial(problem)
+    poses = true_poses(state, 1.0)
+    name = problem.block_names[0]
+    x, y = poses[name].position[:2]
+    r = math.hypot(x, y)
+    hand = (x * (r - 0.25) / r, y * (r - 0.25) / r)  # the TCP 0.25 m nearer the base than the block
+    poses[name] = _restamped(poses[name], 0.0)
+    assert not perceive_state(problem, poses, now=1.4, hand_xy=hand).known  # an empty hand: unknown
+    with_hook = perceive_state(problem, poses, now=1.4, holds=problem.tool.name, hand_xy=hand)
+    assert with_hook.state is not None and with_hook.state.pose[name][:2] == pytest.approx((x, y))
+    assert arm_shadow_distance(0.9, 0.0, (0.5, 0.0), beyond=0.3) == pytest.approx(0.1)
+    assert arm_shadow_distance(0.7, 0.0, (0.5, 0.0), beyond=0.3) == pytest.approx(0.0)

@@ -16,8 +16,9 @@ Rules, in order (tolerances in :class:`PerceptionTolerances`):
    from the camera and keeps its old stamp, docs/spec/ros-graph.md), so a column is known while its top
    block is fresh; a block counts as standing on another when rule 4 finds it stacked there. So is a
    stale block (or tool) within ``occlusion_radius`` (0.15 m) in xy of the arm seen from above, the
-   segment from the robot's base (the world origin) to the TCP (the status's ``ee``): the arm hides it
-   from a camera above (after a place, the arm hovers over the block and its neighbours).
+   segment from the robot's base (the world origin) to the TCP (the status's ``ee``), continued by the
+   hook's reach when the hand holds the hook: the arm hides it from a camera above (after a place, the
+   arm hovers over the block and its neighbours; during a pull the hook covers the block it drags).
 3. **Not flat**: a block (not held) whose z axis leans more than ``max_tilt_deg`` (10 deg) from the
    vertical is tilted: no state. One whose centre is more than ``z_tolerance`` below the table's
    ``height / 2`` fell off the table: no state.
@@ -88,12 +89,17 @@ def tilt_deg(orientation: tuple[float, float, float, float]) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, cos_tilt))))
 
 
-def arm_shadow_distance(x: float, y: float, hand_xy: tuple[float, float]) -> float:
+def arm_shadow_distance(x: float, y: float, hand_xy: tuple[float, float], beyond: float = 0.0) -> float:
     """Distance (m) in xy from (x, y) to the arm seen from above: the segment from the robot's base (the
-    world origin) to the TCP at ``hand_xy``."""
+    world origin) to the TCP at ``hand_xy``, continued ``beyond`` (m) further out along the same
+    direction (the hook in the hand reaches out past the TCP: during a pull its foot lies behind the
+    block it drags, which the camera then cannot see)."""
     hx, hy = hand_xy
     length2 = hx * hx + hy * hy
-    t = 0.0 if length2 == 0.0 else max(0.0, min(1.0, (x * hx + y * hy) / length2))
+    if length2 == 0.0:
+        return math.hypot(x, y)
+    t_max = 1.0 + beyond / math.sqrt(length2)
+    t = max(0.0, min(t_max, (x * hx + y * hy) / length2))
     return math.hypot(x - t * hx, y - t * hy)
 
 
@@ -120,12 +126,15 @@ def perceive_state(
     known, then no pose counts as hidden by the arm); see the module docstring for the rules."""
     tol = tolerances if tolerances is not None else PerceptionTolerances()
 
+    tool = problem.tool
+    beyond = tool.hook_reach if tool is not None and holds == tool.name else 0.0
+
     def hidden_by_hand(pose: BlockPose) -> bool:
         if hand_xy is None:
             return False
-        return arm_shadow_distance(pose.position[0], pose.position[1], hand_xy) <= tol.occlusion_radius
+        distance = arm_shadow_distance(pose.position[0], pose.position[1], hand_xy, beyond)
+        return distance <= tol.occlusion_radius
 
-    tool = problem.tool
     names = problem.block_names
     if holds is not None and holds not in names and (tool is None or holds != tool.name):
         return PerceivedState(None, f"the hand holds {holds!r}, which the problem does not have")
