@@ -10,7 +10,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 export MUJOCO_GL := egl
 
-.PHONY: setup test lint typecheck run run-loop bench bench-tables clean
+.PHONY: setup test lint typecheck run run-loop run-open-loop bench bench-tables clean
 
 setup: $(STAMP)
 
@@ -33,24 +33,32 @@ typecheck: setup
 test: lint typecheck
 	$(BIN)/pytest
 
+# The main job (docs/launcher.md): the reactive stack closed loop on Tower-Tool-4. The four nodes run as
+# processes (sim, perception, control, the 10 Hz planner), the sim in lock-step with the controller;
+# once the first action is done the tower's top block is teleported out of the arm's reach, and the
+# planner re-plans from what the camera sees (a pull with the hook). Report, logs, bag and video in
+# out/run/.
 run: setup
+	@mkdir -p out
+	$(BIN)/dlgp-gen tower_tool 4 --seed 0 -o out/tower_tool-4-s0.json
+	rm -rf out/run
+	$(BIN)/dlgp run out/tower_tool-4-s0.json --disturb ros2_ws/src/dlgp_bringup/examples/tower_tool-4-s0-out-of-reach.yaml --out out/run --record out/run/bag --video out/run/run.mp4
+	@echo "report: out/run/report.md (and report.json)"
+	@echo "video:  out/run/run.mp4 (camera view beside a 3D view, the current action on it)"
+	@echo "logs:   out/run/*.log; bag: out/run/bag"
+
+run-loop: run
+
+# The same problem open loop, without ROS: one plan (DTS + full optimisation) carried out by the
+# controller in MuJoCo on ground-truth poses.
+run-open-loop: setup
 	@mkdir -p out
 	$(BIN)/dlgp-gen tower_tool 4 --seed 0 -o out/tower_tool-4-s0.json
 	$(BIN)/dlgp-plan out/tower_tool-4-s0.json -o out/tower_tool-4-s0.plan.json --full-opt --plot out/tower_tool-4-s0.png
 	$(BIN)/dlgp-validate out/tower_tool-4-s0.json out/tower_tool-4-s0.plan.json
 	$(BIN)/dlgp-execute out/tower_tool-4-s0.json out/tower_tool-4-s0.plan.json -o out/tower_tool-4-s0.mp4
-	@echo "problem: out/tower_tool-4-s0.json"
-	@echo "plan:    out/tower_tool-4-s0.plan.json"
-	@echo "picture: out/tower_tool-4-s0.png"
+	@echo "plan:    out/tower_tool-4-s0.plan.json, picture: out/tower_tool-4-s0.png"
 	@echo "video:   out/tower_tool-4-s0.mp4 (the plan carried out by the controller in MuJoCo)"
-
-# The closed loop (docs/launcher.md): the four nodes as processes on Tower-Tool-4, the top block
-# teleported out of the arm's reach after the first action; report, logs and bag in out/run-loop/.
-run-loop: setup
-	@mkdir -p out
-	$(BIN)/dlgp-gen tower_tool 4 --seed 0 -o out/tower_tool-4-s0.json
-	rm -rf out/run-loop
-	$(BIN)/dlgp run out/tower_tool-4-s0.json --disturb ros2_ws/src/dlgp_bringup/examples/tower_tool-4-s0-out-of-reach.yaml --out out/run-loop --record out/run-loop/bag
 
 # The committed figures of docs/benchmarks.md (each bench rewrites only its own marked section).
 bench: setup
