@@ -529,6 +529,7 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
         actions_done=observer.tracker.done,
         actions_failed=observer.tracker.failed,
         plan_ids=observer.tracker.plan_ids,
+        pauses=dict(observer.tracker.pauses),
         disturbances=applied,
         block_errors=errors,
         goal_reached_at=watch.reached_at,
