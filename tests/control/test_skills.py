@@ -395,3 +395,17 @@ def test_an_action_that_starts_low_rises_first_and_a_pick_of_the_held_object_has
     offset = held_by(world, grip, "A")
     assert float(offset.position[2]) == pytest.approx(grasp_height(0.05, False, CFG.grasp_depth))
     assert action_phases(command, world.observation(), scene, grip) == []
+
+
+def test_a_place_done_remembers_where_the_block_was_put() -> None:
+    """The controller keeps the goal pose of what it put down, with the release time: the arm hovering
+    over it then hides it from a camera above, and a later action on it must not use its old pose."""
+    world = ScriptedWorld(two_blocks())
+    driver = Driver(world)
+    assert not driver.executor.scene.placed
+    driver.command(Action("move", "A", BlockTarget("B")))
+    assert driver.run_until_finished() and driver.executor.state == "done", driver.executor.reason
+    pose, since = driver.executor.scene.placed["A"]
+    assert distance_xy(pose.position, world.objects["B"].position) < 1e-9
+    first = driver.cycles_in("retreat")[0].obs.t  # the retreat starts in the cycle the release ends
+    assert first - 0.011 <= since <= first

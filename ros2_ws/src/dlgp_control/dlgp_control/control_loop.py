@@ -9,6 +9,7 @@ here reads the simulator: the inputs are what ``/joint_states`` and ``/dlgp/bloc
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -96,7 +97,7 @@ class ArmController:
         kin = self.model.compute(q, v)
         tcp = Pose(kin.position, kin.rotation)
         speed = float(np.linalg.norm(kin.twist[:3]))
-        obs = Observation(t, tcp, speed, float(finger_width), dict(self.poses), dict(self.seen))
+        obs = Observation(t, tcp, speed, float(finger_width), self._current_poses(), dict(self.seen))
         self.last_observation = obs
         age = None if self.poses_time is None else t - self.poses_time
         setpoint = self.executor.step(obs, age)
@@ -112,6 +113,18 @@ class ArmController:
         tau = self.limiter(tau, dt)
         error = float(np.linalg.norm(setpoint.tcp.position - tcp.position))
         return ControlOutput(tau, setpoint.opening, tcp, setpoint, error)
+
+    def _current_poses(self) -> dict[str, Pose]:
+        """The latest poses, where an object this controller has put down since it was last seen at
+        the pose it was put down at (:attr:`Scene.placed`); an object in the hand is no longer placed."""
+        placed = self.executor.scene.placed
+        if self.executor.held is not None:
+            placed.pop(self.executor.held, None)
+        poses = dict(self.poses)
+        for name, (pose, since) in placed.items():
+            if self.seen.get(name, -math.inf) < since:
+                poses[name] = pose
+        return poses
 
     def status(self, paused_reason: str | None = None) -> dict[str, Any] | None:
         """The ``dlgp-action-status/1`` document of the last cycle (None before the first); with

@@ -110,7 +110,10 @@ class Retreat(StraightUp):
 
     def done(self, obs: Observation) -> str | None:
         assert self.goal is not None and self.since is not None
-        return self.scene.goal_missed(self.poses.name, self.goal, obs, self.since)
+        missed = self.scene.goal_missed(self.poses.name, self.goal, obs, self.since)
+        if missed is None:
+            self.scene.placed[self.poses.name] = (self.goal, self.since)
+        return missed
 
 
 def place_phases(scene: Scene, grip: Grip, name: str, goal: ObjectTarget) -> list[Phase]:

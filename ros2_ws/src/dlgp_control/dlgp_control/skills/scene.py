@@ -59,6 +59,10 @@ class Scene:
             self.dims[problem.tool.name] = ObjectDims(hook.width, hook.height, True)
         self.empty_opening = min(MAX_OPENING, max(d.width for d in self.dims.values()) + config.open_margin)
         """Gripper opening (m) with nothing in the hand: wide enough for any object."""
+        self.placed: dict[str, tuple[Pose, float]] = {}
+        """Objects this controller put down, with the goal pose (world) and the sim time (s) of their
+        release: a pose of the object seen before then is out of date (the arm, hovering over what it has
+        just placed, hides it from a camera above), and the placed pose stands in for it."""
 
     @property
     def tool(self) -> str | None:
