@@ -4,6 +4,7 @@ action fails, holds back actions when no state can be built, and resumes by itse
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 
 import pytest
@@ -114,8 +115,33 @@ def test_a_failed_action_is_planned_again_under_a_new_plan_id() -> None:
     world.fail_next = True
     outputs = run(loop, world, 120)
     replans = [o for o in outputs if o.verdict == "replan"]
-    assert len(replans) == 2 and "action 0 failed: scripted failure" in replans[1].reason
+    waits = [o for o in outputs if o.verdict == "wait"]
+    assert len(replans) == 2 and "action 0 failed: scripted failure" in waits[0].reason
+    assert "failed 1 time(s) in a row" in waits[0].reason and waits[0].action is None
     assert len(plan_ids(outputs)) == 2
+    assert not goal_conflicts(world.state)
+
+
+def test_an_action_that_keeps_failing_is_sent_again_after_a_growing_wait() -> None:
+    """A controller that refuses an action at once is not sent it again at every cycle: the loop waits
+    1, 2, 4 s (of sim time) before the next try, sends nothing meanwhile, and goes on once it works."""
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem)
+    failures = {"left": 3}
+
+    def fail_while_left(i: int) -> None:
+        if failures["left"] and world.command is not None and not world.fail_next:
+            world.fail_next = True
+            failures["left"] -= 1
+
+    outputs = run(loop, world, 200, before=fail_while_left)
+    sent = [k for k, o in enumerate(outputs) if o.action is not None]
+    starts = [k for k in sent if k == 0 or outputs[k - 1].action is None]
+    gaps = [(b - a) * 0.1 for a, b in itertools.pairwise(starts)]
+    # each try lasts 3 cycles (the scripted action), then the wait: 1, 2, 4 s
+    assert gaps == pytest.approx([0.3 + 1.0, 0.3 + 2.0, 0.3 + 4.0], abs=0.15)
+    assert len(plan_ids(outputs)) == 4  # the first plan and one per try after a failure, not one per cycle
     assert not goal_conflicts(world.state)
 
 

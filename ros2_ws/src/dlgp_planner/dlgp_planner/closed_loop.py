@@ -58,6 +58,8 @@ from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, TrackedPla
 
 #: Cycles over which the published p50 / p95 cycle times are taken.
 CYCLE_WINDOW = 200
+MAX_BACKOFF = 8.0
+"""Longest wait (s of sim time) before an action that keeps failing is sent again."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,10 @@ class LoopConfig:
     """Time limit (s of wall time) of one DTS search."""
     rules: str = "panda"
     """DTS's rules: ``panda`` (the robot's) or ``spec``."""
+    retry_backoff: float = 1.0
+    """Sim time (s) the loop waits before it sends again an action that has just failed, doubled at each
+    further failure of the same action (up to :data:`MAX_BACKOFF`): a controller that refuses an action
+    at once would otherwise be sent it again, under a new plan id, at every cycle."""
 
 
 @dataclass(frozen=True)
@@ -109,6 +115,9 @@ class ClosedLoopPlanner:
         self.improver = improver
         self._improved: tuple[str, FullOptResult] | None = None
         self.improvements = 0
+        self.failures: dict[str, tuple[int, float]] = {}
+        """Actions that failed (by their text): how often in a row, and the sim time until which the loop
+        waits before it sends that action again."""
 
     # -- inputs ------------------------------------------------------------------------------------
     def update_poses(self, records: Iterable[BlockPose]) -> list[str]:
@@ -162,16 +171,29 @@ class ClosedLoopPlanner:
             return "wait", f"no world state: {perceived.reason}"
         assessment = monitor.assess(perceived.state, self.status)
         if assessment.verdict == Verdict.ADVANCE:
+            self.failures.clear()
             monitor.advance()
             return assessment.verdict.value, assessment.reason
         if assessment.verdict == Verdict.KEEP:
             return assessment.verdict.value, assessment.reason
+        failed = self._failed_action(now)
         result = dynamic_tree_search(
             self.problem, initial=perceived.state, timeout=self.config.dts_timeout, rules=self.config.rules
         )
         self.replans += 1
         if result.solved:
             self.last_failure = None
+            first = str(result.actions[0]) if result.actions else None
+            if first is None or first not in self.failures:
+                self.failures.clear()  # another first action: the world has changed
+            else:
+                count, until = self.failures[first]
+                if now < until:
+                    monitor.drop()
+                    return "wait", (
+                        f"{first} failed {count} time(s) in a row; it is sent again from "
+                        f"{until:.1f} s of sim time ({assessment.reason if failed else 'waiting'})"
+                    )
             plan = monitor.adopt(result, perceived.state)
             if self.improver is not None:
                 self.improver.submit(plan)
@@ -179,6 +201,24 @@ class ClosedLoopPlanner:
             self.last_failure = result
             monitor.drop()
         return Verdict.REPLAN.value, assessment.reason
+
+    def _failed_action(self, now: float) -> str | None:
+        """If the controller reports the current action failed: record it (the back-off of
+        :attr:`LoopConfig.retry_backoff`) and return its text; else None."""
+        plan, status = self.monitor.plan, self.status
+        if (
+            plan is None
+            or plan.current is None
+            or status is None
+            or status.state != State.FAILED
+            or not status.refers_to(plan.plan_id, plan.seq)
+        ):
+            return None
+        key = str(plan.current)
+        count = self.failures.get(key, (0, 0.0))[0] + 1
+        wait = min(MAX_BACKOFF, self.config.retry_backoff * 2.0 ** (count - 1))
+        self.failures[key] = (count, now + wait)
+        return key
 
     def _improve(self, verdict: str) -> None:
         """Collect a finished full optimisation; adopt its later placements into the current plan in a
