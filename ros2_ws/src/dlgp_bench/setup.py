@@ -28,6 +28,7 @@ setup(
             "dlgp-execute-bench = dlgp_bench.execute_bench:main",
             "dlgp-perception-bench = dlgp_bench.perception.bench:main",
             "dlgp-perception-replay = dlgp_bench.perception.replay:main",
+            "dlgp-arm-clearance-map = dlgp_bench.arm_clearance_map:main",
             "dlgp-reach-map = dlgp_bench.reach_map:main",
             "dlgp-sim-bench = dlgp_bench.sim.bench:main",
         ],
