@@ -160,3 +160,68 @@ def test_the_wrist_window_stops_short_of_joint_7s_limit() -> None:
         PLACE_REL_MAX + 1e-3, PLACE_REL_MAX
     )
     assert wrist_allows(-PICK_REL_MAX, PICK_REL_MAX) and not wrist_allows(-PICK_REL_MAX - 1e-3, PICK_REL_MAX)
+
+
+def test_a_tall_column_between_the_base_and_the_site_blocks_it_by_the_arm() -> None:
+    """The pick of a block on the table at 0.65 m: a column 0.10 m nearer the base, tall (0.35 m), is
+    under the wrist and the forearm; short (0.10 m), or as tall beside the radial line, it is not; the
+    hand alone (palm and fingers) would not touch it at all."""
+    site = hc.GraspSite(0.65, 0.0, 0.0, 0.03, 0.06)
+    tall = hc.Neighbour(0.55, 0.0, 0.0, 0.05, 0.35)
+    assert site.blocked_by(tall) and site.part_touching(tall) == "arm"
+    assert site.hand_reach_of(tall.top) is not None and len(site.reach_of(tall.top)) == 2
+    assert not site.blocked_by(hc.Neighbour(0.55, 0.0, 0.0, 0.05, 0.10))
+    assert not site.blocked_by(hc.Neighbour(0.55, 0.25, 0.0, 0.05, 0.35))
+    # 0.15 m beyond the site: the arm (link 7 turns up to 0.1 m beyond the TCP) is not there
+    assert not site.blocked_by(hc.Neighbour(0.80, 0.0, 0.0, 0.05, 0.35))
+    # the same, turned to another azimuth (joint 1 turns the whole arm)
+    a = 0.9
+    turned = hc.GraspSite(0.65 * math.cos(a), 0.65 * math.sin(a), a, 0.03, 0.06)
+    assert turned.blocked_by(hc.Neighbour(0.55 * math.cos(a), 0.55 * math.sin(a), 0.3, 0.05, 0.35))
+    assert not turned.blocked_by(hc.Neighbour(0.55 * math.cos(a), 0.55 * math.sin(a), 0.3, 0.05, 0.10))
+
+
+def test_the_arm_blocks_from_the_height_of_its_underside_on() -> None:
+    """Between the short and the tall column there is one height, the table's underside of the links
+    above that TCP (less the clearance), from which the column blocks; it rises with the distance."""
+    site = hc.GraspSite(0.65, 0.0, 0.0, 0.03, 0.06)
+    tops = np.linspace(0.05, 0.5, 91)
+    near = [site.blocked_by(hc.Neighbour(0.55, 0.0, 0.0, 0.05, float(t))) for t in tops]
+    far = [site.blocked_by(hc.Neighbour(0.40, 0.0, 0.0, 0.05, float(t))) for t in tops]
+    first_near, first_far = near.index(True), far.index(True)
+    assert all(near[first_near:]) and all(far[first_far:])
+    assert tops[first_near] < tops[first_far]
+
+
+@pytest.mark.parametrize("azimuth", [0.0, 0.7, -1.1])
+def test_the_arm_shadow_contains_every_site_the_arm_would_block(azimuth: float) -> None:
+    """arm_shadow (the placement regions' polygon) holds every TCP position whose arm footprint meets
+    the column, sampled on a grid around it; and it is not the whole table (points off the radial line
+    and nearer the base than the column are outside)."""
+    c, s = math.cos(azimuth), math.sin(azimuth)
+    column = hc.Neighbour(0.5 * c, 0.5 * s, 0.2, 0.05, 0.30)
+    tcp_z = 0.03
+    shadow = hc.arm_shadow(column, tcp_z, hc.PLAN_SLACK)
+    assert shadow is not None
+    blocked = outside = 0
+    for x in np.linspace(-0.8, 0.8, 65):
+        for y in np.linspace(-0.8, 0.8, 65):
+            site = hc.GraspSite(float(x), float(y), 0.0, tcp_z, 0.06, hc.PLAN_SLACK)
+            arm = site.arm(column.top)
+            square = hc.rectangle(column.x, column.y, column.yaw, column.size / 2, column.size / 2)
+            if arm is not None and hc.rectangles_overlap(arm, square, hc.TOUCH_TOL):
+                blocked += 1
+                assert _inside(shadow, np.array([x, y])), (x, y)
+            elif not _inside(shadow, np.array([x, y])):
+                outside += 1
+    assert blocked > 5 and outside > 0.9 * 65 * 65 - blocked
+    assert not _inside(shadow, np.array([0.2 * c, 0.2 * s]))
+
+
+def _inside(polygon: np.ndarray, point: np.ndarray) -> bool:
+    n = len(polygon)
+    for k in range(n):
+        a, b = polygon[k], polygon[(k + 1) % n]
+        if (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]) < -1e-12:
+            return False
+    return True

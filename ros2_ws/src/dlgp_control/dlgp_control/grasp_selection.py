@@ -6,7 +6,8 @@ square block the yaws 90 degrees apart within :data:`~dlgp_interfaces.hand.PICK_
 neutral heading (the direction from the base to the object), for the hook the one turn the planner
 assumes too (:func:`dlgp_interfaces.hook.tool_grasp_delta`). An option is *usable* when the hand's rules
 that the planner plans with hold (:func:`dlgp_interfaces.hand.site_usable`): at the usual grasp depth
-no neighbour meets the palm or the fingers and the arm reaches the TCP, at the grasp and, when the
+no neighbour meets the palm, the fingers or the arm's links above them (a tall column between the
+base and the grasp: the wrist and the forearm come down toward the base) and the arm reaches the TCP, at the grasp and, when the
 goal is known, at the goal. The usable options are scored by how far the wrist turns from neutral at
 the grasp and at the goal, by how much the pads' closing axis points at close neighbours as tall as
 the pads' height, and, for a block, by how far it must be raised to clear the neighbours' tops
@@ -154,7 +155,9 @@ def _usability(
         return "out of the arm's reach"
     hit = blockers(site, neighbours)
     if hit and not obj.is_tool:
-        return f"the hand would touch {', '.join(names[i] for i in hit)}"
+        return (
+            f"the {_parts(site, [neighbours[i] for i in hit])} would touch {', '.join(names[i] for i in hit)}"
+        )
     if goal is None or goal.z is None or obj.is_tool:
         return None
     place = GraspSite(
@@ -165,8 +168,16 @@ def _usability(
     there = [(n, name) for n, name in zip(at_place, place_names, strict=True) if name not in goal.below]
     hit = blockers(place, [n for n, _ in there])
     if hit:
-        return f"the hand would touch {', '.join(there[i][1] for i in hit)} at its place"
+        parts = _parts(place, [there[i][0] for i in hit])
+        return f"the {parts} would touch {', '.join(there[i][1] for i in hit)} at its place"
     return None
+
+
+def _parts(site: GraspSite, touched: Sequence[Neighbour]) -> str:
+    """ "hand", "arm" or "hand and arm": which parts at ``site`` touch the ``touched`` neighbours (the
+    arm: its wrist or forearm over a tall column between the base and the grasp)."""
+    parts = {site.part_touching(n) for n in touched}
+    return " and ".join(p for p in ("hand", "arm") if p in parts) or "hand"
 
 
 def choose_grasp(

@@ -17,12 +17,22 @@ yaw ψ, at height ``tcp_z``, the fingers ``opening`` apart. What it occupies:
   ``±palm_half_across(h)`` (TCP x) by ``±PALM_HALF_ALONG`` (TCP y), widest at its top (the arm
   above it is narrower than the hand);
 - the **fingers**: ``±FINGER_HALF_ACROSS`` by ``±(opening / 2 + FINGER_OUTSIDE)``, from
-  ``tcp_z - FINGER_BELOW_TCP`` up to the palm.
+  ``tcp_z - FINGER_BELOW_TCP`` up to the palm;
+- the **arm** (links 3-7 above the hand: the wrist sits toward the base, the forearm rises from it to
+  the elbow): at height h above the TCP, the footprint of its parts below that height, a rectangle
+  along the radial direction (from the robot's base to the TCP) from ``rho_lo`` to ``rho_hi`` by
+  ``±half_width`` across, read from the robot model's table (:mod:`dlgp_description.arm_clearance`);
+  it does not turn with the hand's yaw (the table is the union over the yaws the wrist allows). So a
+  tall column between the base and a grasp (a tower under construction) is hit by the wrist or the
+  forearm while the hand goes down, even far from the palm.
 
 A neighbour (a column: square footprint, top height) *blocks* the site when its footprint comes within
 :data:`CLEARANCE` of the palm's cross-section at the neighbour's top (plus :data:`CLEARANCE`), its top
-being within :data:`CLEARANCE` of the palm's underside or higher, or the same for the fingers. Both rectangles are symmetric under a half turn, so a square block has two
-distinct grasp *axes*: ψ = yaw and ψ = yaw + π/2 (:func:`axis_yaw`).
+being within :data:`CLEARANCE` of the palm's underside or higher, or the same for the fingers, or the
+same for the arm's footprint below the neighbour's top plus :data:`CLEARANCE`
+(:meth:`GraspSite.reach_of` gives every convex polygon a neighbour of a given height can meet). The
+hand's rectangles are symmetric under a half turn, so a square block has two distinct grasp *axes*:
+ψ = yaw and ψ = yaw + π/2 (:func:`axis_yaw`); the arm's footprint is the same for both.
 
 Lengths in m, angles in rad, world frame (x forward, y left, z up, table at z = 0).
 """
@@ -35,6 +45,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from dlgp_description.arm_clearance import arm_clearance_table
 from dlgp_description.panda import ARM_UPPER, HOME_Q, MAX_OPENING
 from dlgp_description.reach import reach_table
 
@@ -146,20 +157,34 @@ class GraspSite:
         """A neighbour whose top is above this height (m) and that comes near the fingers is hit."""
         return self.tcp_z - FINGER_BELOW_TCP - CLEARANCE
 
+    def arm(self, top: float) -> np.ndarray | None:
+        """The arm's footprint that a neighbour whose top is at ``top`` (m) can meet: the parts of its
+        links below ``top + CLEARANCE`` (:func:`arm_footprint`), grown by :data:`CLEARANCE` and the
+        slack (4 x 2 corners, ccw, along the radial direction at the site), or None when the arm is
+        higher than that everywhere (or the site is at the base's axis)."""
+        return arm_footprint(self.x, self.y, self.tcp_z, top + CLEARANCE - self.tcp_z, CLEARANCE + self.slack)
+
     def blocked_by(self, neighbour: Neighbour) -> bool:
-        """Whether the palm or the fingers at this site would touch ``neighbour``."""
-        reach = math.hypot(PALM_HALF_ALONG, PALM_PROFILE[-1][1]) + math.sqrt(2.0) * (CLEARANCE + self.slack)
-        if math.hypot(neighbour.x - self.x, neighbour.y - self.y) > reach + neighbour.size / math.sqrt(2.0):
-            return False  # further than the hand's circumscribed circle reaches
-        rect = self.reach_of(neighbour.top)
-        if rect is None:
-            return False
+        """Whether the palm, the fingers or the arm at this site would touch ``neighbour``."""
+        return self.part_touching(neighbour) is not None
+
+    def part_touching(self, neighbour: Neighbour) -> str | None:
+        """Which part at this site would touch ``neighbour``: "hand" (the palm or the fingers), else
+        "arm" (:meth:`arm`), else None."""
         square = rectangle(
             neighbour.x, neighbour.y, neighbour.yaw, neighbour.size / 2.0, neighbour.size / 2.0
         )
-        return rectangles_overlap(rect, square, TOUCH_TOL)
+        reach = math.hypot(PALM_HALF_ALONG, PALM_PROFILE[-1][1]) + math.sqrt(2.0) * (CLEARANCE + self.slack)
+        if math.hypot(neighbour.x - self.x, neighbour.y - self.y) <= reach + neighbour.size / math.sqrt(2.0):
+            rect = self.hand_reach_of(neighbour.top)
+            if rect is not None and rectangles_overlap(rect, square, TOUCH_TOL):
+                return "hand"
+        arm = self.arm(neighbour.top)
+        if arm is not None and rectangles_overlap(arm, square, TOUCH_TOL):
+            return "arm"
+        return None
 
-    def reach_of(self, top: float) -> np.ndarray | None:
+    def hand_reach_of(self, top: float) -> np.ndarray | None:
         """The part of the hand that a neighbour whose top is at ``top`` (m) can meet: the palm's
         cross-section (:meth:`palm`) if the top is above the palm's floor, else the fingers' rectangle if
         above theirs, else None (it passes under the hand)."""
@@ -168,6 +193,110 @@ class GraspSite:
         if top > self.finger_floor:
             return self.fingers()
         return None
+
+    def reach_of(self, top: float) -> list[np.ndarray]:
+        """Every convex polygon (k x 2 corners, ccw) that a neighbour whose top is at ``top`` (m) can
+        meet: the hand's part (:meth:`hand_reach_of`) and the arm's footprint (:meth:`arm`), those that
+        come that low (empty: it passes under the hand and the arm)."""
+        return [rect for rect in (self.hand_reach_of(top), self.arm(top)) if rect is not None]
+
+
+def arm_footprint(x: float, y: float, tcp_z: float, above: float, grow: float) -> np.ndarray | None:
+    """The footprint (4 x 2 corners, ccw, world m) of the arm's parts below ``tcp_z + above`` for a
+    top-down TCP at (``x``, ``y``, ``tcp_z``) (:meth:`~dlgp_description.arm_clearance.ArmClearanceTable.footprint`:
+    along the radial direction, from ``rho_lo`` to ``rho_hi`` beyond the TCP, ``±half_width`` across),
+    grown by ``grow`` (m) on every side; None when no part is that low or (x, y) is at the base's axis."""
+    radius = math.hypot(x, y)
+    if radius < 1e-9:
+        return None
+    f = _footprint(round(tcp_z, 6), round(radius, 6), round(above, 6))
+    if f is None:
+        return None
+    lo, hi, half = f
+    ux, uy = x / radius, y / radius
+    mid = (lo + hi) / 2.0
+    return rectangle(x + mid * ux, y + mid * uy, math.atan2(uy, ux), (hi - lo) / 2.0 + grow, half + grow)
+
+
+@functools.lru_cache(maxsize=65536)
+def _footprint(tcp_z: float, radius: float, above: float) -> tuple[float, float, float] | None:
+    table = arm_clearance_table()
+    if above < table.lowest:
+        return None
+    f = table.footprint(tcp_z, radius, above)
+    return None if f is None else (f.rho_lo, f.rho_hi, f.half_width)
+
+
+SHADOW_ARC_SEGMENTS = 4
+"""Edges of the polygon that circumscribes the outer arc of an arm shadow (:func:`arm_shadow`)."""
+
+
+def arm_shadow(neighbour: Neighbour, tcp_z: float, slack: float = 0.0) -> np.ndarray | None:
+    """The TCP positions (x, y) at height ``tcp_z`` (m) at which the arm's footprint
+    (:meth:`GraspSite.arm`, grown by :data:`CLEARANCE` + ``slack``) meets ``neighbour``: a convex
+    polygon (ccw corners, world m) that contains them, or None when the arm passes over the neighbour
+    at every radius.
+
+    The footprint lies along the radial line through the TCP, so the neighbour (centre at radius
+    ``rho_n``, azimuth ``phi_n``, circumradius ``s``) can be met only from azimuths within
+    ``alpha = asin((half_width + grow + s) / rho_n)`` of ``phi_n`` and TCP radii from
+    ``rho_n cos(alpha) - rho_hi - grow - s`` to ``rho_n - rho_lo + grow + s``: an annular sector, taken
+    with its inner arc cut by the chord and its outer arc circumscribed (conservative). The footprint is
+    the union over the TCP radii of that band (:meth:`~dlgp_description.arm_clearance.ArmClearanceTable.envelope`,
+    the band recomputed from it until it no longer grows)."""
+    polygon = _arm_shadow(neighbour, round(tcp_z, 7), slack)
+    return None if polygon is None else polygon.copy()
+
+
+@functools.lru_cache(maxsize=16384)
+def _arm_shadow(neighbour: Neighbour, tcp_z: float, slack: float) -> np.ndarray | None:
+    table = arm_clearance_table()
+    above = neighbour.top + CLEARANCE - tcp_z
+    if above < table.lowest:
+        return None
+    grow = CLEARANCE + slack
+    s = neighbour.size / math.sqrt(2.0)
+    rho_n = math.hypot(neighbour.x, neighbour.y)
+    phi_n = math.atan2(neighbour.y, neighbour.x)
+    r_from, r_to = table.radii[0], table.radii[-1]
+    band: tuple[float, float] | None = None
+    f = None
+    for _ in range(4):
+        f = table.envelope(tcp_z, r_from, r_to, above)
+        if f is None:
+            return None
+        ratio = (f.half_width + grow + s) / max(rho_n, 1e-9)
+        alpha = math.asin(ratio) if ratio < math.sin(math.radians(80.0)) else math.radians(80.0)
+        new = (max(0.0, rho_n * math.cos(alpha) - f.rho_hi - grow - s), rho_n - f.rho_lo + grow + s)
+        if band is not None and new[0] >= band[0] - 1e-9 and new[1] <= band[1] + 1e-9:
+            break
+        band = new if band is None else (min(band[0], new[0]), max(band[1], new[1]))
+        r_from, r_to = band
+    assert band is not None
+    f = table.envelope(tcp_z, band[0], band[1], above)  # over the final band (it contains every earlier one)
+    if f is None:
+        return None
+    ratio = (f.half_width + grow + s) / max(rho_n, 1e-9)
+    if ratio >= math.sin(math.radians(80.0)):
+        # a neighbour near the base's axis: every azimuth around it, the whole disk of the band's radius
+        return convex_hull(_arc(0.0, math.pi, band[1], 4 * SHADOW_ARC_SEGMENTS))
+    alpha = math.asin(ratio)
+    inner = band[0] * np.array(
+        [
+            [math.cos(phi_n - alpha), math.sin(phi_n - alpha)],
+            [math.cos(phi_n + alpha), math.sin(phi_n + alpha)],
+        ]
+    )
+    return convex_hull(np.vstack([inner, _arc(phi_n, alpha, band[1], SHADOW_ARC_SEGMENTS)]))
+
+
+def _arc(centre: float, half_angle: float, radius: float, segments: int) -> np.ndarray:
+    """Corners of a polygonal line outside the arc of ``radius`` from ``centre - half_angle`` to
+    ``centre + half_angle`` (rad): its edges are tangent to the arc at ``segments`` points."""
+    step = 2.0 * half_angle / segments
+    angles = centre - half_angle + step * np.arange(segments + 1)
+    far = radius / math.cos(step / 2.0)
+    return far * np.column_stack([np.cos(angles), np.sin(angles)])
 
 
 def palm_half_across(height: float) -> float:

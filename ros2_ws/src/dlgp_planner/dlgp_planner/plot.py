@@ -57,11 +57,19 @@ def _draw_state(ax: plt.Axes, state: WorldState, highlight: str | None) -> None:
         ax.text(x, y, label, ha="center", va="center", fontsize=5, color="white" if top < 0.15 else "black")
 
 
+ARM_DRAWN_ABOVE = 0.25
+"""Height above the TCP (m) up to which the arm's footprint is drawn at a grasp."""
+
+
 def _draw_hand(ax: plt.Axes, site: GraspSite, xy: Sequence[float] | np.ndarray) -> None:
-    """The palm (at its widest) and the open fingers of ``site`` moved to ``xy``."""
+    """The palm (at its widest), the open fingers of ``site`` moved to ``xy``, and the arm's footprint
+    within :data:`ARM_DRAWN_ABOVE` of the TCP (dashed)."""
     moved = GraspSite(float(xy[0]), float(xy[1]), site.hand_yaw, site.tcp_z, site.opening)
     ax.add_patch(Polygon(moved.palm(math.inf), closed=True, fill=False, ec="royalblue", lw=0.7))
     ax.add_patch(Polygon(moved.fingers(), closed=True, fill=False, ec="deepskyblue", lw=0.7))
+    arm = moved.arm(site.tcp_z + ARM_DRAWN_ABOVE)
+    if arm is not None:
+        ax.add_patch(Polygon(arm, closed=True, fill=False, ec="royalblue", lw=0.5, ls="--"))
 
 
 def plot_plan(
