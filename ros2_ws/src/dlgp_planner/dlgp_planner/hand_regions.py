@@ -4,7 +4,9 @@ A table placement of block b at centre u, released with grasp option k, is clear
 
 - no column touches the hand at u: for a column c whose top is above the palm's (the fingers')
   floor, u lies outside ``square(c) ⊕ palm(k)`` (``⊕ fingers(k)``): the centres at which the hand's
-  rectangle, centred at u, meets c's footprint (:func:`release_regions`);
+  rectangle, centred at u, meets c's footprint; and no column touches the arm: u lies outside c's arm
+  shadow (:func:`~dlgp_interfaces.hand.arm_shadow`: the TCP positions, beyond c as seen from the base,
+  at which the wrist or the forearm comes down on c) (:func:`release_regions`);
 - the arm reaches u: its radius is within the reach annulus at the TCP's height
   (:func:`reach_floor_region`; the annulus's outer radius exceeds the spec's ``r_max`` at table
   heights), and the hand's yaw stays within :data:`~dlgp_planner.grasps.PLACE_REL_MAX` of radial:
@@ -39,6 +41,7 @@ from dlgp_interfaces.hand import (
     PLAN_SLACK,
     REL_MIN,
     GraspSite,
+    arm_shadow,
     grasp_depth,
     grasp_opening,
     grasp_reachable,
@@ -88,7 +91,10 @@ def release_regions(state: WorldState, obj: str, option: int) -> list[ForbiddenR
     )
     out = []
     for base, n in column_neighbours(scene, (obj,)):
-        rect = origin.reach_of(n.top)
+        shadow = arm_shadow(n, origin.tcp_z, PLAN_SLACK)
+        if shadow is not None:
+            out.append(ForbiddenRegion.from_polygon(f"arm({base})", shadow))
+        rect = origin.hand_reach_of(n.top)
         if rect is None:
             continue
         square = rectangle(n.x, n.y, n.yaw, n.size / 2.0, n.size / 2.0)
@@ -186,8 +192,7 @@ def grasp_keep_regions(state: WorldState, obj: str, sites: Sequence[GraspSite]) 
     square = rectangle(0.0, 0.0, state.yaw(obj), spec.size / 2.0, spec.size / 2.0)
     out = []
     for site in sites:
-        rect = site.reach_of(spec.height)
-        if rect is not None:
+        for rect in site.reach_of(spec.height):
             out.append(ForbiddenRegion.from_polygon("keep grasp", minkowski_sum(rect, square)))
     return out
 
@@ -200,25 +205,21 @@ def future_grasp_regions(state: WorldState, obj: str) -> list[ForbiddenRegion]:
     square = rectangle(0.0, 0.0, state.yaw(obj), spec.size / 2.0, spec.size / 2.0)
     out = []
     for name, sites, in_the_way in _needed_sites(scene, obj):
-        regions: list[np.ndarray | None] = []
-        for site in sites:
-            rect = site.reach_of(spec.height)
-            regions.append(None if rect is None else minkowski_sum(rect, square))
+        regions = [[minkowski_sum(rect, square) for rect in site.reach_of(spec.height)] for site in sites]
         clear = [a for a, blocked in enumerate(in_the_way) if not blocked]
         if len(clear) >= 2:
-            first, second = regions[clear[0]], regions[clear[1]]
-            if first is None or second is None:
-                continue
-            normals, offsets = pg.outward_halfplanes(second)
-            both = first
-            for n, o in zip(normals, offsets, strict=True):
-                both = pg.clip(both, n, o)
-            if len(both) >= 3:
-                out.append(ForbiddenRegion.from_polygon(f"keep({name})", both))
+            # b blocks both axes: it is in one of the first's polygons and in one of the second's
+            for first in regions[clear[0]]:
+                for second in regions[clear[1]]:
+                    normals, offsets = pg.outward_halfplanes(second)
+                    both = first
+                    for n, o in zip(normals, offsets, strict=True):
+                        both = pg.clip(both, n, o)
+                    if len(both) >= 3:
+                        out.append(ForbiddenRegion.from_polygon(f"keep({name})", both))
             continue
         keep = clear[0] if clear else min(range(len(sites)), key=lambda a: (len(in_the_way[a]), a))
-        region = regions[keep]
-        if region is not None:
+        for region in regions[keep]:
             out.append(ForbiddenRegion.from_polygon(f"keep({name})", region))
     return out
 

@@ -7,8 +7,11 @@ that is fixed or one slot's position, with the hand's option fixed to one that D
 (:func:`event_options`; a block keeps the option it was picked with until it is let go). For each event
 and each column c standing then (the object's own column, and the one it goes onto, aside), the hand
 must keep clear of c: the event's position p and c's position q satisfy ``p - q`` outside the polygon
-``square(c) ⊕ hand(event, top of c)`` (:meth:`~dlgp_interfaces.hand.GraspSite.reach_of`, with the
-planner's slack), a disjunction over its edges as the keep-outs are. A slot event also keeps within
+``square(c) ⊕ hand(event, top of c)`` (:meth:`~dlgp_interfaces.hand.GraspSite.hand_reach_of`, with the
+planner's slack), a disjunction over its edges as the keep-outs are. The arm's footprint depends on
+where the event is (it lies along the radial line), so it is a constraint when exactly one of the two
+positions is a slot (:func:`arm_polygon`: an absolute polygon); when both are, the optimised plan's
+check (:func:`~dlgp_planner.grasps.hand_violations`) keeps DTS's plan if the arm would touch. A slot event also keeps within
 the arm's reach from its height up (a disk outside, like r_min) and, when the block is let go there
 with a known option, within the yaw cone (:func:`~dlgp_planner.hand_regions.wedge_region`). These are
 exactly the rules a plan must keep (:func:`dlgp_planner.grasps.hand_violations`), for the options DTS
@@ -29,6 +32,8 @@ from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarg
 from dlgp_interfaces.hand import (
     PLAN_SLACK,
     GraspSite,
+    Neighbour,
+    arm_shadow,
     grasp_depth,
     grasp_opening,
     minkowski_sum,
@@ -123,12 +128,41 @@ def clearance_polygon(event: GraspEvent, column: str) -> np.ndarray | None:
     """The polygon of ``p - q`` (event position minus ``column``'s) in which the hand touches the
     column, or None if the column passes under the hand."""
     scene = event.scene
-    rect = event.site.reach_of(scene.column_height(column))
+    rect = event.site.hand_reach_of(scene.column_height(column))
     if rect is None:
         return None
     size = scene.problem.size
     square = rectangle(0.0, 0.0, scene.yaw(column), size / 2.0, size / 2.0)
     return minkowski_sum(square, rect)
+
+
+def arm_polygon(
+    event: GraspEvent, column: str, at: np.ndarray | None, column_at: np.ndarray | None
+) -> np.ndarray | None:
+    """The absolute polygon (m) in which the arm at the event touches ``column`` (its top as it stands
+    in the event's scene), for the one of the two positions that is a slot: with the event's position
+    ``at`` fixed, the column's centres there (the arm's footprint at ``at`` ⊕ the column's square);
+    with the column's ``column_at`` fixed, the event's positions (its arm shadow,
+    :func:`~dlgp_interfaces.hand.arm_shadow`). None if the arm passes over the column."""
+    scene = event.scene
+    top = scene.column_height(column)
+    size = scene.problem.size
+    if at is not None:
+        site = GraspSite(
+            float(at[0]),
+            float(at[1]),
+            event.site.hand_yaw,
+            event.site.tcp_z,
+            event.site.opening,
+            event.site.slack,
+        )
+        rect = site.arm(top)
+        if rect is None:
+            return None
+        return minkowski_sum(rectangle(0.0, 0.0, scene.yaw(column), size / 2.0, size / 2.0), rect)
+    assert column_at is not None
+    n = Neighbour(float(column_at[0]), float(column_at[1]), scene.yaw(column), size, top)
+    return arm_shadow(n, event.site.tcp_z, event.site.slack)
 
 
 def reach_disk(event: GraspEvent) -> np.ndarray | None:

@@ -43,7 +43,13 @@ from dlgp_interfaces.transforms import rotation_2d
 from dlgp_planner import geometry as geo
 from dlgp_planner import polygons as pg
 from dlgp_planner.full_optimization.domains import Box
-from dlgp_planner.full_optimization.hand_rules import clearance_polygon, event_wedge, grasp_events, reach_disk
+from dlgp_planner.full_optimization.hand_rules import (
+    arm_polygon,
+    clearance_polygon,
+    event_wedge,
+    grasp_events,
+    reach_disk,
+)
 from dlgp_planner.full_optimization.slots import Keyframe, Skeleton, Slot, event_positions
 from dlgp_planner.mip_backends import MipBackend, MipOutcome, MipSolverError, make_backend
 from dlgp_planner.placement import ForbiddenRegion, feasible_region, static_regions
@@ -216,6 +222,18 @@ class SkeletonProgram:
                 q = positions.get(("column", event.action, c), scene.xy(c))
                 if not isinstance(p, Slot) and not isinstance(q, Slot):
                     continue  # both fixed: DTS's plan keeps the rule already
+                if isinstance(p, Slot) != isinstance(q, Slot):
+                    slot = p if isinstance(p, Slot) else q
+                    assert isinstance(slot, Slot)
+                    arm = arm_polygon(
+                        event,
+                        c,
+                        None if isinstance(p, Slot) else np.asarray(p, dtype=float),
+                        None if isinstance(q, Slot) else np.asarray(q, dtype=float),
+                    )
+                    if arm is not None:
+                        arm_normals, arm_offsets = pg.outward_halfplanes(arm)
+                        self.outside(slot, arm_normals, arm_offsets, None)
                 polygon = clearance_polygon(event, c)
                 if polygon is None:
                     continue
