@@ -8,7 +8,14 @@ from typing import Any
 from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
 from dlgp_interfaces.problem import parse_problem
 from dlgp_planner.dts import dynamic_tree_search
-from dlgp_planner.grasps import blockers, grasp_conflicts, option_checks, pick_options, pick_site
+from dlgp_planner.grasps import (
+    blockers,
+    grasp_conflicts,
+    hand_violations,
+    option_checks,
+    pick_options,
+    pick_site,
+)
 from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.state import WorldState
 from dlgp_planner.task_graph import TaskGraph
@@ -100,3 +107,58 @@ def test_a_neighbour_moved_out_of_a_grasps_way_is_put_down_clear_of_that_grasp()
         assert cleared
         for k in cleared:
             assert step.object not in blockers(after, pick_site(after, "T", k), ("T",)), (offset, k)
+
+
+def _shadowed_tower() -> dict[str, Any]:
+    """A tower of four 10 cm blocks at 0.45 m, its last block H standing on the table 0.11 m beyond
+    the tower base, on the same radial line: once the tower is 0.2 m tall, the wrist and the forearm
+    over H's pick come down on it (the arm's footprint), so H must move before B goes onto A."""
+    blocks = [
+        {"name": "A", "marker_id": 0, "height": 0.10, "pose": [0.45, 0.0, 0.0]},
+        {"name": "B", "marker_id": 1, "height": 0.10, "pose": [0.40, 0.30, 0.0]},
+        {"name": "C", "marker_id": 2, "height": 0.10, "pose": [0.40, -0.30, 0.0]},
+        {"name": "H", "marker_id": 3, "height": 0.10, "pose": [0.56, 0.0, 0.0]},
+    ]
+    for b in blocks:
+        b["size"] = 0.05
+    doc = _boxed_in(0.1)
+    doc.update(
+        name="shadowed-tower",
+        family="tower",
+        blocks=blocks,
+        goal={"tower": {"base": [0.45, 0.0], "order": ["A", "B", "C", "H"]}},
+    )
+    return doc
+
+
+def test_a_goal_block_in_the_growing_towers_shadow_is_moved_out_of_it_first() -> None:
+    """DTS must not build the tower up to H and then find H under the arm (it would have to take the
+    tower apart): the place that would shadow H is a conflict, H moves first, out of the shadow of the
+    tower as it stands at H's turn, and the plan keeps every hand rule (the arm's too)."""
+    problem = parse_problem(_shadowed_tower())
+    state = WorldState.initial(problem)
+    # the rule's premise: with the tower at A-B, the arm over H's pick comes down on it
+    tall = state.apply(Action("move", "B", BlockTarget("A")))
+    reachable = [pick_site(tall, "H", k) for k in pick_options(tall, "H")]
+    assert reachable and all("A" in blockers(tall, s, ("H",)) for s in reachable)
+    plan = dynamic_tree_search(problem)
+    assert plan.solved, plan.reason
+    assert not hand_violations(state, plan.actions), hand_violations(state, plan.actions)
+    moves = [(a.kind, a.object, a.to) for a in plan.actions]
+    first_h = next(i for i, (_, o, _) in enumerate(moves) if o == "H")
+    onto_tower = [i for i, (_, _, to) in enumerate(moves) if isinstance(to, BlockTarget)]
+    assert isinstance(moves[first_h][2], TableTarget), moves  # H goes to the table first
+    assert first_h < onto_tower[0], moves  # before the tower is two blocks tall
+    # no block of the tower is ever taken back off it
+    assert len(onto_tower) == 3, moves
+
+
+def test_the_place_that_would_shadow_a_pending_goal_block_is_a_conflict() -> None:
+    """B onto A makes the tower 0.2 m tall: H's pick (TCP 8 cm above the table) then has the wrist over
+    the tower. Under the spec's rules (no hand) it is no conflict."""
+    problem = parse_problem(_shadowed_tower())
+    state = WorldState.initial(problem)
+    graph = TaskGraph(solve_planar)
+    conflicts = graph.conflicts(state, Action("move", "B", BlockTarget("A")))
+    assert [(c.kind, c.object) for c in conflicts] == [("tower_shadow", "H")]
+    assert not TaskGraph(solve_planar, rules="spec").conflicts(state, Action("move", "B", BlockTarget("A")))

@@ -46,6 +46,7 @@ from dlgp_planner.placement import (
 )
 from dlgp_planner.pull_reach import pull_hand_conflicts, restrict_pull, sweep_regions
 from dlgp_planner.state import TABLE, WorldState
+from dlgp_planner.tower_shadow import shadow_conflicts, shadow_regions
 
 PlacementSolver = Callable[[PlacementProblem], PlacementResult]
 
@@ -254,7 +255,7 @@ class TaskGraph:
             return spec
         if action.kind == "pull":
             return pull_hand_conflicts(state, action.object, action.to)
-        return grasp_conflicts(state, action)
+        return grasp_conflicts(state, action) or shadow_conflicts(state, action)
 
     @staticmethod
     def _cleared_sites(
@@ -293,10 +294,12 @@ class TaskGraph:
 
     def _reserved(self, state: WorldState, obj: str) -> list[ForbiddenRegion]:
         """Regions the goal reserves: corridors of future pulls of goal blocks now out of reach (under
-        the panda rules, what the hand and the hook sweep in them too)."""
+        the panda rules, what the hand and the hook sweep in them too), and, under the panda rules, for a
+        goal block the tower's arm shadow at its turn (:func:`dlgp_planner.tower_shadow.shadow_regions`)."""
         p = state.problem
+        shadow = shadow_regions(state, obj) if self.hand and state.is_block(obj) else []
         if p.tool is None:
-            return []
+            return shadow
         wanted = p.goal.order if isinstance(p.goal, TowerGoal) else (p.goal.block,)
         pending = [
             b
@@ -311,7 +314,7 @@ class TaskGraph:
                     ForbiddenRegion.from_polygon(f"sweep({b})", poly)
                     for poly in sweep_regions(state, b, height)
                 ]
-        return out
+        return out + shadow
 
     # --- sub-goal reasoning ---------------------------------------------------------------------
     def sub_goal(self, state: WorldState, step: Step, conflicts: list[Conflict]) -> Step | str:
@@ -403,6 +406,13 @@ class TaskGraph:
                     if state.is_block(b) and state.support.get(b) == TABLE and state.is_clear(b):
                         steps.append(Step("pull", b, None, f"pull {b} apart for {step.object}", here))
             return steps
+        if "tower_shadow" in by_kind:
+            # the goal block the grown tower would shadow goes first (out of the finished tower's shadow)
+            return [
+                clear_step(c.object, f"{c.object} out of the tower's shadow")
+                for c in by_kind["tower_shadow"]
+                if c.object
+            ]
         if "target_not_clear" in by_kind:
             c = by_kind["target_not_clear"][0]
             assert c.blocker is not None
