@@ -60,7 +60,9 @@ class Step:
     ``keep_free`` a table target (m) of that action that this step's placement must not cover with
     its own keep-out square (clearing a target must not leave it blocked, however the block is turned);
     ``keep_grasps`` the hand's sites (of the grasp option of that action this step clears) that this
-    step's placement must not be in the way of.
+    step's placement must not be in the way of; ``out_of_shadow``: this step moves a goal block out of
+    the growing tower's arm shadow, and its placement keeps out of the shadow of the tower as it will
+    stand at that block's turn (:func:`dlgp_planner.tower_shadow.shadow_regions`).
     """
 
     kind: str
@@ -71,6 +73,7 @@ class Step:
     fixed_by_goal: bool = False
     keep_free: np.ndarray | None = None
     keep_grasps: tuple[GraspSite, ...] = ()
+    out_of_shadow: bool = False
 
     def action(self) -> Action:
         return Action(self.kind, self.object, self.to)  # type: ignore[arg-type]
@@ -203,6 +206,8 @@ class TaskGraph:
                 )
             if step.keep_grasps and state.is_block(step.object):
                 reserved += grasp_keep_regions(state, step.object, step.keep_grasps)
+            if step.out_of_shadow:
+                reserved += shadow_regions(state, step.object)
             base = table_placement_problem(state, step.object, anchors, reserved=reserved)
             options: list[int] | None = None
             if not self.hand:
@@ -294,12 +299,10 @@ class TaskGraph:
 
     def _reserved(self, state: WorldState, obj: str) -> list[ForbiddenRegion]:
         """Regions the goal reserves: corridors of future pulls of goal blocks now out of reach (under
-        the panda rules, what the hand and the hook sweep in them too), and, under the panda rules, for a
-        goal block the tower's arm shadow at its turn (:func:`dlgp_planner.tower_shadow.shadow_regions`)."""
+        the panda rules, what the hand and the hook sweep in them too)."""
         p = state.problem
-        shadow = shadow_regions(state, obj) if self.hand and state.is_block(obj) else []
         if p.tool is None:
-            return shadow
+            return []
         wanted = p.goal.order if isinstance(p.goal, TowerGoal) else (p.goal.block,)
         pending = [
             b
@@ -314,7 +317,7 @@ class TaskGraph:
                     ForbiddenRegion.from_polygon(f"sweep({b})", poly)
                     for poly in sweep_regions(state, b, height)
                 ]
-        return out + shadow
+        return out
 
     # --- sub-goal reasoning ---------------------------------------------------------------------
     def sub_goal(self, state: WorldState, step: Step, conflicts: list[Conflict]) -> Step | str:
@@ -408,11 +411,14 @@ class TaskGraph:
             return steps
         if "tower_shadow" in by_kind:
             # the goal block the grown tower would shadow goes first (out of the finished tower's shadow)
-            return [
+            steps = [
                 clear_step(c.object, f"{c.object} out of the tower's shadow")
                 for c in by_kind["tower_shadow"]
                 if c.object
             ]
+            for s in steps:
+                s.out_of_shadow = True
+            return steps
         if "target_not_clear" in by_kind:
             c = by_kind["target_not_clear"][0]
             assert c.blocker is not None

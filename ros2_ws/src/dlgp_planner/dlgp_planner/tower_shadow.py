@@ -10,9 +10,11 @@ Two look-ahead rules of the TaskGraph keep it from getting there:
 - a move (or place) onto the tower whose new top would put the pending pick of a goal block in the
   arm's way, where it was not before, is a conflict (:func:`shadow_conflicts`, kind ``tower_shadow``,
   blocker the goal block) whose sub-goal is to move that block first;
-- a goal block put down on the table keeps out of the shadow that the tower will cast when its turn
-  comes (the tower then stands up to the block below it in the goal's order): :func:`shadow_regions`,
-  an exact convex region for the placement solvers (:func:`dlgp_interfaces.hand.arm_shadow`).
+- the block so moved is put down on the table out of the shadow that the tower will cast when its
+  turn comes (the tower then stands up to the block below it in the goal's order): :func:`shadow_regions`,
+  an exact convex region for the placement solvers (:func:`dlgp_interfaces.hand.arm_shadow`). (Put on
+  every table placement of a goal block, the region steers the search's other sub-goals off the
+  placements they need: Tower-Tool-4 seed 18 then exhausts its 2000 states.)
 
 Lengths in m, world frame.
 """
