@@ -96,6 +96,21 @@ class ArmClearanceTable:
             min(f.rho_lo for f in found), max(f.rho_hi for f in found), max(f.half_width for f in found)
         )
 
+    def lowest_near(self, tcp_z: float) -> float:
+        """A height above the TCP (m) at or below which :meth:`footprint` is None at every radius for a
+        TCP at height ``tcp_z`` (m): the lowest part over the grid's rows around it."""
+        return min(self._row_lowest[i] for i in _around(self.tcp_heights, tcp_z))
+
+    @functools.cached_property
+    def _row_lowest(self) -> tuple[float, ...]:
+        """Per row of the grid, the height above the TCP at or below which it has no footprint."""
+        out = []
+        for row in self.rho_lo:
+            has = ~np.all(np.isnan(row), axis=0)
+            k = int(np.argmax(has))
+            out.append(math.inf if not np.any(has) else (self.above[k - 1] if k > 0 else -math.inf))
+        return tuple(out)
+
     @functools.cached_property
     def lowest(self) -> float:
         """A height above the TCP (m) at or below which :meth:`footprint` is None at every (z, r)."""

@@ -221,7 +221,7 @@ def arm_footprint(x: float, y: float, tcp_z: float, above: float, grow: float) -
 @functools.lru_cache(maxsize=65536)
 def _footprint(tcp_z: float, radius: float, above: float) -> tuple[float, float, float] | None:
     table = arm_clearance_table()
-    if above < table.lowest:
+    if above <= table.lowest_near(tcp_z):
         return None
     f = table.footprint(tcp_z, radius, above)
     return None if f is None else (f.rho_lo, f.rho_hi, f.half_width)
@@ -252,7 +252,7 @@ def arm_shadow(neighbour: Neighbour, tcp_z: float, slack: float = 0.0) -> np.nda
 def _arm_shadow(neighbour: Neighbour, tcp_z: float, slack: float) -> np.ndarray | None:
     table = arm_clearance_table()
     above = neighbour.top + CLEARANCE - tcp_z
-    if above < table.lowest:
+    if above <= table.lowest_near(tcp_z):
         return None
     grow = CLEARANCE + slack
     s = neighbour.size / math.sqrt(2.0)
