@@ -169,3 +169,18 @@ def test_the_tool_nearby_steers_the_closing_axis_but_is_not_cleared_as_a_block()
     _, ay = closing_axis(obj.yaw + choice.yaw)
     assert abs(ay) < 1e-9  # pads close along x, away from the hook beside it
     assert choice.raise_by == 0.0
+
+
+def test_a_grasp_under_the_arm_is_refused_at_once_and_says_the_arm() -> None:
+    """Tower-8 seed 18's pick of H, made plain: a block on the table at 0.65 m with a tower of seven
+    5 cm blocks 0.1 m nearer the base on the same radial line. With the pads closing across the radial
+    line (yaw 0) the palm is clear of the tower, but the wrist and the forearm would come down on it;
+    turned a quarter, the palm's length lies along the line and meets it: every option is refused,
+    naming the tower's blocks tall enough and the part. A short tower (two blocks) leaves yaw 0."""
+    obj = block(0.65, 0.0)
+    tower = [NearbyObject(0.55, 0.0, 0.0, SIZE, 0.05 * (k + 1), name=f"T{k}") for k in range(7)]
+    choice = choose_grasp(obj, tower, None, DEPTH)
+    assert choice.blocked is not None
+    assert "yaw +0 deg: the arm would touch T2, T3, T4, T5, T6;" in choice.blocked
+    assert "yaw +90 deg: the hand would touch" in choice.blocked and "T0" not in choice.blocked
+    assert choose_grasp(obj, tower[:2], None, DEPTH).blocked is None
