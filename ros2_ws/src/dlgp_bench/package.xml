@@ -18,11 +18,13 @@
   <exec_depend>dlgp_perception</exec_depend>
   <exec_depend>dlgp_planner</exec_depend>
   <exec_depend>dlgp_sim</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-pyscipopt-pip</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
