@@ -46,6 +46,7 @@ from dlgp_planner.placement import (
 )
 from dlgp_planner.pull_reach import pull_hand_conflicts, restrict_pull, sweep_regions
 from dlgp_planner.state import TABLE, WorldState
+from dlgp_planner.tower_shadow import shadow_conflicts, shadow_regions
 
 PlacementSolver = Callable[[PlacementProblem], PlacementResult]
 
@@ -59,7 +60,9 @@ class Step:
     ``keep_free`` a table target (m) of that action that this step's placement must not cover with
     its own keep-out square (clearing a target must not leave it blocked, however the block is turned);
     ``keep_grasps`` the hand's sites (of the grasp option of that action this step clears) that this
-    step's placement must not be in the way of.
+    step's placement must not be in the way of; ``out_of_shadow``: this step moves a goal block out of
+    the growing tower's arm shadow, and its placement keeps out of the shadow of the tower as it will
+    stand at that block's turn (:func:`dlgp_planner.tower_shadow.shadow_regions`).
     """
 
     kind: str
@@ -70,6 +73,7 @@ class Step:
     fixed_by_goal: bool = False
     keep_free: np.ndarray | None = None
     keep_grasps: tuple[GraspSite, ...] = ()
+    out_of_shadow: bool = False
 
     def action(self) -> Action:
         return Action(self.kind, self.object, self.to)  # type: ignore[arg-type]
@@ -202,6 +206,8 @@ class TaskGraph:
                 )
             if step.keep_grasps and state.is_block(step.object):
                 reserved += grasp_keep_regions(state, step.object, step.keep_grasps)
+            if step.out_of_shadow:
+                reserved += shadow_regions(state, step.object)
             base = table_placement_problem(state, step.object, anchors, reserved=reserved)
             options: list[int] | None = None
             if not self.hand:
@@ -254,7 +260,7 @@ class TaskGraph:
             return spec
         if action.kind == "pull":
             return pull_hand_conflicts(state, action.object, action.to)
-        return grasp_conflicts(state, action)
+        return grasp_conflicts(state, action) or shadow_conflicts(state, action)
 
     @staticmethod
     def _cleared_sites(
@@ -402,6 +408,16 @@ class TaskGraph:
                 for b in [*order, step.object]:
                     if state.is_block(b) and state.support.get(b) == TABLE and state.is_clear(b):
                         steps.append(Step("pull", b, None, f"pull {b} apart for {step.object}", here))
+            return steps
+        if "tower_shadow" in by_kind:
+            # the goal block the grown tower would shadow goes first (out of the finished tower's shadow)
+            steps = [
+                clear_step(c.object, f"{c.object} out of the tower's shadow")
+                for c in by_kind["tower_shadow"]
+                if c.object
+            ]
+            for s in steps:
+                s.out_of_shadow = True
             return steps
         if "target_not_clear" in by_kind:
             c = by_kind["target_not_clear"][0]
