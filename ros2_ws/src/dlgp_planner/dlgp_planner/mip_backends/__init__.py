@@ -1,10 +1,10 @@
 """MILP backends: one class per solver behind the small interface of :class:`MipBackend`.
 
-| solver   | module      | norm bound, ``facets`` > 0 | ``facets`` = 0       | start solution (``hint``) |
-|----------|-------------|----------------------------|----------------------|---------------------------|
-| ``highs``  | ``highs.py``  | facets (MILP)              | refused              | ignored                   |
-| ``scip``   | ``scip.py``   | facets (MILP)              | exact cone (MISOCP)  | partial solution          |
-| ``gurobi`` | ``gurobi.py`` | facets (MILP)              | exact cone (MISOCP)  | ``Start`` attributes      |
+| solver   | module      | norm bound, ``facets`` > 0 | ``facets`` = 0       | start solution (``hint``) | listeners (``listen``) |
+|----------|-------------|----------------------------|----------------------|---------------------------|------------------------|
+| ``highs``  | ``highs.py``  | facets (MILP)              | refused              | ``setSolution`` (sparse)  | callbacks              |
+| ``scip``   | ``scip.py``   | facets (MILP)              | exact cone (MISOCP)  | partial solution          | ignored                |
+| ``gurobi`` | ``gurobi.py`` | facets (MILP)              | exact cone (MISOCP)  | ``Start`` attributes      | callbacks              |
 
 Each reports its own solver's relative gap (see the modules). A backend module is imported only when
 its solver is asked for, so a missing solver package matters only to those who use it.
@@ -14,7 +14,14 @@ from __future__ import annotations
 
 import importlib
 
-from dlgp_planner.mip_backends.base import MipBackend, MipOutcome, MipSolverError, facet_directions
+from dlgp_planner.mip_backends.base import (
+    MipBackend,
+    MipOutcome,
+    MipSolverError,
+    SolutionListener,
+    StopRequest,
+    facet_directions,
+)
 
 #: Solver name -> (module, class) of its backend.
 BACKENDS: dict[str, tuple[str, str]] = {
@@ -36,4 +43,13 @@ def make_backend(solver: str) -> MipBackend:
     return backend
 
 
-__all__ = ["BACKENDS", "MipBackend", "MipOutcome", "MipSolverError", "facet_directions", "make_backend"]
+__all__ = [
+    "BACKENDS",
+    "MipBackend",
+    "MipOutcome",
+    "MipSolverError",
+    "SolutionListener",
+    "StopRequest",
+    "facet_directions",
+    "make_backend",
+]

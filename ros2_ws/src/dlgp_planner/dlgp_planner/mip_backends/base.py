@@ -15,8 +15,15 @@ from __future__ import annotations
 
 import abc
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
+
+#: Called by a listening backend with each improving solution found during a solve:
+#: ``(value_of, objective, dual_bound)``, ``value_of(var)`` the variable's value in that solution.
+SolutionListener = Callable[[Callable[[Any], float], float, float], None]
+#: Polled by a listening backend during a solve; True asks the solver to stop (status ``stopped``).
+StopRequest = Callable[[], bool]
 
 
 class MipSolverError(RuntimeError):
@@ -28,7 +35,8 @@ class MipOutcome:
     """What a solve found.
 
     ``status``: ``optimal`` (proved within the solver's gap tolerance), ``time_limit`` (stopped with an
-    incumbent), ``infeasible`` or ``no_solution`` (stopped without one). ``objective`` is the
+    incumbent at the time limit), ``stopped`` (stopped with an incumbent because :meth:`MipBackend.listen`'s
+    stop request said so), ``infeasible`` or ``no_solution`` (stopped without one). ``objective`` is the
     incumbent's objective (inf without one), ``bound`` the solver's dual bound, ``gap`` the solver's own
     relative gap (inf without an incumbent).
     """
@@ -64,10 +72,23 @@ class MipBackend(abc.ABC):
     name: ClassVar[str]
     #: Whether :meth:`norm_bound` with ``facets`` = 0 can write the exact quadratic cone.
     takes_cones: ClassVar[bool]
+    #: Whether the solver calls :meth:`listen`'s listener and stop request during a solve (if not, a
+    #: solve runs to its time limit and only its final result is seen).
+    takes_listeners: ClassVar[bool] = False
 
     def __init__(self) -> None:
         #: The start solution given by :meth:`hint`, as (variable, value) pairs in call order.
         self.start: list[tuple[Any, float]] = []
+        self.on_solution: SolutionListener | None = None
+        self.stop_requested: StopRequest | None = None
+
+    def listen(
+        self, on_solution: SolutionListener | None = None, stop_requested: StopRequest | None = None
+    ) -> None:
+        """Follow the next :meth:`solve`: ``on_solution`` gets each improving solution, ``stop_requested``
+        is polled and ends the solve when True (only where :attr:`takes_listeners`; others ignore both)."""
+        self.on_solution = on_solution
+        self.stop_requested = stop_requested
 
     @abc.abstractmethod
     def continuous(self, lb: float, ub: float, name: str = "") -> Any:

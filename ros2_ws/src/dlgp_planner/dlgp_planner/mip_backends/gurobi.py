@@ -3,7 +3,8 @@
 Norms: the facets of :meth:`MipBackend.norm_bound`, or with ``facets`` = 0 the exact cone as a
 quadratic constraint (Gurobi solves it as a second-order cone). Start solution: every :meth:`hint`
 sets the variable's ``Start`` attribute (a partial MIP start that Gurobi tries to complete).
-Feasibility tolerance 1e-9. Gap: Gurobi's ``MIPGap``, |primal - dual| / |primal|; a model without
+Listeners (:meth:`MipBackend.listen`): a ``MIPSOL`` callback feeds the solution listener, ``MIP``
+callbacks poll the stop request (``terminate``: the solve is ``stopped``). Feasibility tolerance 1e-9. Gap: Gurobi's ``MIPGap``, |primal - dual| / |primal|; a model without
 integer variables has no ``MIPGap``, so solving one raises :class:`MipSolverError`.
 
 The bundled pip licence is size-limited (small models only); a model beyond it, a missing licence
@@ -23,6 +24,7 @@ class GurobiBackend(MipBackend):
 
     name = "gurobi"
     takes_cones = True
+    takes_listeners = True
 
     def __init__(self) -> None:
         super().__init__()
@@ -56,11 +58,26 @@ class GurobiBackend(MipBackend):
         m.Params.TimeLimit = time_limit
         for var, value in self.start:
             var.Start = value
-        m.optimize()
         grb = self._gp.GRB
+        on_solution, stop_requested = self.on_solution, self.stop_requested
+
+        def callback(model: Any, where: int) -> None:
+            if where == grb.Callback.MIPSOL and on_solution is not None:
+                on_solution(
+                    model.cbGetSolution,
+                    float(model.cbGet(grb.Callback.MIPSOL_OBJ)),
+                    float(model.cbGet(grb.Callback.MIPSOL_OBJBND)),
+                )
+            elif where == grb.Callback.MIP and stop_requested is not None and stop_requested():
+                model.terminate()
+
+        if on_solution is not None or stop_requested is not None:
+            m.optimize(callback)
+        else:
+            m.optimize()
         if m.Status == grb.INFEASIBLE:
             return MipOutcome("infeasible", math.inf, math.inf, math.inf)
         if m.SolCount == 0:
             return MipOutcome("no_solution", math.inf, m.ObjBound, math.inf)
-        status = "optimal" if m.Status == grb.OPTIMAL else "time_limit"
+        status = {grb.OPTIMAL: "optimal", grb.INTERRUPTED: "stopped"}.get(m.Status, "time_limit")
         return MipOutcome(status, m.ObjVal, m.ObjBound, m.MIPGap)

@@ -1,9 +1,12 @@
 """HiGHS through highspy: a MILP solver, the full optimisation's default.
 
 Norms: only the facets of :meth:`MipBackend.norm_bound`; ``facets`` = 0 raises
-:class:`MipSolverError` (HiGHS takes no quadratic constraints). Start solution: ignored; :meth:`hint`
-records the values in :attr:`MipBackend.start` but they are not passed to HiGHS, which finds its own
-incumbents. Primal feasibility tolerance 1e-9. Gap: HiGHS's relative ``mip_gap``;
+:class:`MipSolverError` (HiGHS takes no quadratic constraints). Start solution: the values of
+:meth:`hint` are handed to HiGHS (``setSolution``, sparse) before solving; HiGHS keeps them as its
+first incumbent if they are feasible (unhinted columns are completed by HiGHS, which fixes the
+hinted integers and solves an LP), and ignores them otherwise. Listeners (:meth:`MipBackend.listen`):
+HiGHS's improving-solution callback feeds the solution listener, its MIP interrupt callback polls
+the stop request (an interrupted solve is ``stopped``). Primal feasibility tolerance 1e-9. Gap: HiGHS's relative ``mip_gap``;
 a model without binaries is solved as an LP, for which HiGHS reports no MIP gap, so an optimal LP
 reports gap 0.
 """
@@ -14,6 +17,7 @@ import math
 from typing import Any
 
 import highspy
+import numpy as np
 
 from dlgp_planner.mip_backends.base import MipBackend, MipOutcome
 
@@ -23,6 +27,9 @@ class HighsBackend(MipBackend):
 
     name = "highs"
     takes_cones = False
+    #: Whether :meth:`solve` hands the hinted start solution to HiGHS (False: the old behaviour, for benches).
+    use_start = True
+    takes_listeners = True
 
     def __init__(self) -> None:
         super().__init__()
@@ -49,7 +56,28 @@ class HighsBackend(MipBackend):
     def _solve(self, time_limit: float) -> MipOutcome:
         m = self.m
         m.setOptionValue("time_limit", float(time_limit))
-        m.minimize(self._objective)
+        m.setObjective(self._objective, highspy.ObjSense.kMinimize)
+        if self.start and self.use_start:
+            index = np.array([var.index for var, _ in self.start], dtype=np.int32)
+            value = np.array([v for _, v in self.start], dtype=np.float64)
+            m.setSolution(len(index), index, value)
+        on_solution, stop_requested = self.on_solution, self.stop_requested
+        if on_solution is not None:
+
+            def improved(e: Any) -> None:
+                on_solution(
+                    e.val, float(e.data_out.objective_function_value), float(e.data_out.mip_dual_bound)
+                )
+
+            m.cbMipImprovingSolution.subscribe(improved)
+        if stop_requested is not None:
+
+            def poll(e: Any) -> None:
+                if stop_requested():
+                    e.interrupt()
+
+            m.cbMipInterrupt.subscribe(poll)
+        m.solve()
         status = m.getModelStatus()
         info = m.getInfo()
         if status == highspy.HighsModelStatus.kInfeasible:
@@ -60,6 +88,6 @@ class HighsBackend(MipBackend):
         gap = info.mip_gap
         if opt and not math.isfinite(gap):
             gap = 0.0  # a model without binaries is an LP: HiGHS reports no MIP gap for it
-        return MipOutcome(
-            "optimal" if opt else "time_limit", info.objective_function_value, info.mip_dual_bound, gap
-        )
+        stopped = status == highspy.HighsModelStatus.kInterrupt
+        label = "optimal" if opt else ("stopped" if stopped else "time_limit")
+        return MipOutcome(label, info.objective_function_value, info.mip_dual_bound, gap)
