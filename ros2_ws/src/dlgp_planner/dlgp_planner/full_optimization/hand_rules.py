@@ -35,6 +35,7 @@ from dlgp_interfaces.hand import (
     reach_annulus,
     rectangle,
 )
+from dlgp_interfaces.hook import HOOK_GAP
 from dlgp_interfaces.transforms import nearest_equivalent
 
 from dlgp_planner import geometry as geo
@@ -42,6 +43,7 @@ from dlgp_planner import polygons as pg
 from dlgp_planner.grasps import hand_yaw, option_checks, pick_options, tool_site
 from dlgp_planner.hand_regions import wedge_region, without
 from dlgp_planner.placement import N_RMIN
+from dlgp_planner.pull_reach import pull_sweep
 from dlgp_planner.state import WorldState
 
 
@@ -145,3 +147,27 @@ def event_wedge(event: GraspEvent) -> np.ndarray | None:
     if event.kind != "place" or event.option is None:
         return None
     return wedge_region(event.site.hand_yaw).polygon
+
+
+def pull_hand_sweep(state: WorldState, obj: str, s_stop: float) -> list[tuple[np.ndarray, float]]:
+    """Where another column's centre must not stand during a pull of ``obj`` (at its place in
+    ``state``) that stops at ``s_stop`` (m): one world rectangle (ccw, m) per band of the hand's and the
+    hook's sweep (:class:`~dlgp_planner.pull_reach.PullSweep`), with the band's floor (m: only a column
+    taller than it counts). A centre inside the rectangle is one that
+    :meth:`~dlgp_planner.pull_reach.PullSweep.reached_at` gives a stop <= ``s_stop``: the rectangle
+    spans e in [-ay - half_e - rho, -ay + half_e + rho] across the pull and t (from the base) in
+    [r0 - cx - below - rho - s_stop, r0 - cx + HOOK_GAP + above + rho] along it, rho the block's
+    circumscribed radius."""
+    sweep = pull_sweep(state, obj)
+    u = np.array(sweep.u)
+    v = np.array([-u[1], u[0]])
+    rho = state.problem.size / np.sqrt(2.0)
+    start = sweep.r0 - sweep.cx + HOOK_GAP
+    out = []
+    for half_e, below, above, floor in sweep.bands:
+        t_lo = sweep.r0 - sweep.cx - below - rho - s_stop
+        t_hi = start + above + rho
+        e_lo, e_hi = -sweep.ay - half_e - rho, -sweep.ay + half_e + rho
+        corners = [(t_lo, e_lo), (t_hi, e_lo), (t_hi, e_hi), (t_lo, e_hi)]
+        out.append((np.array([t * u + e * v for t, e in corners]), floor))
+    return out
