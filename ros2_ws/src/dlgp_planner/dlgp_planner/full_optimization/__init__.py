@@ -9,7 +9,8 @@ The units, in the order the driver uses them:
 - :mod:`.milp`: the program (placement rules as big-M disjunctions, facet-approximated norms in the
   objective) over a backend of :mod:`dlgp_planner.mip_backends`;
 - :mod:`.optimizer`: :func:`full_optimization`, two solves (trust region, then global) whose results
-  the validator replays; the DTS plan is kept unless the result is valid and not longer.
+  the validator replays; the DTS plan is kept unless the result is valid and not longer;
+  :class:`AnytimeFullOptimization` runs the same in a thread, its best plan readable at any time.
 
 The objective is the spec's metric sum_t |k_{t+1} - k_t| with every norm replaced by its ``facets``
 -facet outer polygon (32 by default; a MILP for every backend), which underestimates it by at most a
@@ -18,6 +19,21 @@ plan. ``facets`` = 0 writes exact second-order cones (SCIP and Gurobi only).
 """
 
 from dlgp_planner.full_optimization.domains import COARSE_GRID_STEP, GRID_STEP, Box
-from dlgp_planner.full_optimization.optimizer import TRUST_RADIUS, FullOptResult, full_optimization
+from dlgp_planner.full_optimization.optimizer import (
+    TRUST_RADIUS,
+    AnytimeFullOptimization,
+    FullOptResult,
+    Incumbent,
+    full_optimization,
+)
 
-__all__ = ["COARSE_GRID_STEP", "GRID_STEP", "TRUST_RADIUS", "Box", "FullOptResult", "full_optimization"]
+__all__ = [
+    "COARSE_GRID_STEP",
+    "GRID_STEP",
+    "TRUST_RADIUS",
+    "AnytimeFullOptimization",
+    "Box",
+    "FullOptResult",
+    "Incumbent",
+    "full_optimization",
+]
