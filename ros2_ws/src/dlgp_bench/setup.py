@@ -26,6 +26,7 @@ setup(
             "dlgp-dts-bench = dlgp_bench.dts_bench:main",
             "dlgp-execute = dlgp_bench.execute:main",
             "dlgp-execute-bench = dlgp_bench.execute_bench:main",
+            "dlgp-fullopt-bench = dlgp_bench.fullopt_bench:main",
             "dlgp-perception-bench = dlgp_bench.perception.bench:main",
             "dlgp-perception-replay = dlgp_bench.perception.replay:main",
             "dlgp-reach-map = dlgp_bench.reach_map:main",
