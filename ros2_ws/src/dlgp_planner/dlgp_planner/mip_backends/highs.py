@@ -7,8 +7,8 @@ first incumbent if they are feasible (unhinted columns are completed by HiGHS, w
 hinted integers and solves an LP), and ignores them otherwise. Listeners (:meth:`MipBackend.listen`):
 HiGHS's improving-solution callback feeds the solution listener, its MIP interrupt callback polls
 the stop request (an interrupted solve is ``stopped``). Primal feasibility tolerance 1e-9. Gap: HiGHS's relative ``mip_gap``;
-a model without binaries is solved as an LP, for which HiGHS reports no MIP gap, so an optimal LP
-reports gap 0.
+a model without binaries is solved as an LP, for which HiGHS reports no MIP gap or dual bound, so an
+optimal LP reports gap 0 and its objective as the bound.
 """
 
 from __future__ import annotations
@@ -85,9 +85,10 @@ class HighsBackend(MipBackend):
         if info.primal_solution_status != 2:  # no feasible solution
             return MipOutcome("no_solution", math.inf, info.mip_dual_bound, math.inf)
         opt = status == highspy.HighsModelStatus.kOptimal
-        gap = info.mip_gap
+        gap, bound = info.mip_gap, info.mip_dual_bound
         if opt and not math.isfinite(gap):
-            gap = 0.0  # a model without binaries is an LP: HiGHS reports no MIP gap for it
+            # a model without binaries is an LP: HiGHS reports no MIP gap or dual bound for it
+            gap, bound = 0.0, info.objective_function_value
         stopped = status == highspy.HighsModelStatus.kInterrupt
         label = "optimal" if opt else ("stopped" if stopped else "time_limit")
-        return MipOutcome(label, info.objective_function_value, info.mip_dual_bound, gap)
+        return MipOutcome(label, info.objective_function_value, bound, gap)
