@@ -111,7 +111,8 @@ def run_one(
     """DTS and one full optimisation of ``(family, x, seed)`` (module docstring)."""
     problem = generate(family, x, seed)
     dts = dynamic_tree_search(problem, rules=rules)
-    assert dts.solved, f"{family}-{x} seed {seed}: DTS {dts.status}"
+    assert dts.solved and dts.ee_displacement is not None, f"{family}-{x} seed {seed}: DTS {dts.status}"
+    dts_ee = dts.ee_displacement
     wall0, cpu0 = time.perf_counter(), time.process_time()
     opt = AnytimeFullOptimization(
         problem, dts.actions, time_limit=time_limit, rules=rules, clock=clock, formulation=formulation
@@ -119,7 +120,7 @@ def run_one(
     result = opt.run()
     cpu = clock == "cpu"
     index = 1 if cpu else 0
-    better = [rec[index] for rec in opt.trace if rec[2] < dts.ee_displacement - 1e-12]
+    better = [rec[index] for rec in opt.trace if rec[2] < dts_ee - 1e-12]
     certified = [rec[index] for rec in opt.trace if rec[2] > 0 and (rec[2] - rec[3]) / rec[2] <= CERTIFIED]
     t_end = (time.process_time() - cpu0) if cpu else (time.perf_counter() - wall0)
     t_opt = t_end if result.status == "optimal" else math.inf
@@ -134,7 +135,7 @@ def run_one(
         formulation,
         dts.makespan,
         result.n_variables,
-        dts.ee_displacement,
+        dts_ee,
         result.ee_displacement,
         result.status,
         result.gap,

@@ -272,8 +272,8 @@ class SkeletonProgram:
                 s_stop = float(geo.radius(s.xy(a.object)) - geo.radius(np.asarray(a.to.pose[:2])))
             else:
                 continue
-            for polygon, floor in pull_hand_sweep(s, a.object, s_stop):
-                normals, offsets = pg.outward_halfplanes(polygon)
+            for band, floor in pull_hand_sweep(s, a.object, s_stop):
+                normals, offsets = pg.outward_halfplanes(band)
                 for c in s.columns():
                     other = positions.get(("column", i, c), s.xy(c))
                     if c != a.object and isinstance(other, Slot) and s.column_height(c) > floor:
@@ -393,7 +393,8 @@ class SkeletonProgram:
         frames, m = self.skeleton.frames, self.backend
         fixed = [k for k, f in enumerate(frames) if not isinstance(f, Slot)]
         own: dict[int, tuple[list[Any], float]] = {}
-        for j_prev, j_next in itertools.pairwise([*fixed, None]):
+        for n_fixed, j_prev in enumerate(fixed):
+            j_next = fixed[n_fixed + 1] if n_fixed + 1 < len(fixed) else None
             end = len(frames) if j_next is None else j_next
             inner = [f for f in frames[j_prev + 1 : end] if isinstance(f, Slot)]
             if not inner or not all(self._is_active(f) for f in inner):
