@@ -8,8 +8,10 @@ The units, in the order the driver uses them:
 - :mod:`.domains`: exact domain reduction, boxes from an incumbent's length and detour grids;
 - :mod:`.milp`: the program (placement rules as big-M disjunctions, facet-approximated norms in the
   objective) over a backend of :mod:`dlgp_planner.mip_backends`;
-- :mod:`.optimizer`: :func:`full_optimization`, two solves (trust region, then global) whose results
-  the validator replays; the DTS plan is kept unless the result is valid and not longer;
+- :mod:`.group_cuts`: lower bounds of one or two slots' steps from programs of those slots alone,
+  cuts that let the LP relaxation see slots competing for the same free space;
+- :mod:`.optimizer`: :func:`full_optimization`, phases (trust region, probe, global with pair cuts)
+  whose results the validator replays; the DTS plan is kept unless the result is valid and not longer;
   :class:`AnytimeFullOptimization` runs the same in a thread, its best plan readable at any time.
 
 The objective is the spec's metric sum_t |k_{t+1} - k_t| with every norm replaced by its ``facets``

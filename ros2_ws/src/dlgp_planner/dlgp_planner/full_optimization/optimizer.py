@@ -1,4 +1,4 @@
-"""The full optimisation's driver: two solves of the skeleton's program, checked by the validator,
+"""The full optimisation's driver: phases solving the skeleton's program, checked by the validator,
 anytime (:class:`AnytimeFullOptimization`) or to the end (:func:`full_optimization`).
 
 1. :func:`~dlgp_planner.full_optimization.slots.build_skeleton`: the slots and the keyframe chain;
@@ -28,14 +28,15 @@ ends the running solve (HiGHS, Gurobi) or the next phase boundary (SCIP); the re
 
 Lower bound (m) on the exact length of every plan the program allows, :attr:`Incumbent.bound`: at the
 start L_fixed + the detours' lower bounds (:class:`~dlgp_planner.full_optimization.domains.DomainBounds`);
-during and after phase B, the larger of that and the solver's dual bound of phase B's facet program
-(facets never overestimate a norm, and phase B's boxes hold every plan not longer than the incumbent,
-so its dual bound is a lower bound of the exact optimum). :attr:`Incumbent.gap` is then a certified
-relative gap of the exact metric, never below the facets' own error (up to 1 - cos(pi / facets)).
+during and after the global phases, the larger of that and the solver's dual bounds of their facet
+programs (facets never overestimate a norm, and a global phase's boxes hold every plan not longer
+than the incumbent, so its dual bound is a lower bound of the exact optimum). :attr:`Incumbent.gap`
+is then a certified relative gap of the exact metric; it may exceed the true gap by up to the facets'
+error, 1 - cos(pi / facets) (0.48 % with 32), unless ``norm_precision`` sharpens the norms.
 
 What :class:`FullOptResult` reports: ``ee_displacement`` is always the exact metric of the returned
 plan (the validator's replay); ``status`` and ``gap`` are those of the last phase that returned a
-solution (phase B unless it was skipped), the solver's own relative gap of the facet program (see
+solution (the last global phase unless it was skipped), the solver's own relative gap of the facet program (see
 :mod:`dlgp_planner.mip_backends`), even when that phase's candidate was not kept; ``kept_dts`` means
 the DTS plan is returned (notes say why) and then ``gap`` is the last phase's gap, inf if no phase
 returned a solution, 0 if the skeleton has no slot. ``certified_gap`` and ``bound`` are the exact
@@ -121,7 +122,7 @@ class Incumbent:
     """The best plan found so far: ``actions`` (valid; DTS's until something shorter is found), its exact
     ``ee_displacement`` (m), the certified lower ``bound`` (m, module docstring) at that moment,
     ``time_s`` wall-clock and ``cpu_s`` process CPU seconds since the optimisation started, and
-    ``source``: ``dts``, ``trust_region`` (phase A) or ``global`` (phase B)."""
+    ``source``: ``dts``, ``trust_region`` (the trust region) or ``global`` (the probe or the global program)."""
 
     actions: list[Action]
     ee_displacement: float
@@ -398,8 +399,8 @@ class AnytimeFullOptimization:
         outcome, values, n_bin = None, incumbent, 0
         stopped = False
         notes: list[str] = []
-        # phase A: a trust region of TRUST_RADIUS around DTS finds a good incumbent quickly;
-        # phase B: the global program, its domains bounded by that incumbent.
+        # the trust region of TRUST_RADIUS around DTS finds a good incumbent quickly; the probe and the
+        # global program (with pair cuts) have their domains bounded by the incumbent (module docstring)
         base = "cuts" if self.formulation == "pairs" else self.formulation
         phases: list[tuple[str, float | None, str, float]] = [
             ("trust_region", TRUST_RADIUS, base, TRUST_SHARE)
