@@ -191,3 +191,14 @@ def test_dts_bench_draws_time_on_the_clock_asked_for_and_say_so() -> None:
     text = draws_markdown([cpu], "dlgp-dts-bench --draws 1", "here", 1.0, "x.csv", "cpu", "spec")
     assert "CPU time" in text and "(spec)" in text
     assert "CPU time" not in draws_markdown([cpu], "c", "here", 1.0, "x.csv", "wall")
+
+
+def test_dts_bench_counts_a_seed_the_generator_cannot_draw_apart() -> None:
+    """The adversarial op-6 chain pattern has no layout for seed 38: the draw is counted as such, it
+    does not stop the bench."""
+    from dlgp_bench.dts_bench import draws_markdown, plan_draws
+
+    runs = plan_draws("adv:op-6", 38, ("spec",), ("tree",), 10.0)
+    assert [r.status for r in runs] == ["no_draw"] and "no adversarial" in runs[0].reason
+    text = draws_markdown(runs, "c", "here", 1.0, "x.csv")
+    assert "| adv:op-6 | spec | tree | 1 | 0 | 0 | 0 | 0 | 1 |" in text

@@ -117,8 +117,16 @@ def plan_draws(
     """One draw, generated once (drawing a large layout costs more than planning it), planned by DTS
     under each of ``rules`` with each of ``searches``; time limits and times on ``clock``."""
     from dlgp_planner.dts import dynamic_tree_search
+    from dlgp_planner.generators import GenerationError
 
-    problem = _problem(row, seed)
+    try:
+        problem = _problem(row, seed)
+    except GenerationError as exc:  # the generator found no layout of its pattern: no problem, no plan
+        return [
+            DrawRun(row, seed, rule, search, "no_draw", 0.0, 0, 0, str(exc)[:160])
+            for rule in rules
+            for search in searches
+        ]
     out = []
     for rule in rules:
         for search in searches:
@@ -202,20 +210,22 @@ def draws_markdown(
         "alternatives) and `--search greedy` (the paper's chain), under the spec's rules and under the "
         "Panda's (`--rules spec|panda`). `infeasible` is proved (the reason is the proof); `exhausted` "
         "means every alternative (or the search's bound of 2000 states) was tried without a plan and "
-        f"without a proof. {clock_text}Raw runs: [{csv_link}]({csv_link}).",
+        "without a proof; `no layout drawn`: the adversarial generator found no layout of its pattern "
+        f"for that seed (no problem, counted apart). {clock_text}Raw runs: [{csv_link}]({csv_link}).",
         "",
-        "| row | rules | search | draws | solved | exhausted | infeasible | timeout | time median / p95 / max (ms) | mean makespan |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| row | rules | search | draws | solved | exhausted | infeasible | timeout | no layout drawn | time median / p95 / max (ms) | mean makespan |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     keys = list(dict.fromkeys((r.row, r.rules, r.search) for r in runs))
     for row, rules, search in keys:
         rr = [r for r in runs if (r.row, r.rules, r.search) == (row, rules, search)]
         c = Counter(r.status for r in rr)
-        times = [1000.0 * r.time_s for r in rr]
+        drawn = [r for r in rr if r.status != "no_draw"]
+        times = [1000.0 * r.time_s for r in drawn] or [float("nan")]
         mk = [r.makespan for r in rr if r.status == "solved"]
         lines.append(
             f"| {row} | {rules} | {search} | {len(rr)} | {c['solved']} | {c['exhausted']} | {c['infeasible']} "
-            f"| {c['timeout']} | {statistics.median(times):.1f} / {_percentile(times, 0.95):.1f} / {max(times):.1f} "
+            f"| {c['timeout']} | {c['no_draw']} | {statistics.median(times):.1f} / {_percentile(times, 0.95):.1f} / {max(times):.1f} "
             f"| {statistics.mean(mk) if mk else float('nan'):.2f} |"
         )
     return "\n".join(lines)
