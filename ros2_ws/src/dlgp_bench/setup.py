@@ -21,6 +21,7 @@ setup(
     license="MIT",
     entry_points={
         "console_scripts": [
+            "dlgp-bag-fixture = dlgp_bench.bag_fixture:main",
             "dlgp-bench = dlgp_bench.tables.cli:main",
             "dlgp-control-bench = dlgp_bench.control.bench:main",
             "dlgp-dts-bench = dlgp_bench.dts_bench:main",
