@@ -12,7 +12,8 @@ cycles (:class:`support.bag_replay.LockstepReplay`). Checked:
   belief (:func:`support.bag_replay.plans_made`);
 - the sequence of actions sent (kind, object, kind of target; consecutive duplicates collapsed) is
   the recorded one, and so is the number of plans made (plan ids), each within a cycle of the
-  recorded one.
+  recorded one; and every cycle decides as the recorded one did (status, plan number, ``seq``,
+  verdict).
 """
 
 from __future__ import annotations
@@ -105,3 +106,16 @@ def test_the_replayed_planner_makes_the_recorded_decisions(replayed: tuple[Fixtu
     )
     # each made in the recorded plan's cycle, or the next or previous one
     assert [p.doc["stamp"] for p in made] == pytest.approx([p["stamp"] for p in recorded_made], abs=0.101)
+    # and in fact every cycle decides as the recorded one did
+    differ = [
+        (r["stamp"], _decision(r), _decision(p))
+        for p, r in zip(replay.plans, fixture.plans, strict=True)
+        if _decision(p) != _decision(r)
+    ]
+    assert not differ, differ
+
+
+def _decision(doc: dict[str, Any]) -> tuple[Any, ...]:
+    """What a cycle decided: status, the plan's number (``N`` of ``p-XXXXXX-N``), seq, verdict."""
+    number = None if doc["plan_id"] is None else doc["plan_id"].rsplit("-", 1)[1]
+    return doc["status"], number, doc["seq"], doc["monitor"]["verdict"]

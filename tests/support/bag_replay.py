@@ -210,14 +210,17 @@ class LockstepReplay:
         """The clock times published (ns): the recorded cycles' stamps (the recorded node's ``now``),
         and the recorded clocks but those of a cycle's period before that cycle's stamp (so that the
         replayed cycle runs at the recorded one's time, not at the first recorded clock of its period:
-        the recording misses some clock messages, and the node read its clock late at times)."""
+        the recording misses some clock messages, and the node read its clock late at times). The
+        clock starts at the first recorded cycle: the recording may begin after the node's first
+        cycles, whose plans it does not hold."""
         period_ns = round(NS_PER_S / self.rate)
         cycles = {round(float(p["stamp"]) * NS_PER_S) for p in self.fixture.plans}
         first_of_period = {t // period_ns: t for t in sorted(cycles, reverse=True)}
+        start = min(cycles, default=0)
         recorded = {
             m.t_ns
             for m in self.fixture.inputs
-            if m.topic == "/clock" and m.t_ns >= first_of_period.get(m.t_ns // period_ns, 0)
+            if m.topic == "/clock" and m.t_ns >= max(start, first_of_period.get(m.t_ns // period_ns, 0))
         }
         return sorted(cycles | recorded)
 
