@@ -7,8 +7,9 @@ A fixture is a folder holding what a test needs to replay a run into one node, a
   message of each period of bag time (e.g. ``/clock`` at 1 kHz cut to one per 10 ms, at 0.000,
   0.010, ... s when recorded: the 10 Hz cycles' own stamps are kept);
 - ``problem.json``: the problem file of the run (copied);
-- ``fixture.json``: where it comes from (source bag, window, topics, thinning) and what it holds (the
-  count and the first and last time of each topic), ``dlgp-bag-fixture/1``.
+- ``fixture.json``: where it comes from (source bag, a note on how the run was made, window,
+  thinning) and what it holds (the count and the first and last time of each topic),
+  ``dlgp-bag-fixture/1``.
 
 Times are those of the bag: sim time of the recording (ns in the bag, s on the command line). The
 source is read without deserialising a message (the camera images of a closed-loop recording are most
@@ -111,9 +112,11 @@ def cut_bag(source: str | Path, target: str | Path, cut: Cut) -> dict[str, Topic
     return summary
 
 
-def make_fixture(source: str | Path, folder: str | Path, problem: str | Path, cut: Cut) -> dict[str, Any]:
+def make_fixture(
+    source: str | Path, folder: str | Path, problem: str | Path, cut: Cut, note: str = ""
+) -> dict[str, Any]:
     """The fixture ``folder`` (must not exist): ``bag/`` cut from ``source``, ``problem.json`` copied from
-    ``problem``, ``fixture.json`` (returned) describing both."""
+    ``problem``, ``fixture.json`` (returned) describing both, with ``note`` (how the run was made)."""
     folder = Path(folder)
     if folder.exists():
         raise FileExistsError(f"{folder} exists: a fixture is never overwritten")
@@ -124,6 +127,7 @@ def make_fixture(source: str | Path, folder: str | Path, problem: str | Path, cu
     manifest = {
         "format": FIXTURE_FORMAT,
         "source": {"bag": str(source), "problem": str(problem)},
+        "note": note,
         "window_ns": [cut.start_ns, cut.end_ns],
         "thin_ns": dict(cut.thin),
         "topics": {t: s.to_dict() for t, s in summary.items()},
@@ -152,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("-o", "--output", required=True, help="fixture folder to create (must not exist)")
     parser.add_argument("--problem", required=True, help="the run's problem file (copied as problem.json)")
     parser.add_argument("--topics", nargs="+", default=list(PLANNER_TOPICS), help="topics to keep")
+    parser.add_argument("--note", default="", help="how the run was made (kept in fixture.json)")
     parser.add_argument("--start", type=float, help="first bag time kept (s of sim time)")
     parser.add_argument("--end", type=float, help="last bag time kept (s of sim time)")
     parser.add_argument(
@@ -160,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         cut = Cut(tuple(dict.fromkeys(args.topics)), _ns(args.start), _ns(args.end), _thinning(args.thin))
-        manifest = make_fixture(args.bag, args.output, args.problem, cut)
+        manifest = make_fixture(args.bag, args.output, args.problem, cut, args.note)
     except (ValueError, FileExistsError, FileNotFoundError) as exc:
         print(f"dlgp-bag-fixture: {exc}", file=sys.stderr)
         return 2
