@@ -77,7 +77,7 @@ def test_the_command_writes_a_fixture_folder_and_never_overwrites_one(
     assert main([*argv, "--thin", "/clock=0.05", "--end", "0.08", "--note", "made by hand"]) == 0
     manifest = json.loads((out / "fixture.json").read_text())
     assert manifest["format"] == "dlgp-bag-fixture/1" and manifest["window_ns"] == [None, 80 * MS]
-    assert manifest["note"] == "made by hand" and manifest["source"]["bag"] == str(source)
+    assert manifest["note"] == "made by hand" and manifest["source"]["bag"] == f"{tmp_path.name}/source"
     assert manifest["thin_ns"] == {"/clock": 50 * MS}
     assert manifest["topics"]["/clock"]["count"] == 2  # 0 and 52 ms
     assert manifest["topics"]["/dlgp/plan"]["count"] == 4  # 0, 25, 50, 75 ms

@@ -7,16 +7,16 @@ A fixture is a folder holding what a test needs to replay a run into one node, a
   message of each period of bag time (e.g. ``/clock`` at 1 kHz cut to one per 10 ms, at 0.000,
   0.010, ... s when recorded: the 10 Hz cycles' own stamps are kept);
 - ``problem.json``: the problem file of the run (copied);
-- ``fixture.json``: where it comes from (source bag, a note on how the run was made, window,
-  thinning) and what it holds (the count and the first and last time of each topic),
-  ``dlgp-bag-fixture/1``.
+- ``fixture.json``: where it comes from (the last two parts of the source bag's and problem's paths,
+  a note on how the run was made, window, thinning) and what it holds (the count and the first and
+  last time of each topic), ``dlgp-bag-fixture/1``.
 
 Times are those of the bag: sim time of the recording (ns in the bag, s on the command line). The
 source is read without deserialising a message (the camera images of a closed-loop recording are most
 of its size). Not a runtime tool: the tests' fixtures under ``tests/support/data/bags/`` are made
 with it.
 
-    dlgp-bag-fixture /work/runs/loop2/bag -o tests/support/data/bags/tower_tool-4-s0-out-of-reach \\
+    dlgp-bag-fixture runs/loop2/bag -o tests/support/data/bags/tower_tool-4-s0-out-of-reach \\
         --problem out/tower_tool-4-s0.json --thin /clock=0.01 \\
         --topics /clock /dlgp/block_poses /dlgp/action_status /dlgp/plan /dlgp/action
 """
@@ -126,7 +126,7 @@ def make_fixture(
     shutil.copyfile(problem, folder / "problem.json")
     manifest = {
         "format": FIXTURE_FORMAT,
-        "source": {"bag": str(source), "problem": str(problem)},
+        "source": {"bag": _machine_free(source), "problem": _machine_free(problem)},
         "note": note,
         "window_ns": [cut.start_ns, cut.end_ns],
         "thin_ns": dict(cut.thin),
@@ -134,6 +134,11 @@ def make_fixture(
     }
     (folder / "fixture.json").write_text(json.dumps(manifest, indent=2) + "\n")
     return manifest
+
+
+def _machine_free(path: str | Path) -> str:
+    """``path`` as a fixture records it: its last two parts (``loop2/bag``), no machine's folders."""
+    return "/".join(Path(path).parts[-2:])
 
 
 def _thinning(items: Sequence[str]) -> dict[str, int]:
