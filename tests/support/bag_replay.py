@@ -5,15 +5,19 @@ and a bag of what the planner read (``/clock``, ``/dlgp/block_poses``, ``/dlgp/a
 what it wrote (``/dlgp/plan``, ``/dlgp/action``). :class:`LockstepReplay` publishes the inputs into a
 real planner node at their recorded sim times and collects the node's plans and actions:
 
-- **when**: every input at the later of its bag time and its own stamp (a status's ``stamp``, a
-  MarkerArray's newest marker). The launcher stores a status or poses at its last ground-truth time
-  (30 Hz), which can be up to a frame before the message was made; nothing is delivered before it was
-  made. An input due at a clock's time goes after it: the controller answers a cycle's action at
-  that cycle's time, after the cycle (a status naming the plan made in a cycle cannot come before it).
+- **when**: the clock at the recorded cycles' own stamps (:meth:`LockstepReplay.clock_ns`) and the
+  recorded clocks between them; every other input at the later of its bag time and its own stamp (a
+  status's ``stamp``; a MarkerArray's newest marker + :data:`POSE_DELAY_NS`). The launcher stores a
+  status or poses at its last ground-truth time (30 Hz), which can be before the message was made;
+  nothing is delivered before it was made. An input due at a clock's time goes after it: the
+  controller answers a cycle's action at that cycle's time, after the cycle (a status naming the plan
+  made in a cycle cannot come before it).
 - **lock-step**: before each clock that starts a new cycle (crosses a multiple of ``1 / rate``), the
   replay lets the inputs already published settle (``settle`` s of wall time), publishes the clock,
-  and waits (up to ``cycle_timeout`` s) for the plan that cycle publishes. So each cycle sees the
-  inputs due at or before its stamp, however slow the machine, and no later ones.
+  and waits (up to ``cycle_timeout`` s, the clock published again each second) for the plan that
+  cycle publishes. So each cycle sees the inputs due before its stamp and none due later (the
+  settle is a margin: the inputs were sent to the node's process before the clock, and the node's
+  timer fires only after its clock callback).
 - **plan ids**: the recorded statuses name the recorded plans (``p-XXXXXX-N``, a random prefix per
   node start); their prefix is rewritten to the replayed node's, so the N-th plan the controller
   reported on is the N-th plan of the replay.
