@@ -365,3 +365,19 @@ def test_a_push_is_refreshed_and_ended_on_the_sim_clock() -> None:
     stamped = JointState()
     stamped.header.stamp.sec, stamped.header.stamp.nanosec = 12, 345_000_000
     assert header_stamp(serialize_message(stamped)) == pytest.approx(12.345)
+
+
+def test_the_tracker_records_each_change_of_the_commanded_action_with_its_sim_time() -> None:
+    from dlgp_bringup.launcher import _Tracker
+
+    tracker = _Tracker(problem="p")
+    for t, plan_id, seq in [(0.1, "a", 0), (0.2, "a", 0), (3.0, "a", 1), (4.0, "b", 0), (5.0, "a", 1)]:
+        tracker.on_action({"problem": "p", "plan_id": plan_id, "seq": seq}, t)
+    tracker.on_action({"problem": "other", "plan_id": "x", "seq": 0}, 6.0)  # another graph's: ignored
+    assert tracker.action_changes == [
+        {"sim_time": 0.1, "plan_id": "a", "seq": 0},
+        {"sim_time": 3.0, "plan_id": "a", "seq": 1},
+        {"sim_time": 4.0, "plan_id": "b", "seq": 0},
+        {"sim_time": 5.0, "plan_id": "a", "seq": 1},  # a plan id that comes back is kept
+    ]
+    assert tracker.plan_ids == ["a", "b"]

@@ -208,6 +208,9 @@ class _Tracker:
     done: list[dict[str, Any]] = field(default_factory=list)
     failed: list[dict[str, Any]] = field(default_factory=list)
     plan_ids: list[str] = field(default_factory=list)
+    action_changes: list[dict[str, Any]] = field(default_factory=list)
+    """Each change of the commanded action on /dlgp/action, in order: ``sim_time`` (s, the observer's
+    clock when it arrived), ``plan_id``, ``seq`` (a plan id that comes back appears again here)."""
     holds: str | None = None
     state: str = "-"
     phase: str | None = None
@@ -239,12 +242,18 @@ class _Tracker:
             else:
                 self.done.append(entry)
 
-    def on_action(self, doc: dict[str, Any]) -> None:
+    def on_action(self, doc: dict[str, Any], sim_time: float = 0.0) -> None:
         if self.problem is not None and doc.get("problem") not in (None, self.problem):
             return  # another graph's planner in the same domain: not this run's plan
         plan_id = doc.get("plan_id")
         if isinstance(plan_id, str) and plan_id not in self.plan_ids:
             self.plan_ids.append(plan_id)
+        if isinstance(plan_id, str):
+            last = self.action_changes[-1] if self.action_changes else None
+            if last is None or (last["plan_id"], last["seq"]) != (plan_id, doc.get("seq")):
+                self.action_changes.append(
+                    {"sim_time": round(sim_time, 4), "plan_id": plan_id, "seq": doc.get("seq")}
+                )
 
 
 class RunObserver:
@@ -347,7 +356,7 @@ class RunObserver:
             if doc is not None and topic == "/dlgp/action_status":
                 self.tracker.on_status(doc, self.sim_time)
             elif doc is not None and topic == "/dlgp/action":
-                self.tracker.on_action(doc)
+                self.tracker.on_action(doc, self.sim_time)
                 if isinstance(doc.get("stamp"), int | float):
                     stamp = float(doc["stamp"])
         elif topic in ("/dlgp/block_poses", "/sim/gripper_command"):
@@ -529,6 +538,7 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
         actions_done=observer.tracker.done,
         actions_failed=observer.tracker.failed,
         plan_ids=observer.tracker.plan_ids,
+        action_changes=observer.tracker.action_changes,
         pauses=dict(observer.tracker.pauses),
         disturbances=applied,
         block_errors=errors,

@@ -143,6 +143,8 @@ class RunReport:
     disturbances: list[AppliedDisturbance]
     block_errors: list[dict[str, Any]]
     goal_reached_at: float | None = None
+    action_changes: list[dict[str, Any]] = field(default_factory=list)
+    """Each change of the commanded (plan_id, seq) on /dlgp/action with the sim time (s) it arrived."""
     pauses: dict[str, int] = field(default_factory=dict)
     nodes: dict[str, Any] = field(default_factory=dict)
 
@@ -173,6 +175,7 @@ class RunReport:
             "actions_failed": self.actions_failed,
             "plan_ids": self.plan_ids,
             "replans": self.replans,
+            "action_changes": self.action_changes,
             "disturbances": [d.to_dict() for d in self.disturbances],
             "controller_pauses": self.pauses,
             "block_errors": self.block_errors,
