@@ -27,6 +27,7 @@ setup(
             "dlgp-execute = dlgp_bench.execute:main",
             "dlgp-execute-bench = dlgp_bench.execute_bench:main",
             "dlgp-fault-bench = dlgp_bench.faults.bench:main",
+            "dlgp-loop-bench = dlgp_bench.loop.bench:main",
             "dlgp-perception-bench = dlgp_bench.perception.bench:main",
             "dlgp-perception-replay = dlgp_bench.perception.replay:main",
             "dlgp-planner-cycle-bench = dlgp_bench.planner.cycle_bench:main",

@@ -1,0 +1,15 @@
+"""Names of the closed-loop bench's rows and conditions (no ROS)."""
+
+from __future__ import annotations
+
+#: Disturbance conditions, in table order (their schedules: :mod:`dlgp_bench.loop.schedules`).
+CONDITIONS = ("none", "knock", "out_of_reach", "on_base")
+
+#: Table rows: name -> (``dlgp-gen`` family, number of blocks).
+ROWS: dict[str, tuple[str, int]] = {
+    "OP-6": ("op", 6),
+    "OP-12": ("op", 12),
+    "Tower-4": ("tower", 4),
+    "Tower-8": ("tower", 8),
+    "Tower-Tool-4": ("tower_tool", 4),
+}
