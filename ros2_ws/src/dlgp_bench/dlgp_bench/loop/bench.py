@@ -80,10 +80,19 @@ def episode_command(problem_file: Path, schedule_file: Path | None, budget: floa
 
 
 def run_episode(
-    row: str, seed: int, condition: str, runs: Path, budget: float, domain: int, rerun: bool = False
+    row: str,
+    seed: int,
+    condition: str,
+    runs: Path,
+    budget: float,
+    domain: int,
+    rerun: bool = False,
+    report_only: bool = False,
 ) -> Episode:
     """Run (or read back) one episode of the bench's table; n/a where the condition does not apply."""
-    return run_problem_episode(row, seed, problem_of(row, seed), condition, runs, budget, domain, rerun)
+    return run_problem_episode(
+        row, seed, problem_of(row, seed), condition, runs, budget, domain, rerun, report_only=report_only
+    )
 
 
 def run_problem_episode(
@@ -96,6 +105,7 @@ def run_problem_episode(
     domain: int,
     rerun: bool = False,
     run_args: Sequence[str] = (),
+    report_only: bool = False,
 ) -> Episode:
     """Run (or read back) ``condition`` on ``problem`` in folder ``RUNS/ROW-sSEED-CONDITION``, in ROS
     domain ``domain``; ``run_args`` go to ``dlgp run`` as they are (e.g. ``--ground-truth-poses``)."""
@@ -109,6 +119,8 @@ def run_problem_episode(
     folder = runs / f"{row}-s{seed}-{condition}"
     if (folder / "report.json").exists() and not rerun:
         return Episode(row, seed, condition, read_episode(folder), "read back")
+    if report_only:
+        return Episode(row, seed, condition, None, "not run (no machine time)")
     folder.mkdir(parents=True, exist_ok=True)
     for stale in ("report.json", "report.md"):
         (folder / stale).unlink(missing_ok=True)
@@ -186,14 +198,16 @@ def table(episodes: Sequence[Episode]) -> str:
     """The Markdown table: one line per row x condition, over the seeds run."""
     lines = [
         "| row | condition | seeds run | success | sim s to goal (mean) | wall s (mean) | rtf (mean) | "
-        "re-plans (mean) | disturbance -> new plan: sim s (cycles) | flip-flops | infeasible from the start | n/a |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "re-plans (mean) | disturbance -> new plan: sim s (cycles) | flip-flops | infeasible from the start | "
+        "n/a | not run (machine time) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     keys = list(dict.fromkeys((e.row, e.condition) for e in episodes))
     for row, condition in keys:
         cell = [e for e in episodes if (e.row, e.condition) == (row, condition)]
         ran = [e for e in cell if e.metrics is not None]
-        na = [e for e in cell if e.metrics is None and not e.infeasible]
+        na = [e for e in cell if e.note.startswith("n/a")]
+        skipped = [e for e in cell if e.metrics is None and not e.infeasible and not e.note.startswith("n/a")]
         proved = [e for e in cell if e.infeasible]
         ms = [e.metrics for e in ran if e.metrics is not None]
         won = [m for m in ms if m.success]
@@ -210,7 +224,7 @@ def table(episodes: Sequence[Episode]) -> str:
             f"{'-' if not ms else f'{sum(m.rtf or 0.0 for m in ms) / len(ms):.3f}'} | "
             f"{mean([float(m.replans) for m in ms])} | {responses or '-'} | "
             f"{sum(m.flip_flops for m in ms)} | {', '.join(f's{e.seed}' for e in proved) or '-'} | "
-            f"{', '.join(f's{e.seed}' for e in na) or '-'} |"
+            f"{', '.join(f's{e.seed}' for e in na) or '-'} | {', '.join(f's{e.seed}' for e in skipped) or '-'} |"
         )
     return "\n".join(lines)
 
@@ -275,6 +289,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, help="Markdown file whose marked section is rewritten")
     parser.add_argument("--csv", type=Path, help="CSV file, one line per episode")
     parser.add_argument("--rerun", action="store_true", help="run episodes again that have a report")
+    parser.add_argument(
+        "--report-only", action="store_true", help="run nothing: tabulate the episodes RUNS holds"
+    )
     args = parser.parse_args(argv)
     start = time.monotonic()
     episodes: list[Episode] = []
@@ -282,7 +299,10 @@ def main(argv: list[str] | None = None) -> int:
     for k, (row, seed, condition) in enumerate(plan):
         print(f"[loop-bench] {k + 1}/{len(plan)} {row} s{seed} {condition} ...", file=sys.stderr, flush=True)
         t0 = time.monotonic()
-        episode = run_episode(row, seed, condition, args.runs, args.budget, DOMAIN_BASE + k % 100, args.rerun)
+        domain = DOMAIN_BASE + k % 100
+        episode = run_episode(
+            row, seed, condition, args.runs, args.budget, domain, args.rerun, args.report_only
+        )
         episodes.append(episode)
         m = episode.metrics
         said = episode.note if m is None else f"{m.outcome}, sim {m.sim_time:.1f} s, {m.replans} re-plans"
