@@ -1,7 +1,8 @@
 """``dlgp-loop-bench``: the closed-loop benchmark (issue 16; docs/closed-loop-bench.md).
 
-    dlgp-loop-bench [--rows Tower-4 OP-6 ...] [--seeds N | --seeds 0,3] [--conditions none knock ...]
-                    [--budget SIM_S] [--runs DIR] [--out MD] [--csv CSV] [--rerun]
+    dlgp-loop-bench [--rows Tower-4 OP-6 ...] [--seeds N | A-B | a,b] [--conditions none knock ...]
+                    [--budget SIM_S] [--timeout WALL_S] [--runs DIR] [--out MD] [--csv CSV]
+                    [--rerun | --report-only]
 
 Each episode is one ``dlgp run PROBLEM [--disturb SCHEDULE]`` (a subprocess, in its own
 ``ROS_DOMAIN_ID``, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``), run one at a time, on the problem
@@ -88,10 +89,12 @@ def run_episode(
     domain: int,
     rerun: bool = False,
     report_only: bool = False,
+    timeout: float | None = None,
 ) -> Episode:
     """Run (or read back) one episode of the bench's table; n/a where the condition does not apply."""
+    run_args = () if timeout is None else ("--timeout", f"{timeout:g}")
     return run_problem_episode(
-        row, seed, problem_of(row, seed), condition, runs, budget, domain, rerun, report_only=report_only
+        row, seed, problem_of(row, seed), condition, runs, budget, domain, rerun, run_args, report_only
     )
 
 
@@ -285,6 +288,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", default="10", help="N (seeds 0..N-1), a range A-B or a list a,b,c")
     parser.add_argument("--conditions", nargs="+", choices=CONDITIONS, default=list(CONDITIONS))
     parser.add_argument("--budget", type=float, default=300.0, help="sim-time budget per episode (s)")
+    parser.add_argument(
+        "--timeout", type=float, help="wall-time limit per episode (s; dlgp run --timeout; default none)"
+    )
     parser.add_argument("--runs", type=Path, default=Path("runs/loop-bench"), help="episode folders")
     parser.add_argument("--out", type=Path, help="Markdown file whose marked section is rewritten")
     parser.add_argument("--csv", type=Path, help="CSV file, one line per episode")
@@ -301,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.monotonic()
         domain = DOMAIN_BASE + k % 100
         episode = run_episode(
-            row, seed, condition, args.runs, args.budget, domain, args.rerun, args.report_only
+            row, seed, condition, args.runs, args.budget, domain, args.rerun, args.report_only, args.timeout
         )
         episodes.append(episode)
         m = episode.metrics
