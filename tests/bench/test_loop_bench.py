@@ -210,7 +210,7 @@ def test_metrics_response_returns_and_unprovoked_replans_from_a_report() -> None
         _change(7.3, "p2", 0),  # 0.8 s after the teleport at 6.5 s: the response
         _change(9.0, "p3", 0),  # no world change since p2: unprovoked
         _change(9.5, "p2", 1),  # p2 comes back: a return
-        _change(12.0, "p4", 0),  # after the failed action at 11 s: provoked
+        _change(12.0, "p4", 0),  # after the failed action at 11 s: a failure changes no world, unprovoked
     ]
     report = {
         "success": False,
@@ -233,7 +233,7 @@ def test_metrics_response_returns_and_unprovoked_replans_from_a_report() -> None
     m = episode_metrics(report, log)
     assert [r.latency for r in m.responses] == [pytest.approx(0.8)]
     assert m.responses[0].cycles == pytest.approx(8.0)
-    assert (m.returns, m.unprovoked_replans, m.flip_flops) == (1, 1, 2)
+    assert (m.returns, m.unprovoked_replans, m.flip_flops) == (1, 2, 3)
     assert m.sim_time == 60.0 and not m.success and m.actions_done == 2
     assert "budget exhausted" in m.failure and "pick A: slipped" in m.failure
     assert "wait: no world state" in m.failure  # the planner's last complaint
@@ -252,9 +252,10 @@ def test_a_disturbance_without_a_new_plan_has_no_response() -> None:
 def test_plan_returns_and_unprovoked_replans_count_only_what_they_define() -> None:
     changes = [_change(0, "a", 0), _change(1, "b", 0), _change(2, "a", 1), _change(3, "b", 1)]
     assert plan_returns(changes) == 2
-    assert unprovoked_replans(changes, [0.5], []) == 0  # a -> b after a disturbance
-    assert unprovoked_replans(changes, [], []) == 1
-    assert unprovoked_replans(changes[:1], [], []) == 0  # the first plan is no re-plan
+    assert unprovoked_replans(changes, [0.5]) == 0  # a -> b after a disturbance
+    assert unprovoked_replans(changes, [1.5]) == 1  # the disturbance came after b: b is unprovoked
+    assert unprovoked_replans(changes, []) == 1
+    assert unprovoked_replans(changes[:1], []) == 0  # the first plan is no re-plan
 
 
 def test_one_short_episode_through_the_bench(tmp_path: Path) -> None:

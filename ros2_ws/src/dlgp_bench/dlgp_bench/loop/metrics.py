@@ -7,8 +7,10 @@ Definitions (docs/closed-loop-bench.md):
   (the report's ``action_changes``) after ``t_d`` to a plan id not seen before ``t_d``; latency in sim s
   and in planner cycles of :data:`PLANNER_PERIOD` s. None: no new plan followed the disturbance.
 - **flip-flops**: (a) *returns*: an action change to a plan id that was already followed before another
-  one; (b) *unprovoked re-plans*: a new plan id (not the first) with no disturbance applied and no
-  action reported failed since the previous new plan id (or the start). Their sum is the count.
+  one; (b) *unprovoked re-plans*: a new plan id (not the first) with no disturbance applied since the
+  previous new plan id: the world changed only by the robot's own actions, which the plan foresaw
+  (an action refused or failed changes nothing by itself, so the re-plans of a refuse-and-re-plan
+  loop count here; the planner's reasons are kept in ``replan_reasons``). Their sum is the count.
 - **failure cause**: the report's outcome, the last failed action's reason, and the planner log's last
   non-``solved`` verdict line.
 """
@@ -92,15 +94,12 @@ def new_plan_times(changes: list[dict[str, Any]]) -> list[tuple[float, str]]:
     return out
 
 
-def unprovoked_replans(
-    changes: list[dict[str, Any]], disturbance_times: list[float], failure_times: list[float]
-) -> int:
-    """New plan ids after the first with no disturbance and no failed action since the previous one."""
+def unprovoked_replans(changes: list[dict[str, Any]], disturbance_times: list[float]) -> int:
+    """New plan ids after the first with no disturbance applied since the previous new plan id."""
     firsts = new_plan_times(changes)
-    events = sorted(disturbance_times + failure_times)
     count = 0
     for (previous, _), (now, _) in itertools.pairwise(firsts):
-        if not any(previous <= t <= now for t in events):
+        if not any(previous <= t <= now for t in disturbance_times):
             count += 1
     return count
 
@@ -149,7 +148,6 @@ def episode_metrics(report: dict[str, Any], planner_log: str = "") -> EpisodeMet
     """The bench's numbers from a ``dlgp-run-report/1`` document and the planner's log text."""
     changes = list(report.get("action_changes") or [])
     disturbances = [d for d in report.get("disturbances") or [] if "error" not in d]
-    failures = [float(a["sim_time"]) for a in report.get("actions_failed") or []]
     verdicts = planner_verdicts(planner_log)
     reached = report.get("goal_reached_at")
     return EpisodeMetrics(
@@ -162,9 +160,7 @@ def episode_metrics(report: dict[str, Any], planner_log: str = "") -> EpisodeMet
         actions_done=len(report.get("actions_done") or []),
         responses=responses(changes, disturbances),
         returns=plan_returns(changes),
-        unprovoked_replans=unprovoked_replans(
-            changes, [float(d["sim_time"]) for d in disturbances], failures
-        ),
+        unprovoked_replans=unprovoked_replans(changes, [float(d["sim_time"]) for d in disturbances]),
         failure=failure_cause(report, verdicts),
         replan_reasons=[v for v in verdicts if v.startswith("replan:")],
     )
