@@ -36,8 +36,8 @@ from dlgp_bench.loop.metrics import EpisodeMetrics, read_episode
 from dlgp_bench.loop.schedules import NotApplicableError, schedule_for
 from dlgp_bench.report import recorded_command, replace_marked_section
 
-BEGIN = "<!-- dlgp-loop-bench: begin -->"
-END = "<!-- dlgp-loop-bench: end -->"
+BEGIN = "<!-- loop-bench:begin -->"
+END = "<!-- loop-bench:end -->"
 #: The first episode's ROS_DOMAIN_ID; episode k runs in DOMAIN_BASE + k (mod 100).
 DOMAIN_BASE = 20
 
