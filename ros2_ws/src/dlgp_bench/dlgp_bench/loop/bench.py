@@ -239,8 +239,8 @@ def section(episodes: Sequence[Episode], command: str, minutes: float) -> str:
     lines = [
         "## Closed-loop episodes (dlgp-loop-bench)",
         "",
-        f"`{command}` -- {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {minutes:.1f} min of episodes "
-        f"run by this call, on {machine}; load average at the end {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f}.",
+        f"`{command}` -- {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, this call took {minutes:.1f} min "
+        f"on {machine}; load average at the end {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f}.",
         "",
         table(episodes),
         "",
@@ -262,10 +262,10 @@ def section(episodes: Sequence[Episode], command: str, minutes: float) -> str:
     failures = [e for e in episodes if e.metrics is not None and not e.metrics.success]
     lines += ["", "### Failures", ""]
     lines += [f"- {e.row} s{e.seed} {e.condition}: {e.metrics.failure}" for e in failures if e.metrics]
+    proved = dict.fromkeys((e.row, e.seed, e.infeasible) for e in episodes if e.infeasible)
     lines += [
-        f"- {e.row} s{e.seed} {e.condition}: not run, infeasible from the start: {e.infeasible}"
-        for e in episodes
-        if e.infeasible
+        f"- {row} s{seed} (every condition): not run, infeasible from the start: {why}"
+        for row, seed, why in proved
     ]
     if lines[-1] == "":
         lines.append("none")

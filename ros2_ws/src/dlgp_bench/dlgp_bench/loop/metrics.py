@@ -12,7 +12,7 @@ Definitions (docs/closed-loop-bench.md):
   (an action refused or failed changes nothing by itself, so the re-plans of a refuse-and-re-plan
   loop count here; the planner's reasons are kept in ``replan_reasons``). Their sum is the count.
 - **failure cause**: the report's outcome, the last failed action's reason, and the planner log's last
-  non-``solved`` verdict line.
+  verdict line other than ``advance`` (a wait, a re-plan and its reason, an infeasible proof).
 """
 
 from __future__ import annotations
@@ -138,9 +138,9 @@ def failure_cause(report: dict[str, Any], verdicts: list[str]) -> str:
             f"last failed action {last.get('plan_id')}#{last.get('seq')} {last.get('kind')} "
             f"{last.get('object')}: {last.get('reason', '')}"
         )
-    complaints = [v for v in verdicts if "-> solved" not in v]
+    complaints = [v for v in verdicts if not v.startswith("advance:")]
     if complaints:
-        parts.append(f"planner: {complaints[-1]}")
+        parts.append(f"planner's last verdict: {complaints[-1]}")
     return "; ".join(parts)
 
 
