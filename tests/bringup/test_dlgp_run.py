@@ -15,7 +15,8 @@ import pytest
 from dlgp_bringup.bag import BagWriter, read_bag
 from dlgp_bringup.disturbances import Push, Teleport
 from dlgp_bringup.ros_graph import DomainPool
-from dlgp_interfaces.problem import resolve_problem, save_problem
+from dlgp_interfaces.problem import save_problem
+from dlgp_planner.generators import generate
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -208,12 +209,13 @@ def test_a_bag_played_by_dlgp_is_recorded_by_dlgp_as_it_was(tmp_path: Path) -> N
     assert all(isinstance(m.msg, Clock) for m in clocks)
 
 
-def _cheap_run(out: Path, planner_module: str) -> list[str]:
-    """``dlgp run fig3`` without camera and perception (ground truth as block poses)."""
+def _cheap_run(out: Path, planner_module: str, problem: Path | str = "fig3") -> list[str]:
+    """``dlgp run PROBLEM`` (fig3 by default) without camera and perception (ground truth as block
+    poses)."""
     return [
         *DLGP,
         "run",
-        "fig3",
+        str(problem),
         "--ground-truth-poses",
         "--sim-param",
         "camera_enabled:=false",
@@ -249,10 +251,12 @@ def test_a_node_that_dies_stops_the_run_cleanly(tmp_path: Path) -> None:
 
 def test_ctrl_c_stops_every_node_and_writes_the_report(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    problem, plan = tmp_path / "fig3.json", tmp_path / "fig3.plan.json"
-    save_problem(resolve_problem("fig3"), problem)
+    # a problem whose plan takes about 40 s of sim time (fig3's 17 s were done before the interrupt
+    # on a loaded machine, and the run then ended "goal reached")
+    problem, plan = tmp_path / "tt4.json", tmp_path / "tt4.plan.json"
+    save_problem(generate("tower_tool", 4, 0), problem)
     subprocess.run([Path(sys.executable).parent / "dlgp-plan", problem, "-o", plan], check=True)
-    command = [*_cheap_run(out, "support.scripted_planner"), "--planner-param", f"plan:={plan}"]
+    command = [*_cheap_run(out, "support.scripted_planner", problem), "--planner-param", f"plan:={plan}"]
     run = subprocess.Popen(command, env=env_in(next_domain()), stderr=subprocess.PIPE, text=True)
     assert run.stderr is not None
     for line in run.stderr:  # a progress line with the controller's status: every node is up
