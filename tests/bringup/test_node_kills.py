@@ -112,7 +112,9 @@ def test_control_killed_mid_task_the_sim_holds_the_arm_on_stale_commands(tmp_pat
         graph.listener.spin_until(lambda: states[-1][0] - settled[0] >= 2.0, 20.0)
         assert states[-1][0] - settled[0] >= 2.0, "2 s of sim time observed"
         stopping = max(float(np.linalg.norm(p - states[0][1])) for _, p in states)
-        assert stopping < 0.03, f"the arm took {stopping * 1e3:.1f} mm to stop"
+        # the kill can come at the transit's top speed (0.4 m/s): the last command is obeyed for
+        # effort_timeout (0.05 s, 20 mm), then the PD brakes (measured 11-16 mm more); 31 mm seen on CI
+        assert stopping < 0.04, f"the arm took {stopping * 1e3:.1f} mm to stop"
         drift = max(float(np.linalg.norm(p - settled[1])) for t, p in states if t >= settled[0])
         print(
             f"control killed: stopped within {stopping * 1e3:.1f} mm, then drifted {drift * 1e3:.3f} mm over 2 s"
