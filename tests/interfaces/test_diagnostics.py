@@ -110,3 +110,16 @@ def test_rate_check_levels() -> None:
     health = Health("x", "n")
     rate_check(health, "/camera/image_raw", meter, 15.0)
     assert health.level == Level.OK
+
+
+def test_a_report_of_rejections_warns_only_for_those_since_the_last_report() -> None:
+    from dlgp_interfaces.ros.diagnostics import Health, Level, RejectionCounter
+
+    counter = RejectionCounter()
+    counter.add("/sim/wrench", "force 1e9 N beyond 10 N")
+    first = Health("n: inputs", "n")
+    counter.report(first)
+    assert first.level == Level.WARN and first.values["rejected"] == "1"
+    quiet = Health("n: inputs", "n")
+    counter.report(quiet)
+    assert quiet.level == Level.OK and quiet.values["rejected"] == "1"

@@ -183,7 +183,6 @@ class ControlNode(Node):
             DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
         self.rejected = RejectionCounter()
-        self._rejected_reported = 0
         self.meters = {
             "/joint_states": RateMeter(),
             "/dlgp/block_poses": RateMeter(),
@@ -357,14 +356,7 @@ class ControlNode(Node):
         for topic in ("/dlgp/block_poses", "/dlgp/action"):
             age = self.meters[topic].age()
             inputs.put(f"{topic} age (s)", -1.0 if age is None else age)
-        inputs.values.update(self.rejected.values())
-        total = self.rejected.total()
-        inputs.put("rejected", total)
-        if total > self._rejected_reported:
-            inputs.worsen(
-                Level.WARN, f"{total - self._rejected_reported} message(s) rejected in the last period"
-            )
-        self._rejected_reported = total
+        self.rejected.report(inputs)
         task = Health(f"{node}: task", node)
         doc = self._last_status_doc or {}
         state = str(doc.get("state", "none"))

@@ -43,7 +43,6 @@ from dlgp_interfaces.ros.diagnostics import (
     DIAGNOSTICS_PERIOD_S,
     DIAGNOSTICS_TOPIC,
     Health,
-    Level,
     RateMeter,
     RejectionCounter,
     diagnostic_array,
@@ -190,7 +189,6 @@ class PerceptionNode(Node):
         self._busy_s = 0.0
         self._stats_t0 = time.monotonic()
         self.rejected = RejectionCounter()
-        self._rejected_reported = 0
         self.image_meter = RateMeter()
         self.output_meter = RateMeter()
         self.image_topic = params.get_str("image_topic")
@@ -345,14 +343,7 @@ class PerceptionNode(Node):
         age = self.image_meter.age()
         inputs.put("last image age (s)", -1.0 if age is None else age)
         inputs.put("camera_info", "received" if self._intrinsics is not None else "none yet")
-        inputs.values.update(self.rejected.values())
-        total = self.rejected.total()
-        inputs.put("rejected", total)
-        if total > self._rejected_reported:
-            inputs.worsen(
-                Level.WARN, f"{total - self._rejected_reported} message(s) rejected in the last period"
-            )
-        self._rejected_reported = total
+        self.rejected.report(inputs)
         output = Health(f"{node}: output", node)
         rate_check(output, self.output_topic, self.output_meter, 5.0)
         output.put("estimating", self.estimator is not None)

@@ -221,7 +221,6 @@ class SimNode(Node):
         route_mujoco_warnings(lambda text: self._mujoco_log.warning(reason_key(text), text))
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.rejected = RejectionCounter()
-        self._rejected_reported = 0
         self.meters = {
             "/joint_states": RateMeter(),
             "/camera/image_raw": RateMeter(),
@@ -377,14 +376,7 @@ class SimNode(Node):
                 f"{sim.blowup_count} numerical blow-up(s) undone, last at t={last.time:.3f}: {last.reason}",
             )
         inputs = Health(f"{node}: inputs", node)
-        inputs.values.update(self.rejected.values())
-        total = self.rejected.total()
-        inputs.put("rejected", total)
-        if total > self._rejected_reported:
-            inputs.worsen(
-                Level.WARN, f"{total - self._rejected_reported} message(s) rejected in the last period"
-            )
-        self._rejected_reported = total
+        self.rejected.report(inputs)
         outputs = Health(f"{node}: outputs", node)
         for topic, meter in self.meters.items():
             if topic == "/camera/image_raw" and not self.camera_enabled:

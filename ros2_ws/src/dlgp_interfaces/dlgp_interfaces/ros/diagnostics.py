@@ -96,6 +96,8 @@ class RejectionCounter:
     """Rejected messages by topic and by reason (:func:`reason_key`)."""
 
     counts: dict[str, dict[str, int]] = field(default_factory=dict)
+    reported: int = 0
+    """The total at the last :meth:`report`."""
 
     def add(self, topic: str, reason: str) -> None:
         reasons = self.counts.setdefault(topic, {})
@@ -118,6 +120,16 @@ class RejectionCounter:
             for reason, count in sorted(self.counts[topic].items(), key=lambda item: -item[1]):
                 out[f"rejected {topic}: {reason}"] = str(count)
         return out
+
+    def report(self, health: Health) -> None:
+        """Put the counts into ``health`` (:meth:`values` and the total), WARN if any came since the
+        last report."""
+        health.values.update(self.values())
+        total = self.total()
+        health.put("rejected", total)
+        if total > self.reported:
+            health.worsen(Level.WARN, f"{total - self.reported} message(s) rejected in the last period")
+        self.reported = total
 
 
 @dataclass
