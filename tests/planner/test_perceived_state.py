@@ -165,6 +165,23 @@ def test_poses_that_make_no_state_say_why(change: str, says: str) -> None:
     assert says in got.reason, got.reason
 
 
+def test_a_block_perceived_inside_the_table_stands_on_it() -> None:
+    # closed loop, OP-6 seed 0: O1's centre perceived at z = 0.019 m, a block 0.0736 m tall
+    problem = problem_of("fig3")
+    state = WorldState.initial(problem)
+    poses = true_poses(state, 1.0)
+    on_table = next(b for b in problem.blocks if state.support[b.name] == "table" and state.is_clear(b.name))
+    p = poses[on_table.name]
+    low = on_table.height / 2.0 - 0.018
+    poses[on_table.name] = _with(p, position=(p.position[0], p.position[1], low))
+    got = perceive_state(problem, poses, now=1.0)
+    assert got.known, got.reason
+    assert got.state is not None and got.state.support[on_table.name] == "table"
+    assert got.state.pose[on_table.name][:2] == pytest.approx(state.pose[on_table.name][:2], abs=1e-9)
+    poses[on_table.name] = _with(p, position=(p.position[0], p.position[1], -0.001))
+    assert "fell off the table" in perceive_state(problem, poses, now=1.0).reason
+
+
 def test_the_tolerances_are_the_documented_thresholds() -> None:
     problem = problem_of("fig3")
     poses = true_poses(WorldState.initial(problem), 1.0)

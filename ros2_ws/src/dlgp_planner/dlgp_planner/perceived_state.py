@@ -20,8 +20,10 @@ Rules, in order (tolerances in :class:`PerceptionTolerances`):
    hook's reach when the hand holds the hook: the arm hides it from a camera above (after a place, the
    arm hovers over the block and its neighbours; during a pull the hook covers the block it drags).
 3. **Not flat**: a block (not held) whose z axis leans more than ``max_tilt_deg`` (10 deg) from the
-   vertical is tilted: no state. One whose centre is more than ``z_tolerance`` below the table's
-   ``height / 2`` fell off the table: no state.
+   vertical is tilted: no state. One whose centre is below the table top (z < 0) fell off the table:
+   no state. One whose centre is above the table top but lower than ``height / 2`` would stand inside
+   the table, which a rigid block cannot: its perceived z is wrong (closed loop, OP-6: a block perceived
+   18-20 mm low for 30 s while it stood untouched) and it counts as standing on the table (rule 4).
 4. **Supports, from the heights**, bottom up: a block whose bottom (centre z - height / 2) lies within
    ``z_tolerance`` (1.5 cm) of the table (z = 0) stands on the table and takes its perceived
    (x, y, yaw); otherwise it stands on the clear block whose top (the sum of the heights of that
@@ -157,8 +159,7 @@ def perceive_state(
             return PerceivedState(
                 None, f"{b!r} is tilted {tilt:.0f} deg (more than {tol.max_tilt_deg:g}): not flat"
             )
-        height = problem.block(b).height
-        if p.position[2] < height / 2.0 - tol.z_tolerance:
+        if p.position[2] < 0.0:
             return PerceivedState(
                 None, f"{b!r} fell off the table (centre at z = {p.position[2]:.3f} m, below the table top)"
             )
@@ -170,7 +171,9 @@ def perceive_state(
     for b in sorted(resting, key=lambda n: poses[n].position[2] - problem.block(n).height / 2.0):
         p = poses[b]
         height = problem.block(b).height
-        bottom = p.position[2] - height / 2.0
+        # a centre above the table top but lower than a block standing on it can be (a perceived
+        # z a few cm low, seen in the closed loop): the block cannot be inside the table, it stands on it
+        bottom = max(p.position[2] - height / 2.0, 0.0)
         if abs(bottom) <= tol.z_tolerance:
             support[b] = TABLE
             pose[b] = (p.position[0], p.position[1], p.yaw)
