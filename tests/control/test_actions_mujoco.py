@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from dlgp_bench.control.scenarios import SIZE, polar, problem_doc, run_moves
 from dlgp_bench.control.sim_runner import ClosedLoop
+from dlgp_control.executor_config import ExecutorConfig
 from dlgp_interfaces.actions import Action, HolderTarget, TableTarget
 from dlgp_interfaces.problem import Problem, parse_problem
 
@@ -165,4 +166,10 @@ def test_a_block_turned_45_deg_to_the_pull_is_pulled_to_its_goal() -> None:
     status = loop.run_action(Action("pull", "P", TableTarget((gx, gy, angle + math.pi / 4))), timeout=25.0)
     assert status["state"] == "done", status
     px, py, _, _ = loop.body_xyz_yaw("P")
-    assert math.hypot(px - gx, py - gy) < 0.02
+    # turned flush with the foot, the block slides along it (ExecutorConfig.pull_slide): judged as the
+    # controller judges a pull, along the pull's line and across it
+    u = (math.cos(angle), math.sin(angle))
+    along = (px - gx) * u[0] + (py - gy) * u[1]
+    across = -(px - gx) * u[1] + (py - gy) * u[0]
+    assert abs(along) < ExecutorConfig().goal_check, (along, across)
+    assert abs(across) < ExecutorConfig().pull_slide, (along, across)

@@ -44,6 +44,13 @@ def names(phases: list[Phase]) -> list[str]:
     return [p.name for p in phases]
 
 
+def high_over(world: ScriptedWorld, xy: Any, z: float = 0.6) -> Observation:
+    """The world's observation with the TCP ``z`` high over ``xy``: where a transit's last leg starts
+    (nothing is in its way; the target is then over its goal at the goal's own clearance)."""
+    tcp = world.observation().tcp
+    return observe(world, tcp=Pose(np.array([float(xy[0]), float(xy[1]), z]), tcp.rotation))
+
+
 # ------------------------------------------------------------------------------------------------ pick
 def two_blocks() -> Problem:
     return scripted_problem([("A", 0.5, 0.1, 0.3, 0.05), ("B", 0.45, -0.3, 0.0, 0.04)])
@@ -68,10 +75,14 @@ def test_a_pick_approaches_descends_grasps_and_lifts() -> None:
     top = float(block.position[2]) + 0.025
     assert distance_xy(descend.tcp.position, block.position) < 1e-12  # straight above the centre
     assert float(descend.tcp.position[2]) == pytest.approx(top - CFG.grasp_depth)
+    # from where the TCP is, B is not under the way to A: the approach heads straight for over A
     assert approach.tcp.position[:2] == pytest.approx(descend.tcp.position[:2], abs=1e-12)
-    assert float(approach.tcp.position[2]) == pytest.approx(scene.transit_z(obs, None))
+    last = phases[0].setpoint(high_over(world, block.position[:2]))
+    assert last.tcp.position[:2] == pytest.approx(descend.tcp.position[:2], abs=1e-12)
+    over_a = high_over(world, block.position[:2])
+    assert float(last.tcp.position[2]) == pytest.approx(scene.transit_z(over_a, None))
     assert approach.opening == descend.opening == pytest.approx(SIZE + CFG.open_margin)
-    assert approach.feed_forward and descend.feed_forward  # both follow the block
+    assert last.feed_forward and descend.feed_forward  # both follow the block (on the last leg)
     # the hand is top-down at one of the block's 4 symmetric yaws
     assert np.allclose(descend.tcp.rotation[:, 2], [0.0, 0.0, -1.0])
     turn = wrap_angle(descend.tcp.yaw - block.yaw)
@@ -168,8 +179,9 @@ def test_a_place_releases_place_lift_above_its_goal_then_retreats_up() -> None:
     assert place.max_speed is None  # far above it: at the controller's speed
     near = Pose(expected + np.array([0.0, 0.0, 0.02]), place.tcp.rotation)
     assert phases[1].setpoint(observe(world, tcp=near)).max_speed == CFG.place_speed  # slow near the goal
-    assert transit.tcp.position[:2] == pytest.approx(expected[:2], abs=1e-12)
-    assert float(transit.tcp.position[2]) == pytest.approx(scene.transit_z(obs, grip))
+    last = phases[0].setpoint(high_over(world, expected[:2])).tcp
+    assert last.position[:2] == pytest.approx(expected[:2], abs=1e-12)
+    assert float(last.position[2]) == pytest.approx(scene.transit_z(high_over(world, expected[:2]), grip))
     assert not transit.feed_forward and not place.feed_forward  # never fed back through the hand
     # the object's centre is place_lift above its goal when the fingers open
     object_at_release = Pose(release.tcp.position, release.tcp.rotation) @ offset.inverse()
@@ -253,9 +265,11 @@ def test_a_pull_approaches_hooks_drags_and_retreats() -> None:
     world, phases = case.world, case.phases
     assert names(phases) == ["approach", "hook", "drag", "retreat"]
     obs = world.observation()
-    approach, hook = phases[0].setpoint(obs), phases[1].setpoint(obs)
+    hook = phases[1].setpoint(obs)
+    over = high_over(world, hook.tcp.position[:2])
+    approach = phases[0].setpoint(over)
     assert approach.tcp.position[:2] == pytest.approx(hook.tcp.position[:2], abs=1e-12)
-    assert float(approach.tcp.position[2]) == pytest.approx(case.scene.transit_z(obs, case.grip))
+    assert float(approach.tcp.position[2]) == pytest.approx(case.scene.transit_z(over, case.grip))
     tool_at_hook = hook.tcp @ case.offset.inverse()
     assert float(tool_at_hook.position[2]) == pytest.approx(0.015 + CFG.drag_height)
     assert not approach.feed_forward and not hook.feed_forward

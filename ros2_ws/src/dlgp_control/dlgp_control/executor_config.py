@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from dlgp_interfaces.hand import GRASP_DEPTH, MIN_GRASP_DEPTH, OPEN_MARGIN
+from dlgp_interfaces.hook import HOOK_GAP
 
 
 @dataclass(frozen=True)
@@ -19,6 +20,9 @@ class ExecutorConfig:
     safe_margin: float = 0.06
     """Clearance between the lowest point of the hand (or what it holds) and the tallest object, in transit."""
     min_transit_height: float = 0.15
+    transit_side_margin: float = 0.02
+    """An object counts under the hand's path while the hand (or what it holds) is within this much of
+    it sideways (m)."""
     grasp_depth: float = GRASP_DEPTH
     """The pads close this far below a block's top face (at most half its height)."""
     min_grasp_depth: float = MIN_GRASP_DEPTH
@@ -42,10 +46,13 @@ class ExecutorConfig:
     pad_below_tcp: float = 0.0095
     """How far the finger pads reach below the TCP."""
     tool_droop: float = 0.35
-    """The hook pitches in the grasp (its weight against the pads' torsional friction) by up to this
-    much (rad, 15 degrees measured in MuJoCo): its tip hangs lower than the handle in transit."""
-    hook_gap: float = 0.025
-    """Gap between a block's far face and the hook's foot when the foot comes down."""
+    """The hook may pitch in the grasp (its weight against the pads' torsional friction) by up to this
+    much (rad): its tip hangs lower than the handle in transit. (In MuJoCo without ``noslip`` it crept
+    nose-down at about 6 deg/s to 24 deg; with it, it stays within 0.5 deg: the allowance is kept for
+    a real hand.)"""
+    hook_gap: float = HOOK_GAP
+    """Gap between a block's far face and the hook's foot when the foot comes down (the planner's
+    :data:`dlgp_interfaces.hook.HOOK_GAP`)."""
     drag_height: float = 0.003
     """Height of the hook's underside above the table while dragging."""
     drag_speed: float = 0.12

@@ -151,11 +151,12 @@ class Reach(Phase):
         done_when: Callable[[Observation], bool] | None = None,
         back_when: Callable[[Observation], bool] | None = None,
         slow_within: float = float("inf"),
-        follows_object: bool = False,
+        follows_object: bool | Callable[[], bool] = False,
     ) -> None:
         super().__init__(name, timeout)
         self.follows_object = follows_object
-        """The target is in the frame of an object not in the hand (see :attr:`Setpoint.feed_forward`)."""
+        """The target is in the frame of an object not in the hand (see :attr:`Setpoint.feed_forward`),
+        always or while the callable says so."""
         self.back_when = back_when
         """When true, the executor returns to the previous phase (the object moved away: re-approach)."""
         self.target = target
@@ -174,7 +175,8 @@ class Reach(Phase):
         target = self.target(obs)
         self._last_target = target
         near = float(np.linalg.norm(target.position - obs.tcp.position)) < self.slow_within
-        return Setpoint(target, self.opening, self.max_speed if near else None, self.follows_object)
+        follows = self.follows_object() if callable(self.follows_object) else self.follows_object
+        return Setpoint(target, self.opening, self.max_speed if near else None, follows)
 
     def finished(self, obs: Observation, setpoint: Setpoint) -> bool:
         if self.done_when is not None and self.done_when(obs):

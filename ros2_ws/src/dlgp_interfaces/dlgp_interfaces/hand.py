@@ -333,8 +333,9 @@ def radial_angle(site: GraspSite) -> float:
 
 APPROACH_RISE = 0.10
 """The hand comes down to a grasp, and leaves it, straight up and down over at least this height (m:
-the controller transits 0.06 m above the tallest object with what it holds below the TCP, which puts
-it 0.06-0.09 m above a place on the tallest column)
+the controller transits 0.06 m above the objects under its path with what it holds below the TCP,
+which puts it 0.06-0.09 m above a place on the tallest column there; a tall column elsewhere does not
+raise it: :mod:`dlgp_control.transit_path`)
 and up to :data:`APPROACH_CEILING`: the arm must reach the whole vertical segment, not its end only
 (the Panda's inner reach is widest about 0.1 m above the table)."""
 APPROACH_CEILING = 0.30

@@ -44,7 +44,12 @@ class SceneConfig:
     """Physics step (s): 1 kHz."""
     impratio: float = 10.0
     """Frictional-to-normal constraint impedance ratio (elliptic cones): stops slow slip in the grasp."""
-    noslip_iterations: int = 0
+    noslip_iterations: int = 5
+    """Iterations of MuJoCo's noslip solver after the main one. Without it the soft friction constraints
+    creep under a steady load: the hook turned nose-down in the hand at about 6 deg/s (to 24 deg, where
+    it met the fingers) whatever the squeeze (25 or 70 N), and a pull's foot came down on the block it
+    should have come down behind (Tower-Tool-8 seed 11). With 5 it stays within 0.5 deg; a physics
+    step costs about 30 % more (benchmarks.md, gripper table)."""
     block_density: float = 800.0
     """kg/m³: a 5 cm cube weighs 0.1 kg."""
     block_friction: tuple[float, float, float] = (0.6, 0.005, 0.0001)

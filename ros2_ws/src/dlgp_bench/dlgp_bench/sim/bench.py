@@ -46,12 +46,12 @@ def grasp_variants() -> dict[str, CarryResult]:
     base = SceneConfig()
     grip = base.gripper
     variants = {
-        "chosen: 25 N per finger, pad friction 1.5, impratio 10, stiff finger equality (0.005 s)": base,
+        "chosen: 25 N per finger, pad friction 1.5, impratio 10, stiff finger equality (0.005 s), noslip_iterations 5": base,
         "impratio 1": replace(base, impratio=1.0),
         "finger equality as soft as the URDF mimic's default (0.02 s)": replace(
             base, gripper=replace(grip, equality_solref=(0.02, 1.0))
         ),
-        "noslip_iterations 5": replace(base, noslip_iterations=5),
+        "noslip_iterations 0": replace(base, noslip_iterations=0),
         "50 N per finger": replace(base, gripper=replace(grip, finger_force=50.0)),
         "pad friction 1.0": replace(base, gripper=replace(grip, pad_friction=(1.0, 0.01, 0.0001))),
     }

@@ -40,16 +40,22 @@ class GraspPoses:
         self.offset = offset
         self._frame = grasp.frame
         self._in_frame = Pose.from_xyz_yaw(*grasp.position, grasp.yaw)
+        self.over_grasp = False
+        """Whether the last :meth:`above` was the last leg of the approach (then the target moves only
+        with the object, and the controller may feed its velocity forward)."""
 
     def at_grasp(self, obs: Observation) -> Pose:
         """The TCP's pose to close the fingers, now."""
         return self.scene.frame_pose(self._frame, obs) @ self._in_frame @ self.offset
 
     def above(self, obs: Observation) -> Pose:
-        """Above the grasp, at the empty hand's transit height (and ``hover`` above the grasp at least)."""
+        """On the way to above the grasp, over what the empty hand passes (``hover`` above the grasp at
+        least): :meth:`Scene.transit_to`; :attr:`over_grasp` says whether this is the last leg."""
         pose = self.at_grasp(obs)
-        z = max(self.scene.transit_z(obs, None), float(pose.position[2]) + self.scene.config.hover)
-        return Pose(np.array([pose.position[0], pose.position[1], z]), pose.rotation)
+        target, self.over_grasp = self.scene.transit_to(
+            obs, None, pose, float(pose.position[2]) + self.scene.config.hover
+        )
+        return target
 
     def drifted(self, obs: Observation) -> bool:
         """Whether the grasp has moved sideways from the TCP by more than ``follow_tolerance``."""
@@ -143,7 +149,9 @@ def pick_phases(
     poses = GraspPoses(scene, name, grasp, scene.grasp_offset(name, choice))
     opening = scene.opening_for(name)
     precise = scene.tolerance(True)
-    approach = Reach("approach", poses.above, opening, precise, cfg.phase_timeout, follows_object=True)
+    approach = Reach(
+        "approach", poses.above, opening, precise, cfg.phase_timeout, follows_object=lambda: poses.over_grasp
+    )
     descend = Reach(
         "descend",
         poses.at_grasp,

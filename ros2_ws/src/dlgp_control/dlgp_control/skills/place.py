@@ -49,10 +49,13 @@ class GoalPoses:
         return self.object_at_goal(obs) @ offset
 
     def over_goal(self, obs: Observation) -> Pose:
-        """Above the goal at transit height with the object (and ``hover`` above the goal at least)."""
+        """On the way to above the goal with the object, over what lies under the path (``hover`` above
+        the goal at least): :meth:`Scene.transit_to`."""
         pose = self.hand_at_goal(obs)
-        z = max(self.scene.transit_z(obs, self.grip), float(pose.position[2]) + self.scene.config.hover)
-        return Pose(np.array([pose.position[0], pose.position[1], z]), pose.rotation)
+        target, _ = self.scene.transit_to(
+            obs, self.grip, pose, float(pose.position[2]) + self.scene.config.hover
+        )
+        return target
 
     def release_pose(self, obs: Observation) -> Pose:
         """The TCP's pose with the object ``place_lift`` above its goal: where the fingers open."""

@@ -99,10 +99,11 @@ class HookPoses:
         return self.hand_for(obs, centre, self.scene.config.hook_gap, self.tool_z)
 
     def above(self, obs: Observation) -> Pose:
-        """Over :meth:`behind` at the transit height with the tool."""
+        """On the way to over :meth:`behind` with the tool, over what lies under the path
+        (:meth:`Scene.transit_to`)."""
         pose = self.behind(obs)
-        z = self.scene.transit_z(obs, self.grip)
-        return Pose(np.array([pose.position[0], pose.position[1], z]), pose.rotation)
+        target, _ = self.scene.transit_to(obs, self.grip, pose, 0.0)
+        return target
 
     def drag_target(self, obs: Observation) -> Pose:
         """Foot touching a block centred at the goal: where the drag ends."""

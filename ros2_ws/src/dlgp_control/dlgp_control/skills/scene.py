@@ -2,8 +2,9 @@
 heights that clear them.
 
 A target frame is ``world``, ``holder`` (the tool's resting pose in its holder) or a block or the tool,
-resolved again at every cycle from the latest poses (a block's frame flattened to its yaw). The transit
-height clears the tallest object by ``safe_margin`` with what the hand holds hanging below the TCP.
+resolved again at every cycle from the latest poses (a block's frame flattened to its yaw). A transit
+clears the objects under the hand's path by ``safe_margin`` with what the hand holds hanging below the
+TCP (:mod:`dlgp_control.transit_path`), not the tallest object anywhere.
 Lengths in m, angles in rad, times in s of sim time, poses in the world frame (x forward, y left, z up).
 """
 
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from dlgp_description.panda import MAX_OPENING
 from dlgp_interfaces.action_command import HOLDER, WORLD, ObjectTarget
+from dlgp_interfaces.hand import PALM_HALF_ALONG, palm_half_across
 from dlgp_interfaces.hook import HookGeometry
 from dlgp_interfaces.problem import Problem
 from dlgp_interfaces.transforms import Pose, nearest_equivalent, top_down_hand, yaw_rotation
@@ -23,6 +25,7 @@ from dlgp_control.executor_config import ExecutorConfig
 from dlgp_control.grasp_selection import GraspChoice, grasp_height
 from dlgp_control.phases import Observation, Tolerance
 from dlgp_control.skills.grip import Grip
+from dlgp_control.transit_path import Column, transit_point
 
 
 @dataclass(frozen=True)
@@ -95,18 +98,77 @@ class Scene:
         """Height (m) of the top face of ``name`` with its centre at ``pose``."""
         return float(pose.position[2]) + self.dims[name].height / 2.0
 
-    def transit_z(self, obs: Observation, grip: Grip | None) -> float:
-        """TCP height that clears every object by ``safe_margin`` with what ``grip`` holds below the TCP
-        (``None``: judged as if the hand were empty and every object were on the table)."""
+    def _below_tcp(self, grip: Grip | None) -> float:
+        """How far (m) the hand, or what ``grip`` holds, reaches below the TCP."""
         cfg = self.config
         held = grip.held if grip is not None else None
-        tops = [self.top(n, p) for n, p in obs.poses.items() if n in self.dims and n != held]
         below = cfg.pad_below_tcp
         if held is not None and grip is not None and grip.offset is not None:
             below = max(below, float(grip.offset.position[2]) + self.dims[held].height / 2.0)
             if self.dims[held].is_tool and self.problem.tool is not None:
                 below += self.problem.tool.hook_reach * math.sin(cfg.tool_droop)
-        return max(cfg.min_transit_height, max(tops, default=0.0) + cfg.safe_margin + below)
+        return below
+
+    def _sideways(self, grip: Grip | None) -> float:
+        """How far (m) the hand, or what ``grip`` holds, reaches sideways from the TCP, any yaw: the
+        palm's half-diagonal, a held block's, or the hook's (handle and foot) from its grasp point."""
+        reach = math.hypot(PALM_HALF_ALONG, palm_half_across(math.inf))
+        held = grip.held if grip is not None else None
+        if held is not None:
+            dims = self.dims[held]
+            if dims.is_tool and self.problem.tool is not None:
+                reach = max(
+                    reach, math.hypot(self.problem.tool.hook_reach, self.hook.foot) + self.hook.pad / 2.0
+                )
+            else:
+                reach = max(reach, dims.width / math.sqrt(2.0))
+        return reach
+
+    def _footprint(self, name: str) -> float:
+        """Radius (m) of the disc that holds ``name`` seen from above, any yaw."""
+        dims = self.dims[name]
+        if dims.is_tool and self.problem.tool is not None:
+            return math.hypot(self.problem.tool.hook_reach + self.hook.rear, self.hook.foot)
+        return dims.width / math.sqrt(2.0)
+
+    def columns(self, obs: Observation, grip: Grip | None) -> list[Column]:
+        """Every object but the held one as a :class:`~dlgp_control.transit_path.Column`: the TCP
+        clears its top by ``safe_margin`` with what ``grip`` holds below it, while the hand (or what it
+        holds) is within ``transit_side_margin`` of it sideways."""
+        cfg = self.config
+        held = grip.held if grip is not None else None
+        below, sideways = self._below_tcp(grip), self._sideways(grip)
+        return [
+            Column(
+                (float(p.position[0]), float(p.position[1])),
+                self._footprint(n) + sideways + cfg.transit_side_margin,
+                self.top(n, p) + cfg.safe_margin + below,
+            )
+            for n, p in obs.poses.items()
+            if n in self.dims and n != held
+        ]
+
+    def transit_z(self, obs: Observation, grip: Grip | None) -> float:
+        """TCP height that clears, by ``safe_margin`` with what ``grip`` holds below the TCP, every
+        object under the hand where the TCP is now (``None``: as if the hand were empty), and
+        ``min_transit_height`` at least: the height of the straight-up moves."""
+        xy = obs.tcp.position[:2]
+        needs = [
+            c.clear_z
+            for c in self.columns(obs, grip)
+            if math.hypot(xy[0] - c.xy[0], xy[1] - c.xy[1]) < c.radius
+        ]
+        return max([self.config.min_transit_height, *needs])
+
+    def transit_to(
+        self, obs: Observation, grip: Grip | None, goal: Pose, least_z: float
+    ) -> tuple[Pose, bool]:
+        """The TCP's target this cycle on the way to over ``goal`` (arriving at ``least_z`` or higher,
+        and ``min_transit_height``), in ``goal``'s orientation, over what lies under the path only
+        (:func:`~dlgp_control.transit_path.transit_point`); and whether it is the last leg."""
+        z = max(self.config.min_transit_height, least_z)
+        point = transit_point(obs.tcp.position, goal.position[:2], z, self.columns(obs, grip))
+        return Pose(point.position, goal.rotation), point.last_leg
 
     def grasp_offset(self, name: str, choice: GraspChoice) -> Pose:
         """TCP pose in the object's frame for a top-down grasp with the hand at yaw ``choice.yaw`` to it,
