@@ -65,3 +65,20 @@ def test_execute_bench_writes_its_section(tmp_path: Path) -> None:
         in text
     )
     assert str(tmp_path) not in text
+    # resumed, it keeps both runs and runs nothing again; the CSV is what it was
+    before = runs.read_text()
+    again = _run(
+        "dlgp-execute-bench",
+        "--rows",
+        "tower-2,adv:tower-2",
+        "--seeds",
+        "1",
+        "--out",
+        str(md),
+        "--csv",
+        str(runs),
+        "--resume",
+    )
+    assert again.returncode == 0, again.stderr
+    assert "resuming: 2 of 2 runs kept" in again.stderr and "seed 0: yes" not in again.stderr
+    assert runs.read_text() == before

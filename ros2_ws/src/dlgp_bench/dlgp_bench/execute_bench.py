@@ -190,6 +190,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=1, help="problems run at once (one process each)")
     parser.add_argument("--out", default="docs/benchmarks.md")
     parser.add_argument("--csv", default="docs/benchmarks/execute.csv")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the runs the CSV already holds for these rows and seeds, run only the others "
+        "(the CSV is rewritten after every run, so an interrupted bench loses nothing)",
+    )
     args = parser.parse_args(argv)
     rows = []
     for item in args.rows.split(","):
@@ -197,24 +203,32 @@ def main(argv: list[str] | None = None) -> int:
         family, x = name.removeprefix("adv:").rsplit("-", 1)
         rows.append((family, int(x), name.startswith("adv:")))
     started, where = time.perf_counter(), machine()
+    from dlgp_bench.tables.planner_runs import row_label
+
     tasks = [(f, x, s, adv) for f, x, adv in rows for s in range(args.seeds)]
+    order = {(("adv " if t[3] else "") + row_label(t[0], t[1]), t[2]): i for i, t in enumerate(tasks)}
+    csv_path = Path(args.csv)
     runs: list[ExecuteRun] = []
+    if args.resume and csv_path.exists():
+        runs = [r for r in read_runs(csv_path) if (r.row, r.seed) in order]
+        print(f"resuming: {len(runs)} of {len(tasks)} runs kept from {csv_path}", file=sys.stderr, flush=True)
+    kept = {(r.row, r.seed) for r in runs}
+    todo = [t for t in tasks if (("adv " if t[3] else "") + row_label(t[0], t[1]), t[2]) not in kept]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        futures = {pool.submit(run_one, *task): task for task in tasks}
-        for k, future in enumerate(as_completed(futures), 1):
+        futures = {pool.submit(run_one, *task): task for task in todo}
+        for k, future in enumerate(as_completed(futures), len(runs) + 1):
             run = future.result()
             runs.append(run)
+            runs.sort(key=lambda r: order[(r.row, r.seed)])
+            write_runs(csv_path, runs)
             what = run.carried_out if run.status == "solved" else f"no plan ({run.status}: {run.reason[:90]})"
             print(
                 f"[{k}/{len(tasks)}] {run.row} seed {run.seed}: {what} {run.failure}",
                 file=sys.stderr,
                 flush=True,
             )
-    from dlgp_bench.tables.planner_runs import row_label
-
-    order = {(("adv " if t[3] else "") + row_label(t[0], t[1]), t[2]): i for i, t in enumerate(tasks)}
     runs.sort(key=lambda r: order[(r.row, r.seed)])
-    write_runs(Path(args.csv), runs)
+    write_runs(csv_path, runs)
     command = recorded_command("dlgp-execute-bench", sys.argv[1:] if argv is None else argv)
     body = markdown(runs, command, where, time.perf_counter() - started)
     replace_marked_section(args.out, BENCH_BEGIN, BENCH_END, body)
