@@ -10,7 +10,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 export MUJOCO_GL := egl
 
-.PHONY: setup test lint typecheck run run-loop run-open-loop bench bench-tables clean
+.PHONY: setup test lint typecheck run run-loop run-open-loop bench bench-tables bench-loop clean
 
 setup: $(STAMP)
 
@@ -80,6 +80,12 @@ bench: setup
 bench-tables: setup
 	$(BIN)/dlgp-bench --table 1 --seeds 15 --jobs 2 --clock cpu --resume --out docs/benchmarks.md
 	$(BIN)/dlgp-bench --table 1 --methods DTS --tag dts --seeds 15 --clock cpu --out docs/benchmarks.md
+
+# The closed loop (docs/closed-loop-bench.md): 10 seeds of OP-6, OP-12, Tower-4, Tower-8 and
+# Tower-Tool-4 under 4 conditions, each episode a `dlgp run` with perception (3-6 min of wall time each
+# on a 2-core machine: hours). Resumable: an episode whose folder holds a report is not run again.
+bench-loop: setup
+	$(BIN)/dlgp-loop-bench --seeds 10 --budget 120 --timeout 900 --runs out/loop-bench --out docs/closed-loop-bench.md --csv docs/benchmarks/closed-loop.csv
 
 clean:
 	rm -rf out build install log .pytest_cache .mypy_cache .ruff_cache
