@@ -48,6 +48,10 @@ class ExecuteRun:
     wall_s: float
 
 
+PLAN_TIMEOUT = 60.0
+"""DTS's time limit per problem (s of the process's CPU time)."""
+
+
 def run_one(family: str, x: int, seed: int, adversarial: bool = False) -> ExecuteRun:
     """Plan ``family``-``x`` seed ``seed`` (of the adversarial generator if ``adversarial``) with DTS
     (Panda rules) and carry the plan out."""
@@ -59,7 +63,9 @@ def run_one(family: str, x: int, seed: int, adversarial: bool = False) -> Execut
 
     started = time.perf_counter()
     problem = (generate_adversarial if adversarial else generate)(family, x, seed)
-    plan = dynamic_tree_search(problem, timeout=60.0)
+    # CPU time of this worker process: a wall-clock limit made 'timeout' a measure of the machine's load
+    # (Tower-Tool-8 seed 8: 249 states in 60 s of wall time at load 13, 1992 at load 8)
+    plan = dynamic_tree_search(problem, timeout=PLAN_TIMEOUT, clock=time.process_time)
     row = ("adv " if adversarial else "") + row_label(family, x)
     if not plan.solved:
         return ExecuteRun(
@@ -118,7 +124,8 @@ def markdown(runs: list[ExecuteRun], command: str, machine: str, elapsed: float)
             "out by `dlgp-execute` (the controller at 1 kHz on the MuJoCo Panda, ground-truth poses at 30 Hz "
             "standing in for perception, no re-planning): carried out = every action done and every block "
             "within 2 cm of where the plan puts it. Problems without a plan are counted with the planner's "
-            "status; `infeasible` is proved (the reason is the proof). Raw runs: "
+            "status; `infeasible` is proved (the reason is the proof); DTS's time limit is "
+            f"{PLAN_TIMEOUT:.0f} s of the process's CPU time. Raw runs: "
             "[benchmarks/execute.csv](benchmarks/execute.csv).",
             "",
             *table,
