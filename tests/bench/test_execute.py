@@ -82,3 +82,21 @@ def test_execute_bench_writes_its_section(tmp_path: Path) -> None:
     assert again.returncode == 0, again.stderr
     assert "resuming: 2 of 2 runs kept" in again.stderr and "seed 0: yes" not in again.stderr
     assert runs.read_text() == before
+    # a report of only what the CSV holds lists what it lacks and runs nothing
+    only = _run(
+        "dlgp-execute-bench",
+        "--rows",
+        "tower-2,tower-3",
+        "--seeds",
+        "1",
+        "--out",
+        str(md),
+        "--csv",
+        str(runs),
+        "--report-only",
+    )
+    assert only.returncode == 0, only.stderr
+    text = md.read_text()
+    assert "| Tower-2 | 1 | 1 |" in text and "| Tower-3 |" not in text
+    assert "Not run (no machine time left; counted nowhere above): Tower-3 seeds 0." in text
+    assert "Tabulated by `--report-only`" in text

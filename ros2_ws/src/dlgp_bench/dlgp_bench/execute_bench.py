@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import re
 import statistics
 import sys
 import time
@@ -203,7 +204,14 @@ def main(argv: list[str] | None = None) -> int:
         help="keep the runs the CSV already holds for these rows and seeds, run only the others "
         "(the CSV is rewritten after every run, so an interrupted bench loses nothing)",
     )
+    parser.add_argument(
+        "--report-only",
+        action="store_true",
+        help="run nothing: tabulate the runs the CSV holds for these rows and seeds (implies --resume); "
+        "the section lists the problems not run",
+    )
     args = parser.parse_args(argv)
+    args.resume = args.resume or args.report_only
     rows = []
     for item in args.rows.split(","):
         name = item.strip()
@@ -221,6 +229,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"resuming: {len(runs)} of {len(tasks)} runs kept from {csv_path}", file=sys.stderr, flush=True)
     kept = {(r.row, r.seed) for r in runs}
     todo = [t for t in tasks if (("adv " if t[3] else "") + row_label(t[0], t[1]), t[2]) not in kept]
+    not_run = list(todo) if args.report_only else []
+    if args.report_only:
+        todo = []
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         futures = {pool.submit(run_one, *task): task for task in todo}
         for k, future in enumerate(as_completed(futures), len(runs) + 1):
@@ -238,6 +249,19 @@ def main(argv: list[str] | None = None) -> int:
     write_runs(csv_path, runs)
     command = recorded_command("dlgp-execute-bench", sys.argv[1:] if argv is None else argv)
     body = markdown(runs, command, where, time.perf_counter() - started)
+    if args.report_only:
+        summed = sum(r.wall_s for r in runs)
+        body = re.sub(
+            r"Bench wall time: \d+ s\.",
+            f"Tabulated by `--report-only` from the CSV; the runs' own wall times sum to {summed:.0f} s.",
+            body,
+        )
+    if not_run:
+        missing: dict[str, list[int]] = {}
+        for f, x, seed, adv in not_run:
+            missing.setdefault(("adv " if adv else "") + row_label(f, x), []).append(seed)
+        listed = "; ".join(f"{row} seeds {', '.join(map(str, seeds))}" for row, seeds in missing.items())
+        body += f"\n\nNot run (no machine time left; counted nowhere above): {listed}."
     replace_marked_section(args.out, BENCH_BEGIN, BENCH_END, body)
     print(body)
     return 0
