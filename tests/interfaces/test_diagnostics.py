@@ -123,3 +123,48 @@ def test_a_report_of_rejections_warns_only_for_those_since_the_last_report() -> 
     quiet = Health("n: inputs", "n")
     counter.report(quiet)
     assert quiet.level == Level.OK and quiet.values["rejected"] == "1"
+
+
+def test_a_long_reason_is_cut_and_says_how_long_it_was() -> None:
+    from dlgp_interfaces.ros.diagnostics import MAX_REASON_CHARS, clip_reason
+
+    assert clip_reason("short") == "short"
+    cut = clip_reason("unknown body '" + "x" * 1_000_000 + "'")
+    assert cut.startswith("unknown body 'xxx") and cut.endswith("... (1000015 characters)")
+    assert len(cut) < MAX_REASON_CHARS + 40
+
+
+class Lines:
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+
+    def warning(self, message: str) -> None:
+        self.lines.append(message)
+
+
+def test_a_rejection_log_counts_every_message_and_logs_one_line_a_second() -> None:
+    from dlgp_interfaces.ros.diagnostics import RejectionLog
+
+    logger, clock = Lines(), FakeClock()
+    reject = RejectionLog(logger, per_reason=("/sim/wrench",), clock=clock)
+    for k in range(5):
+        reject("/dlgp/action", f"stamp {k} is bad")
+        reject("/dlgp/action", "malformed JSON: " + "x" * 500)
+        reject("/sim/wrench", f"force {k}e9 N beyond 10 N")
+        reject("/sim/wrench", "no such body 'z'")
+    assert reject.counter.total("/dlgp/action") == 10 and reject.counter.total("/sim/wrench") == 10
+    assert reject.counter.counts["/sim/wrench"] == {"force # N beyond # N": 5, "no such body 'z'": 5}
+    (long_reason,) = [r for r in reject.counter.counts["/dlgp/action"] if r.startswith("malformed")]
+    assert long_reason.endswith("... (# characters)") and len(long_reason) < 330  # counted by its key
+    # within one second: one line for the command topic, one per kind of reason for the disturbance
+    assert logger.lines == [
+        "/dlgp/action: ignored: stamp 0 is bad",
+        "/sim/wrench: ignored: force 0e9 N beyond 10 N",
+        "/sim/wrench: ignored: no such body 'z'",
+    ]
+    clock.now += 1.0
+    reject("/dlgp/action", "stamp 9 is bad")
+    assert logger.lines[-1] == "/dlgp/action: ignored: stamp 9 is bad (and 9 more since the last report)"
+    shared = RejectionLog(logger, counter=reject.counter)  # a second log into the same counts
+    shared("/clock", "time -5 s is negative")
+    assert reject.counter.total("/clock") == 1

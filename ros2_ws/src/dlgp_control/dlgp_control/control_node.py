@@ -41,7 +41,7 @@ from dlgp_interfaces.ros.diagnostics import (
     Health,
     Level,
     RateMeter,
-    RejectionCounter,
+    RejectionLog,
     diagnostic_array,
     rate_check,
 )
@@ -52,7 +52,6 @@ from dlgp_interfaces.ros.parameters import (
     construct_node_or_exit,
     problem_parameter,
 )
-from dlgp_interfaces.ros.throttled_log import ThrottledLog
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
@@ -182,7 +181,8 @@ class ControlNode(Node):
         self.create_timer(
             DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
-        self.rejected = RejectionCounter()
+        self._warn = RejectionLog(self.get_logger())
+        self.rejected = self._warn.counter
         self.meters = {
             "/joint_states": RateMeter(),
             "/dlgp/block_poses": RateMeter(),
@@ -201,18 +201,11 @@ class ControlNode(Node):
         self._next_gripper = 0.0
         self._last_opening = math.nan
         self._last_status_key: Any = None
-        self._rejects = ThrottledLog(self.get_logger())
         self._stats_wall = time.monotonic()
         self.get_logger().info(
             f"problem {self.problem.name}: OSC at {gains.position_frequency:.0f} rad/s, "
             f"v_max {gains.max_linear_speed:.2f} m/s; one cycle per /joint_states"
         )
-
-    def _warn(self, topic: str, reason: str) -> None:
-        """Count a rejected input and log it, at most once a second per topic (:class:`ThrottledLog`)."""
-        reason = reason if len(reason) <= 300 else reason[:300] + f"... ({len(reason)} characters)"
-        self.rejected.add(topic, reason)
-        self._rejects.rejected(topic, reason)
 
     # -- inputs --------------------------------------------------------------------------------------
     def _on_action(self, msg: String) -> None:

@@ -43,10 +43,11 @@ from dlgp_interfaces.camera import CameraConfig, camera_from_problem
 from dlgp_interfaces.ros.diagnostics import (
     DIAGNOSTICS_PERIOD_S,
     DIAGNOSTICS_TOPIC,
+    MAX_REASON_CHARS,
     Health,
     Level,
     RateMeter,
-    RejectionCounter,
+    RejectionLog,
     diagnostic_array,
     rate_check,
     reason_key,
@@ -76,9 +77,6 @@ from dlgp_sim.simulation import ARM_STARTS, ArmStart, SimConfig, SimInputError, 
 from dlgp_sim.video import VideoRecorder
 
 OPTICAL_FRAME = "camera_optical_frame"
-_RATE_LIMITED = ("/sim/effort_command", "/sim/gripper_command")
-#: Longest reason (characters) a log line or a diagnostic key quotes: a 1 MB body name stays out.
-MAX_REASON_CHARS = 300
 #: Wall time (s) a blow-up keeps ``sim_node: physics`` at ERROR (WARN afterwards).
 BLOWUP_ERROR_S = 5.0
 
@@ -215,12 +213,13 @@ class SimNode(Node):
         self.create_subscription(TransformStamped, "/sim/teleport", self._on_teleport, 10)
         self.create_subscription(WrenchStamped, "/sim/wrench", self._on_wrench, 10)
         self._inbox: deque[tuple[str, Callable[[], None]]] = deque()
-        self._rejects = ThrottledLog(self.get_logger())
         self._info = self._camera_info()
         self._mujoco_log = ThrottledLog(self.get_logger())
         route_mujoco_warnings(lambda text: self._mujoco_log.warning(reason_key(text), text))
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
-        self.rejected = RejectionCounter()
+        # a flood costs a line a second; on the disturbance topics, each new kind of fault is still seen
+        self._reject = RejectionLog(self.get_logger(), per_reason=("/sim/teleport", "/sim/wrench"))
+        self.rejected = self._reject.counter
         self.meters = {
             "/joint_states": RateMeter(),
             "/camera/image_raw": RateMeter(),
@@ -269,17 +268,6 @@ class SimNode(Node):
         return info
 
     # -- inputs (executor thread: check, then queue for the physics loop) -------------------------
-    def _reject(self, topic: str, reason: str) -> None:
-        """Count and log why a message was ignored: at most 1/s per command topic, and per topic and
-        kind of reason on the disturbance topics (a flood costs a line a second, each new fault is seen)."""
-        if len(reason) > MAX_REASON_CHARS:
-            reason = reason[:MAX_REASON_CHARS] + f"... ({len(reason)} characters)"
-        self.rejected.add(topic, reason)
-        if topic in _RATE_LIMITED:
-            self._rejects.rejected(topic, reason)
-        else:
-            self._rejects.warning(f"{topic}: {reason_key(reason)}", f"{topic}: ignored: {reason}")
-
     def _on_effort(self, msg: JointState) -> None:
         if len(msg.effort) != len(msg.name):
             self._reject("/sim/effort_command", f"{len(msg.name)} names but {len(msg.effort)} efforts")

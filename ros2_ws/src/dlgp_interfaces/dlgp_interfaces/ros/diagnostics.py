@@ -7,6 +7,9 @@ The nodes keep plain-Python records of their health and turn them into one messa
 - :class:`RejectionCounter`: rejected messages counted per topic and per reason (the reason with its
   numbers blanked, so that "force 1e+09 N" and "force 5e+08 N" are one reason; at most
   :data:`MAX_REASONS` reasons per topic, the rest under ``other``);
+- :class:`RejectionLog`: what a node does with a message it ignores: the reason cut to
+  :data:`MAX_REASON_CHARS` (:func:`clip_reason`), counted in a :class:`RejectionCounter` and logged,
+  throttled (:class:`~dlgp_interfaces.ros.throttled_log.ThrottledLog`);
 - :class:`Health`: one status (a name such as ``sim_node: physics``, a :class:`Level`, a message, and
   key/value pairs), and :func:`diagnostic_array` to make the message of several.
 
@@ -27,8 +30,12 @@ from enum import IntEnum
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from dlgp_interfaces.ros.throttled_log import ThrottledLog, WarningLogger
+
 #: Distinct reasons kept per topic by :class:`RejectionCounter`; further ones count as ``other``.
 MAX_REASONS = 16
+#: Longest reason (characters) a log line or a diagnostic key quotes: a 1 MB name stays out.
+MAX_REASON_CHARS = 300
 #: The topic every node publishes its health on, once a second.
 DIAGNOSTICS_TOPIC = "/diagnostics"
 #: Period (s, wall time) of the /diagnostics messages.
@@ -130,6 +137,40 @@ class RejectionCounter:
         if total > self.reported:
             health.worsen(Level.WARN, f"{total - self.reported} message(s) rejected in the last period")
         self.reported = total
+
+
+def clip_reason(reason: str, limit: int = MAX_REASON_CHARS) -> str:
+    """``reason`` if at most ``limit`` characters, else its first ``limit`` and how long it was."""
+    return reason if len(reason) <= limit else reason[:limit] + f"... ({len(reason)} characters)"
+
+
+class RejectionLog:
+    """Messages a node ignores: each reason cut (:func:`clip_reason`), counted in ``counter`` (a new
+    :class:`RejectionCounter` unless given) and logged as ``TOPIC: ignored: REASON`` at most once a
+    second (of ``clock``, wall time by default) per topic, or per topic and kind of reason
+    (:func:`reason_key`) for the topics of ``per_reason`` (a flood costs a line a second, each new kind
+    of fault is still seen). ``log`` is the :class:`~dlgp_interfaces.ros.throttled_log.ThrottledLog`,
+    for the node's other warnings."""
+
+    def __init__(
+        self,
+        logger: WarningLogger,
+        per_reason: Iterable[str] = (),
+        counter: RejectionCounter | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.counter = counter if counter is not None else RejectionCounter()
+        self.log = ThrottledLog(logger, clock=clock)
+        self.per_reason = frozenset(per_reason)
+
+    def __call__(self, topic: str, reason: str) -> None:
+        """One message of ``topic`` ignored because of ``reason``."""
+        reason = clip_reason(reason)
+        self.counter.add(topic, reason)
+        if topic in self.per_reason:
+            self.log.warning(f"{topic}: {reason_key(reason)}", f"{topic}: ignored: {reason}")
+        else:
+            self.log.rejected(topic, reason)
 
 
 @dataclass
