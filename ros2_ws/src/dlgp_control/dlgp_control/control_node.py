@@ -52,6 +52,7 @@ from dlgp_interfaces.ros.parameters import (
     construct_node_or_exit,
     problem_parameter,
 )
+from dlgp_interfaces.ros.sim_clock import guard_clock
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
@@ -202,6 +203,7 @@ class ControlNode(Node):
         self._last_opening = math.nan
         self._last_status_key: Any = None
         self._stats_wall = time.monotonic()
+        guard_clock(self, self._warn)  # a /clock message that is no time: rejected, not the node's end
         self.get_logger().info(
             f"problem {self.problem.name}: OSC at {gains.position_frequency:.0f} rad/s, "
             f"v_max {gains.max_linear_speed:.2f} m/s; one cycle per /joint_states"

@@ -45,6 +45,7 @@ from dlgp_interfaces.ros.diagnostics import (
     Health,
     RateMeter,
     RejectionCounter,
+    RejectionLog,
     diagnostic_array,
     rate_check,
 )
@@ -56,6 +57,7 @@ from dlgp_interfaces.ros.parameters import (
     construct_node_or_exit,
     problem_parameter,
 )
+from dlgp_interfaces.ros.sim_clock import guard_clock
 from dlgp_interfaces.ros.throttled_log import ThrottledLog
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
@@ -207,6 +209,8 @@ class PerceptionNode(Node):
         self.create_subscription(
             Image, params.get_str("image_topic"), self._on_image, QoSProfile(depth=IMAGE_QUEUE)
         )
+        # a /clock message that is no time: rejected (counted with the others), not the node's end
+        guard_clock(self, RejectionLog(self.get_logger(), counter=self.rejected))
         c = self.pose.t_world_cam
         self.get_logger().info(
             f"problem {self.problem.name}: {len(self.scene.objects)} marked objects, dictionary "
