@@ -145,6 +145,20 @@ def test_an_action_that_keeps_failing_is_sent_again_after_a_growing_wait() -> No
     assert not goal_conflicts(world.state)
 
 
+def test_a_clock_that_went_back_does_not_stretch_the_wait_after_a_failure() -> None:
+    """A failure under a clock 1000 s ahead (a hostile /clock) would hold the action back until then: a
+    wait longer than the longest back-off is taken for a clock that went back, and not waited."""
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem)
+    world.fail_next = True
+    ahead = run(loop, world, 8, t0=1000.0)
+    assert any("failed 1 time(s) in a row" in o.reason for o in ahead if o.verdict == "wait")
+    back = run(loop, world, 4, t0=1.0)
+    assert back[0].verdict == "wait" and "no world state" in back[0].reason  # inputs from "the future"
+    assert any(o.action is not None for o in back[1:]), [(o.verdict, o.reason) for o in back]
+
+
 def test_without_a_world_state_no_action_is_sent_and_the_loop_resumes_by_itself() -> None:
     problem = problem_of("fig3")
     loop = ClosedLoopPlanner(problem)
@@ -205,6 +219,44 @@ def test_poses_of_unknown_names_are_ignored_with_a_reason() -> None:
     bogus = BlockPose("Z", 9, (0.5, 0.0, 0.025), (0.0, 0.0, 0.0, 1.0), (0.05, 0.05, 0.05), 1.0)
     assert loop.update_poses([bogus]) == ["unknown object 'Z'"]
     assert "Z" not in loop.poses
+
+
+def test_an_input_stamped_far_ahead_of_the_clock_is_refused_and_cannot_hide_the_true_ones() -> None:
+    """One pose or status stamped 63 years ahead, kept as "the newest", would hide every true one after
+    it: refused when it comes with the clock known, dropped at the next cycle when it came before."""
+    problem = problem_of("fig3")
+    world = ScriptedWorld(problem)
+    loop = ClosedLoopPlanner(problem)
+    loop.update_poses(world.poses(1.0).values(), 1.0)
+    loop.update_status(world.status(1.0), 1.0)
+    true_a = loop.poses["A"]
+    future = replace(true_a, position=(0.3, 0.3, 0.025), stamp=2.0e9)
+    (reason,) = loop.update_poses([future], 1.5)
+    assert reason == "pose of 'A' stamped 2000000000 s, 2e+09 s ahead of the clock"
+    assert loop.poses["A"] == true_a
+    assert loop.update_poses([replace(true_a, stamp=2.4)], 1.5) == []  # within the lead: taken
+    refused = loop.update_status(replace(world.status(1.0), stamp=1e308), 1.5)
+    assert refused == "status stamped 1e+308 s, 1e+308 s ahead of the clock"
+    assert loop.status is not None and loop.status.stamp == 1.0
+    # with the clock unknown (0: no /clock yet) it is taken, and dropped at the first cycle
+    loop.update_poses([future], 0.0)
+    loop.update_status(replace(world.status(1.0), stamp=2.0e9), None)
+    assert loop.poses["A"].stamp == 2.0e9 and loop.status.stamp == 2.0e9
+    loop.cycle(3.0)
+    assert "A" not in loop.poses and loop.status is None
+    loop.update_poses(world.poses(3.1).values(), 3.1)  # the true ones are taken again
+    assert loop.poses["A"].position == true_a.position
+
+
+def test_input_ages_are_those_of_the_newest_stamps() -> None:
+    problem = problem_of("fig3")
+    world = ScriptedWorld(problem)
+    loop = ClosedLoopPlanner(problem)
+    assert loop.input_ages(5.0) == (None, None)
+    poses = world.poses(2.0)
+    loop.update_poses([replace(poses["A"], stamp=1.5), replace(poses["B"], stamp=2.0)])
+    loop.update_status(replace(world.status(1.0), stamp=1.0))
+    assert loop.input_ages(5.0) == (3.0, 4.0)
 
 
 def test_the_cycle_time_is_measured_and_published() -> None:

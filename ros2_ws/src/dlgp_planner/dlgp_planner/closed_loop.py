@@ -23,6 +23,12 @@ One cycle (sim time ``now``, s):
 5. the document: the plan (every action from the state it was made in: ``seq`` indexes them) with the
    fields the node adds (below), and the current action as a ``dlgp-action/1`` command, stamped now.
 
+Inputs stamped ahead of the loop's clock: a pose or a status stamped more than :data:`MAX_LEAD` after
+``now`` is refused when it arrives (:meth:`ClosedLoopPlanner.update_poses`,
+:meth:`~ClosedLoopPlanner.update_status` with ``now``), and one kept from before (it came while the
+clock was unknown, or the clock went back) is dropped at the next cycle: the loop keeps the newest
+stamp of each input, and one record stamped far ahead would otherwise hide every true one after it.
+
 With a :class:`~dlgp_planner.plan_improvement.PlanImprover`, every new plan is handed to the full
 optimisation in a background thread; its placements are adopted for the actions after the current one
 in a cycle where the world agrees with the plan (``revision`` counts them).
@@ -60,6 +66,8 @@ from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, TrackedPla
 CYCLE_WINDOW = 200
 MAX_BACKOFF = 8.0
 """Longest wait (s of sim time) before an action that keeps failing is sent again."""
+MAX_LEAD = 1.0
+"""Largest lead (s of sim time) of an input's stamp over the loop's clock; more is refused."""
 
 
 @dataclass(frozen=True)
@@ -120,9 +128,10 @@ class ClosedLoopPlanner:
         waits before it sends that action again."""
 
     # -- inputs ------------------------------------------------------------------------------------
-    def update_poses(self, records: Iterable[BlockPose]) -> list[str]:
+    def update_poses(self, records: Iterable[BlockPose], now: float | None = None) -> list[str]:
         """Take the newest pose of each known object; returns one reason per record ignored (a name the
-        problem does not have)."""
+        problem does not have, or, given the loop's clock ``now`` (s of sim time, > 0), a stamp more
+        than :data:`MAX_LEAD` ahead of it)."""
         known = set(self.problem.block_names) | (
             {self.problem.tool.name} if self.problem.tool is not None else set()
         )
@@ -131,20 +140,50 @@ class ClosedLoopPlanner:
             if pose.name not in known:
                 ignored.append(f"unknown object {pose.name!r}")
                 continue
+            ahead = _lead(pose.stamp, now)
+            if ahead is not None:
+                ignored.append(f"pose of {pose.name!r} {ahead}")
+                continue
             old = self.poses.get(pose.name)
             if old is None or pose.stamp >= old.stamp:
                 self.poses[pose.name] = pose
         return ignored
 
-    def update_status(self, status: ControllerStatus) -> None:
-        """The controller's latest status (an older stamp than the one kept is ignored)."""
+    def update_status(self, status: ControllerStatus, now: float | None = None) -> str | None:
+        """The controller's latest status (an older stamp than the one kept is ignored); given the loop's
+        clock ``now`` (s of sim time, > 0), a status stamped more than :data:`MAX_LEAD` ahead of it is
+        refused: returns why (None: taken or older)."""
+        ahead = _lead(status.stamp, now)
+        if ahead is not None:
+            return f"status {ahead}"
         if self.status is None or status.stamp >= self.status.stamp:
             self.status = status
+        return None
+
+    def _drop_future_inputs(self, now: float) -> None:
+        """Forget a pose or status stamped more than :data:`MAX_LEAD` after ``now`` (taken while the clock
+        was unknown, or before it went back)."""
+        for name in [n for n, pose in self.poses.items() if _lead(pose.stamp, now) is not None]:
+            del self.poses[name]
+        if self.status is not None and _lead(self.status.stamp, now) is not None:
+            self.status = None
+        for name in [n for n, belief in self.beliefs.items() if _lead(belief.stamp, now) is not None]:
+            del self.beliefs[name]
+
+    def input_ages(self, now: float) -> tuple[float | None, float | None]:
+        """How old (s of sim time) at ``now`` the newest block pose and the controller's status kept are
+        (None: none yet); stamps, not arrival times: a perception that stops seeing updates nothing."""
+        newest = max((pose.stamp for pose in self.poses.values()), default=None)
+        return (
+            None if newest is None else now - newest,
+            None if self.status is None else now - self.status.stamp,
+        )
 
     # -- the cycle ---------------------------------------------------------------------------------
     def cycle(self, now: float) -> CycleOutput:
         """One cycle at sim time ``now`` (s); see the module docstring."""
         start = self.clock()
+        self._drop_future_inputs(now)
         verdict, reason = self._decide(now)
         if self.improver is not None:
             self._improve(verdict)
@@ -188,7 +227,7 @@ class ClosedLoopPlanner:
                 self.failures.clear()  # another first action: the world has changed
             else:
                 count, until = self.failures[first]
-                if now < until:
+                if now < until <= now + MAX_BACKOFF:  # further off: the clock went back since
                     monitor.drop()
                     return "wait", (
                         f"{first} failed {count} time(s) in a row; it is sent again from "
@@ -301,3 +340,11 @@ class ClosedLoopPlanner:
             },
         )
         return doc
+
+
+def _lead(stamp: float, now: float | None) -> str | None:
+    """Why ``stamp`` (s) is too far ahead of the clock ``now`` (s of sim time; None or <= 0: unknown, no
+    check); None if it is not."""
+    if now is None or now <= 0.0 or stamp <= now + MAX_LEAD:
+        return None
+    return f"stamped {stamp:.10g} s, {stamp - now:.4g} s ahead of the clock"
