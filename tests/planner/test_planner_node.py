@@ -3,7 +3,8 @@
 
 Checked: the plans validate from the perceived state, the first action is DTS's on that state, a done
 action advances ``seq`` under the same ``plan_id``, a teleported block gives a new ``plan_id`` within
-two cycles, the goal is reached, and hostile input on both topics is logged and ignored.
+two cycles, the goal is reached, hostile input on both topics is logged and ignored, and the node's
+``/diagnostics`` tell its cycle, its inputs' staleness, its rejections by reason and its plan.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from dlgp_bench.planner.scripted_world import ScriptedWorld
 from dlgp_bringup.node_process import NodeProcess, params
 from dlgp_bringup.ros_graph import DomainPool, RosGraph
@@ -29,7 +32,7 @@ from dlgp_planner.perceived_state import perceive_state
 from dlgp_planner.validate import validate_plan
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
-from visualization_msgs.msg import MarkerArray
+from visualization_msgs.msg import Marker, MarkerArray
 
 #: ROS domains (170-184) of the planner node's test graphs (185-199: the episodes).
 _DOMAINS = DomainPool(170, 15, stride=5)
@@ -218,6 +221,115 @@ def test_the_planner_node_holds_back_actions_when_the_world_cannot_be_read(
     world.poses = real_poses  # type: ignore[method-assign]
     assert g.run_until(lambda: bool(g.actions), 10.0)  # resumes by itself
     assert g.plans[-1]["status"] == "solved"
+
+
+def _health(graph: RosGraph) -> dict[str, DiagnosticStatus]:
+    """The latest status of each name of planner_node's /diagnostics."""
+    out: dict[str, DiagnosticStatus] = {}
+    for msg in graph.messages["/diagnostics"]:
+        for status in msg.status:
+            if status.hardware_id == "planner_node":
+                out[status.name] = status
+    return out
+
+
+def _values(status: DiagnosticStatus) -> dict[str, str]:
+    return {kv.key: kv.value for kv in status.values}
+
+
+def test_the_planner_node_reports_its_cycle_inputs_rejections_and_plan_on_diagnostics(
+    scripted: tuple[ScriptedGraph, NodeProcess],
+) -> None:
+    g, node = scripted
+    g.graph.subscribe("/diagnostics", DiagnosticArray, depth=50)
+    health = lambda: _health(g.graph)  # noqa: E731
+    solved = lambda: [p for p in g.plans if p["status"] == "solved"]  # noqa: E731
+    assert g.run_until(lambda: bool(solved()) or not node.alive(), 90.0), node.output()
+    since = len(g.graph.messages["/diagnostics"])
+
+    # a few reports in (1 Hz of wall time), the last one while the plan holds: the scripted world's
+    # block in the hand is seen floating for a cycle now and then, and the plan waits in that cycle
+    def reported_solved() -> bool:
+        plan = health().get("planner_node: plan")
+        ready = len(g.graph.messages["/diagnostics"]) >= since + 3 and plan is not None
+        return ready and _values(plan)["status"] == "solved"
+
+    assert g.run_until(reported_solved, 15.0)
+    statuses = health()
+    assert set(statuses) == {"planner_node: cycle", "planner_node: inputs", "planner_node: plan"}
+    cycle = _values(statuses["planner_node: cycle"])
+    # the scripted clock runs at about real time (TICK of sim time per TICK of wall time, or slower)
+    assert 5.0 <= float(cycle["cycle rate (Hz of sim time)"]) <= 12.0, cycle
+    assert 0.5 <= float(cycle["cycle rate (Hz)"]) <= 12.0, cycle
+    assert 0.0 < float(cycle["p50 cycle (ms)"]) <= float(cycle["p95 cycle (ms)"]), cycle
+    assert float(cycle["p95 cycle (ms)"]) == pytest.approx(g.plans[-1]["cycle"]["p95_ms"], rel=0.5, abs=1.0)
+    assert cycle["failed cycles"] == "0"
+    inputs = _values(statuses["planner_node: inputs"])
+    for topic in ("/dlgp/block_poses", "/dlgp/action_status"):
+        assert 0.0 <= float(inputs[f"{topic} age (s)"]) < 1.0, inputs  # poses every tick, status at 10 Hz
+        assert 0.0 <= float(inputs[f"{topic} stamp age (s of sim time)"]) < 1.0, inputs
+    assert statuses["planner_node: inputs"].level == DiagnosticStatus.OK, inputs
+    plan = _values(statuses["planner_node: plan"])
+    assert plan["status"] == "solved" and plan["plan_id"] in {p["plan_id"] for p in solved()}, plan
+    assert statuses["planner_node: plan"].level == DiagnosticStatus.OK
+
+    # hostile input on its three inputs: rejected, counted once per message by reason, WARN
+    def markers(count: int) -> MarkerArray:
+        array = MarkerArray(
+            markers=[Marker(ns="block", text=f"m{i}", type=Marker.CUBE) for i in range(count)]
+        )
+        for marker in array.markers:
+            marker.header.frame_id, marker.pose.orientation.w = "world", 1.0
+            marker.scale.x = marker.scale.y = marker.scale.z = 0.05
+        return array
+
+    count, pid = len(g.plans), g.plans[-1]["plan_id"] or solved()[-1]["plan_id"]
+    g.graph.publish("/dlgp/block_poses", markers(5))
+    g.graph.publish("/dlgp/block_poses", markers(10_000))  # 2.4 MB: not even read
+    g.graph.publish("/dlgp/action_status", String(data="{not json"))
+    g.graph.publish("/dlgp/action_status", String(data="{not json either"))
+    future = json.loads(json.dumps(g.status_doc()))
+    future["stamp"] = 2.0e9
+    g.graph.publish("/dlgp/action_status", String(data=json.dumps(future)))
+    # the node's /clock queue keeps one message (rclpy's): the next tick's clock would replace it
+    g.graph.publish("/clock", Clock(clock=Time(sec=-5)))
+    g.graph.spin_for(0.5)
+    rejected = lambda: _values(health()["planner_node: inputs"]).get("rejected")  # noqa: E731
+    assert g.run_until(lambda: rejected() == "6" or not node.alive(), 20.0), rejected()
+    assert node.alive(), node.output()
+    inputs = _values(health()["planner_node: inputs"])
+    assert inputs["rejected /dlgp/block_poses"] == "2", inputs  # one count per message
+    assert inputs["rejected /dlgp/block_poses: unknown object 'm#' (and # more marker(s))"] == "1"
+    too_long = "rejected /dlgp/block_poses: message of # bytes, longer than the # bytes of this problem's layout: not read"
+    assert inputs[too_long] == "1", inputs
+    assert inputs["rejected /dlgp/action_status"] == "3", inputs
+    malformed = "<document>: malformed JSON: Expecting property name enclosed in double quotes"
+    assert inputs[f"rejected /dlgp/action_status: {malformed}"] == "2", inputs
+    assert inputs["rejected /dlgp/action_status: status stamped # s, # s ahead of the clock"] == "1"
+    assert inputs["rejected /clock: time # s is negative"] == "1", inputs
+    log = node.output()
+    assert "/dlgp/block_poses: ignored: unknown object 'm0' (and 4 more marker(s))" in log
+    assert "/clock: ignored: time -5 s is negative" in log
+    assert g.run_until(lambda: len(g.plans) > count + 10, 10.0)  # it plans on, the same plan
+    assert {p["plan_id"] for p in g.plans[count:]} <= {pid, None}
+
+    # the poses stop (the clock and the statuses go on): stale inputs, said so
+    def clock_and_status_only() -> None:
+        g.now = round(g.now + TICK, 6)
+        g.pub_clock.publish(Clock(clock=seconds_to_stamp(g.now)))
+        if g.now >= g.next_status:
+            g.next_status = g.now + 0.1
+            g.pub_status.publish(String(data=json.dumps(g.status_doc())))
+
+    g.graph.spin_until(lambda: False, 3.5, every=clock_and_status_only, period=TICK)
+    statuses = health()
+    inputs = _values(statuses["planner_node: inputs"])
+    assert float(inputs["/dlgp/block_poses age (s)"]) > 2.0, inputs
+    assert float(inputs["/dlgp/block_poses stamp age (s of sim time)"]) > 1.0, inputs
+    assert float(inputs["/dlgp/action_status age (s)"]) < 1.0, inputs
+    assert statuses["planner_node: inputs"].level == DiagnosticStatus.WARN
+    assert "no /dlgp/block_poses for" in statuses["planner_node: inputs"].message
+    assert node.alive()
 
 
 def _plan_actions(doc: dict[str, Any]) -> tuple[dict[str, Any], list[Any]]:

@@ -14,9 +14,22 @@ unchanged). When the goal cannot be reached or no world state can be built, the 
 and no action is sent: the controller then pauses after its ``action_timeout`` (the arm holds still),
 and the node plans again by itself every cycle.
 
-Bad input (a marker breaking the layout, a marker of an object the problem does not have, a status
-that is not JSON, breaks its schema or names an unknown object) is logged with its reason, at most once
-a second per topic, and ignored; no input crashes the node.
+``/dlgp/block_poses`` is taken serialised and refused unread when it is longer than
+:func:`max_poses_bytes` of the problem: rclpy needs 2.4 s of this node's one thread to turn an array of
+10 000 markers (2.4 MB) into Python objects, and a flood of them would stop the planning cycle.
+
+Bad input (a marker breaking the layout, a message too long for the problem's layout, a marker of an object the problem does not have, a status
+that is not JSON, breaks its schema or names an unknown object, a pose or status stamped more than
+:data:`~dlgp_planner.closed_loop.MAX_LEAD` ahead of the clock, a ``/clock`` message that is no time) is
+logged with its reason, at most once a second per topic, counted on ``/diagnostics`` (one count per
+message, under its first reason) and ignored; no input crashes the node.
+
+``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``, 1 Hz of wall time, also when the clock stops;
+stamped with the node's sim time): ``planner_node: cycle`` (cycle rate in wall time and in sim time,
+last / p50 / p95 cycle time, failed cycles), ``planner_node: inputs`` (for ``/dlgp/block_poses`` and
+``/dlgp/action_status``: wall time since the last message, sim-time age of the newest stamp taken;
+messages rejected by topic and reason) and ``planner_node: plan`` (the plan document's status and
+reason, plan id, ``seq`` of ``makespan``, the monitor's verdict, re-plans). Levels: docs/faults.md.
 
 With ``full_opt:=true`` the full optimisation (:mod:`dlgp_planner.plan_improvement`) improves each new
 plan in a background thread; its placements are adopted for the actions not started yet, when the
@@ -34,8 +47,21 @@ import math
 import time
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from dlgp_interfaces.block_poses import from_marker_array
 from dlgp_interfaces.documents import DocumentError
+from dlgp_interfaces.problem import Problem
+from dlgp_interfaces.ros.diagnostics import (
+    DIAGNOSTICS_PERIOD_S,
+    DIAGNOSTICS_TOPIC,
+    Health,
+    Level,
+    RateMeter,
+    RejectionLog,
+    clip_reason,
+    diagnostic_array,
+    rate_check,
+)
 from dlgp_interfaces.ros.parameters import (
     PROBLEM,
     NodeParameters,
@@ -43,13 +69,15 @@ from dlgp_interfaces.ros.parameters import (
     construct_node_or_exit,
     problem_parameter,
 )
-from dlgp_interfaces.ros.throttled_log import ThrottledLog
+from dlgp_interfaces.ros.sim_clock import guard_clock
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
-from dlgp_planner.closed_loop import ClosedLoopPlanner, LoopConfig
+from dlgp_planner.closed_loop import ClosedLoopPlanner, CycleOutput, LoopConfig
 from dlgp_planner.controller_status import parse_controller_status
 from dlgp_planner.perceived_state import PerceptionTolerances
 from dlgp_planner.plan_improvement import PlanImprover
@@ -135,6 +163,21 @@ PARAMETERS = (
     ),
 )
 
+#: The inputs whose staleness ``/diagnostics`` reports.
+INPUTS = ("/dlgp/block_poses", "/dlgp/action_status")
+#: Wall time (s) without a message after which an input is reported stale (WARN): the rate window.
+STALE_AFTER_S = 2.0
+#: Serialised bytes allowed per object of the problem in one ``/dlgp/block_poses`` message: a marker of
+#: the layout takes 240 bytes with a short name (perception's, the simulator's).
+BYTES_PER_OBJECT = 1024
+
+
+def max_poses_bytes(problem: Problem) -> int:
+    """Longest ``/dlgp/block_poses`` message (serialised bytes) read for ``problem``: four markers' worth
+    of :data:`BYTES_PER_OBJECT` per block and tool, at least 8 KB."""
+    objects = len(problem.block_names) + (1 if problem.tool is not None else 0)
+    return BYTES_PER_OBJECT * max(8, 4 * objects)
+
 
 class PlannerNode(Node):
     """Parameters: :data:`PARAMETERS`, declared first in ``__init__``; the work happens in :meth:`_cycle`."""
@@ -170,13 +213,28 @@ class PlannerNode(Node):
         self.stats_period = params.get_float("stats_period")
         rate = params.get_float("rate")
 
+        self.rate = rate
         self.pub_plan = self.create_publisher(String, "/dlgp/plan", 10)
         self.pub_action = self.create_publisher(String, "/dlgp/action", 10)
-        self.create_subscription(MarkerArray, "/dlgp/block_poses", self._on_poses, 10)
+        self.max_poses_bytes = max_poses_bytes(self.problem)
+        self.create_subscription(MarkerArray, "/dlgp/block_poses", self._on_poses, 10, raw=True)
         self.create_subscription(String, "/dlgp/action_status", self._on_status, 10)
         self.create_timer(1.0 / rate, self._cycle)  # the node's clock: sim time with use_sim_time
 
-        self._warnings = ThrottledLog(self.get_logger())
+        self.reject = RejectionLog(self.get_logger())
+        self._warnings = self.reject.log
+        self.input_meters = {topic: RateMeter() for topic in INPUTS}
+        self.cycle_meter = RateMeter()
+        self.cycle_sim_meter = RateMeter(clock=self._now)
+        self.last_output: CycleOutput | None = None
+        self.failed_cycles = 0
+        self._failed_reported = 0
+        self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
+        # Wall-time timer: the health is reported also when /clock (and so the cycle) stops.
+        self.create_timer(
+            DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
+        guard_clock(self, self.reject)
         self._last_event: tuple[str, str | None] | None = None
         self._stats_wall = time.monotonic()
         self.get_logger().info(
@@ -184,32 +242,54 @@ class PlannerNode(Node):
             f"{config.dts_timeout:g} s, full optimisation {'on' if improver else 'off'}"
         )
 
+    def _now(self) -> float:
+        """The node's clock (s; sim time with ``use_sim_time``)."""
+        return float(self.get_clock().now().nanoseconds) * 1e-9
+
     # -- inputs --------------------------------------------------------------------------------------
-    def _on_poses(self, msg: MarkerArray) -> None:
+    def _on_poses(self, data: bytes) -> None:
+        """A serialised ``MarkerArray`` (``raw=True``): its length checked before rclpy reads it."""
+        self.input_meters["/dlgp/block_poses"].tick()
+        if len(data) > self.max_poses_bytes:
+            self.reject(
+                "/dlgp/block_poses",
+                f"message of {len(data)} bytes, longer than the {self.max_poses_bytes} bytes of this "
+                "problem's layout: not read",
+            )
+            return
+        msg = deserialize_message(data, MarkerArray)
         records, errors = from_marker_array(msg)
-        for error in errors:
-            self._warnings.rejected("/dlgp/block_poses", error)
-        for reason in self.loop.update_poses(records):
-            self._warnings.rejected("/dlgp/block_poses", reason)
+        errors += self.loop.update_poses(records, self._now())
+        if errors:  # one rejection per message, under its first reason: 10 000 bad markers are one
+            more = f" (and {len(errors) - 1} more marker(s))" if len(errors) > 1 else ""
+            self.reject("/dlgp/block_poses", clip_reason(errors[0]) + more)
 
     def _on_status(self, msg: String) -> None:
+        self.input_meters["/dlgp/action_status"].tick()
         try:
             status = parse_controller_status(msg.data, self.problem)
         except (DocumentError, ValueError, TypeError, KeyError) as exc:
-            self._warnings.rejected("/dlgp/action_status", str(exc))
+            self.reject("/dlgp/action_status", str(exc))
             return
-        self.loop.update_status(status)
+        refused = self.loop.update_status(status, self._now())
+        if refused is not None:
+            self.reject("/dlgp/action_status", refused)
 
     # -- the cycle -----------------------------------------------------------------------------------
     def _cycle(self) -> None:
-        now = self.get_clock().now().nanoseconds * 1e-9
+        now = self._now()
+        self.cycle_meter.tick()
+        self.cycle_sim_meter.tick()
         try:
             out = self.loop.cycle(now)
         except Exception as exc:  # a cycle must never take the node down
+            self.failed_cycles += 1
             self._warnings.warning(
-                "cycle", f"planning cycle at {now:.3f} s failed: {type(exc).__name__}: {exc}"
+                "cycle",
+                f"planning cycle at {now:.3f} s failed: {type(exc).__name__}: {clip_reason(str(exc))}",
             )
             return
+        self.last_output = out
         self.pub_plan.publish(String(data=json.dumps(out.plan)))
         if out.action is not None:
             self.pub_action.publish(String(data=json.dumps(out.action.to_dict())))
@@ -230,6 +310,68 @@ class PlannerNode(Node):
                 f"{self.loop.replans} re-plans"
             )
 
+    # -- health --------------------------------------------------------------------------------------
+    def health(self) -> list[Health]:
+        """The three statuses of ``/diagnostics`` now (see the module docstring; levels in docs/faults.md)."""
+        node = self.get_name()
+        cycle = Health(f"{node}: cycle", node)
+        # the wall-time rate depends on the sim's real-time factor, unknown here: only "none" is judged
+        rate_check(cycle, "cycle", self.cycle_meter, 0.0)
+        sim_rate = self.cycle_sim_meter.rate()
+        cycle.put("cycle rate (Hz of sim time)", sim_rate)
+        if self.cycle_meter.rate() > 0.0 and sim_rate < 0.5 * self.rate:
+            cycle.worsen(Level.WARN, f"{sim_rate:.1f} cycles per s of sim time, expected {self.rate:g}")
+        times = self.last_output.plan["cycle"] if self.last_output is not None else None
+        if times is not None:
+            cycle.put("last cycle (ms)", float(times["last_ms"]))
+            cycle.put("p50 cycle (ms)", float(times["p50_ms"]))
+            cycle.put("p95 cycle (ms)", float(times["p95_ms"]))
+            cycle.put("cycles in p50 / p95", times["count"])
+            period_ms = 1e3 / self.rate
+            if times["p95_ms"] > period_ms:
+                cycle.worsen(Level.WARN, f"p95 cycle {times['p95_ms']:.0f} ms > period {period_ms:.0f} ms")
+        cycle.put("failed cycles", self.failed_cycles)
+        if self.failed_cycles > self._failed_reported:
+            cycle.worsen(Level.ERROR, f"{self.failed_cycles - self._failed_reported} cycle(s) failed")
+        self._failed_reported = self.failed_cycles
+
+        inputs = Health(f"{node}: inputs", node)
+        stamp_ages = dict(zip(INPUTS, self.loop.input_ages(self._now()), strict=True))
+        for topic in INPUTS:
+            age = self.input_meters[topic].age()
+            inputs.put(f"{topic} age (s)", -1.0 if age is None else age)
+            stamp_age = stamp_ages[topic]
+            inputs.put(f"{topic} stamp age (s of sim time)", -1.0 if stamp_age is None else stamp_age)
+            if age is None:
+                inputs.worsen(Level.WARN, f"no {topic} yet")
+            elif age > STALE_AFTER_S:
+                inputs.worsen(Level.WARN, f"no {topic} for {age:.1f} s")
+        self.reject.counter.report(inputs)
+
+        plan = Health(f"{node}: plan", node)
+        if self.last_output is None:
+            plan.put("status", "none")
+            plan.worsen(Level.WARN, "no planning cycle yet")
+        else:
+            doc, out = self.last_output.plan, self.last_output
+            plan.put("status", doc["status"])
+            plan.put("plan_id", doc["plan_id"])
+            plan.put("seq", doc["seq"])
+            plan.put("makespan", doc["makespan"])
+            plan.put("verdict", out.verdict)
+            plan.put("verdict reason", clip_reason(out.reason))
+            if doc.get("reason"):
+                plan.put("reason", clip_reason(str(doc["reason"])))
+            plan.put("plan stamp (s of sim time)", float(doc["stamp"]))
+            if doc["status"] != "solved":
+                plan.worsen(Level.WARN, clip_reason(f"{doc['status']}: {doc.get('reason') or out.reason}"))
+        plan.put("re-plans", self.loop.replans)
+        plan.put("improvements adopted", self.loop.improvements)
+        return [cycle, inputs, plan]
+
+    def _publish_diagnostics(self) -> None:
+        self.pub_diagnostics.publish(diagnostic_array(self.health(), self.get_clock().now().to_msg()))
+
 
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
@@ -238,6 +380,10 @@ def main(args: list[str] | None = None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # a timer that published while SIGINT shut the context down: the node is stopping anyway
+        if rclpy.ok():
+            raise
     finally:
         node.loop.close()
         node.destroy_node()
