@@ -23,11 +23,14 @@ def test_every_hostile_topic_has_a_thousand_distinct_messages_to_send() -> None:
         ("/sim/gripper_command", "sim_node"),
         ("/camera/image_raw", "perception_node"),
         ("/camera/camera_info", "perception_node"),
+        ("/clock", "perception_node"),
         ("/joint_states", "control_node"),
         ("/dlgp/action", "control_node"),
         ("/dlgp/block_poses", "control_node"),
+        ("/clock", "control_node"),
         ("/dlgp/block_poses", "planner_node"),
         ("/dlgp/action_status", "planner_node"),
+        ("/clock", "planner_node"),
     ]:
         assert documented in inputs
     for hostile in HOSTILE_TOPICS:

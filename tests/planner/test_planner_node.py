@@ -18,6 +18,7 @@ from typing import Any
 import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from dlgp_bench.faults.hostile import HOSTILE_TOPICS
 from dlgp_bench.planner.scripted_world import ScriptedWorld
 from dlgp_bringup.node_process import NodeProcess, params
 from dlgp_bringup.ros_graph import DomainPool, RosGraph
@@ -255,6 +256,9 @@ def test_the_planner_node_reports_its_cycle_inputs_rejections_and_plan_on_diagno
         return ready and _values(plan)["status"] == "solved"
 
     assert g.run_until(reported_solved, 15.0)
+    # the fault bench attacks every topic the node reads
+    subscribed = {t for t, _ in g.graph.node.get_subscriber_names_and_types_by_node("planner_node", "/")}
+    assert subscribed == {h.topic for h in HOSTILE_TOPICS if h.node == "planner_node"}, subscribed
     statuses = health()
     assert set(statuses) == {"planner_node: cycle", "planner_node: inputs", "planner_node: plan"}
     cycle = _values(statuses["planner_node: cycle"])

@@ -26,20 +26,23 @@ next_domain = DomainPool(70, 30)
 
 
 class Listener(RosGraph):
-    """The control graph's observer: every ``/dlgp/action_status`` document, parsed, in ``statuses``,
-    and the ``/dlgp/action`` publisher in ``action``."""
+    """The control graph's observer: every ``/dlgp/action_status`` message that is a JSON object,
+    parsed, in ``statuses`` (the fault bench floods that topic with other text too), and the
+    ``/dlgp/action`` publisher in ``action``."""
 
     def __init__(self, domain: int) -> None:
         super().__init__(domain, "control_test")
         self.statuses: list[dict[str, Any]] = []
-        self.subscribe(
-            "/dlgp/action_status",
-            String,
-            depth=100,
-            callback=lambda msg: self.statuses.append(json.loads(msg.data)),
-            keep_all=False,
-        )
+        self.subscribe("/dlgp/action_status", String, depth=100, callback=self._on_status, keep_all=False)
         self.action = self.publisher("/dlgp/action", String)
+
+    def _on_status(self, msg: String) -> None:
+        try:
+            doc = json.loads(msg.data)
+        except ValueError:
+            return  # not the controller's
+        if isinstance(doc, dict):
+            self.statuses.append(doc)
 
     def wait_idle(self, timeout: float) -> bool:
         """Spin until control_node reports ``idle`` (it has its model and joint states)."""

@@ -3,9 +3,11 @@
 What a client that read docs/spec/ros-graph.md and docs/action-format.md (and nothing of the nodes'
 code) can send to hurt them: malformed and empty documents, wrong field types, non-finite and absurd
 numbers, unknown names and frames, oversized messages (1 MB strings, 10 000 markers). The topics are
-data (:data:`HOSTILE_TOPICS`, one :class:`HostileTopic` each, with the node that subscribes): a node
-that is added later (the planner, on ``/dlgp/block_poses`` and ``/dlgp/action_status``) gets its
-rows by name, and a bench skips rows whose node does not run. Lengths in m, forces in N.
+data (:data:`HOSTILE_TOPICS`, one :class:`HostileTopic` per input topic and subscribing node; a bench
+skips rows whose node does not run). ``/clock`` is an input of every node run with ``use_sim_time``
+(perception, control, planner: rclpy subscribes them): its rows send times that are none (negative,
+a nanosecond field of a second or more) and valid but absurd ones (0, 63 years ahead). Lengths in m,
+forces in N, times in s.
 
 Not here: inputs that are valid and merely unwelcome (a good teleport of a block, a well-formed action
 for another block), which are the stack's normal disturbances, not faults.
@@ -21,12 +23,15 @@ from typing import Any
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import TransformStamped, WrenchStamped
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 #: A 1 MB string (names, frames, documents).
 MEGABYTE = "x" * 1_000_000
+#: A stamp 63 years after the sim's start (s): a time no run reaches.
+FAR_FUTURE_S = 2_000_000_000
 #: Arm joints as the contract names them.
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
 FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
@@ -176,7 +181,7 @@ def joint_state_cases() -> tuple[Case, ...]:
 
 
 def _future(msg: JointState) -> JointState:
-    msg.header.stamp = Time(sec=2_000_000_000)
+    msg.header.stamp = Time(sec=FAR_FUTURE_S)
     return msg
 
 
@@ -297,30 +302,68 @@ def action_cases() -> tuple[Case, ...]:
     )
 
 
-def status_cases() -> tuple[Case, ...]:
+def _status_doc(**changes: Any) -> str:
+    """A ``dlgp-action-status/1`` document as docs/action-format.md lays it out, with ``changes``."""
+    doc: dict[str, Any] = {
+        "format": "dlgp-action-status/1",
+        "stamp": 0.0,
+        "state": "executing",
+        "phase": "transit",
+        "action": {"plan_id": "hostile", "seq": 0, "kind": "pick", "object": "A"},
+        "hand": {"holds": None, "finger_width": 0.08},
+    }
+    doc.update(changes)
+    return json.dumps(doc)
+
+
+def status_cases(block: str = "A") -> tuple[Case, ...]:
+    action = {"plan_id": "hostile", "seq": 0, "kind": "pick", "object": block}
     return (
         Case("empty string", lambda: String(data="")),
         Case("not JSON", lambda: String(data="{not json")),
+        Case("JSON list", lambda: String(data="[1, 2, 3]")),
         Case("wrong format", lambda: String(data=json.dumps({"format": "dlgp-action-status/9"}))),
+        Case("unknown state", lambda: String(data=_status_doc(state="exploded"))),
+        Case("NaN stamp", lambda: String(data=_status_doc(stamp=math.nan))),
+        Case("stamp is a string", lambda: String(data=_status_doc(stamp="now"))),
+        Case("stamp 1e308 s", lambda: String(data=_status_doc(stamp=1e308, action=action))),
         Case(
-            "unknown state",
-            lambda: String(
-                data=json.dumps({"format": "dlgp-action-status/1", "stamp": 0.0, "state": "exploded"})
-            ),
+            "stamped in 63 years", lambda: String(data=_status_doc(stamp=float(FAR_FUTURE_S), action=action))
         ),
         Case(
-            "NaN stamp",
-            lambda: String(data='{"format": "dlgp-action-status/1", "stamp": NaN, "state": "idle"}'),
+            "unknown object in the hand",
+            lambda: String(data=_status_doc(hand={"holds": "no_such_block", "finger_width": 0.05})),
         ),
+        Case("hand is a list", lambda: String(data=_status_doc(hand=[block]))),
+        Case("inf TCP position", lambda: String(data=_status_doc(ee=[math.inf, 0.0, 0.3]))),
         Case("1 MB string", lambda: String(data=MEGABYTE), limit=20),
+        Case("1 MB reason", lambda: String(data=_status_doc(state="failed", reason=MEGABYTE)), limit=20),
+    )
+
+
+def clock_cases() -> tuple[Case, ...]:
+    return (
+        Case("negative time", lambda: Clock(clock=Time(sec=-1))),
+        Case("most negative time", lambda: Clock(clock=Time(sec=-(2**31)))),
+        Case("nanosec of 4 s", lambda: Clock(clock=Time(sec=1, nanosec=2**32 - 1))),
+        Case("time 0", Clock),
+        Case("63 years ahead", lambda: Clock(clock=Time(sec=FAR_FUTURE_S))),
+        Case("last second of int32", lambda: Clock(clock=Time(sec=2**31 - 1, nanosec=999_999_999))),
     )
 
 
 def _marker(
-    name: str, x: float = 0.5, frame: str = "world", ns: str = "block", w: float = 1.0, scale: float = 0.05
+    name: str,
+    x: float = 0.5,
+    frame: str = "world",
+    ns: str = "block",
+    w: float = 1.0,
+    scale: float = 0.05,
+    stamp_s: int = 0,
 ) -> Marker:
     marker = Marker(ns=ns, id=0, type=Marker.CUBE, action=Marker.ADD, text=name)
     marker.header.frame_id = frame
+    marker.header.stamp = Time(sec=stamp_s)
     marker.pose.position.x, marker.pose.position.z = x, 0.025
     marker.pose.orientation.w = w
     marker.scale.x = marker.scale.y = marker.scale.z = scale
@@ -332,6 +375,8 @@ def block_poses_cases(block: str) -> tuple[Case, ...]:
         Case("empty", MarkerArray),
         Case("frame map", lambda: MarkerArray(markers=[_marker(block, frame="map")])),
         Case("NaN position", lambda: MarkerArray(markers=[_marker(block, x=math.nan)])),
+        Case("position 1e300 m", lambda: MarkerArray(markers=[_marker(block, x=1e300)])),
+        Case("stamped in 63 years", lambda: MarkerArray(markers=[_marker(block, stamp_s=FAR_FUTURE_S)])),
         Case("zero quaternion", lambda: MarkerArray(markers=[_marker(block, w=0.0)])),
         Case("negative scale", lambda: MarkerArray(markers=[_marker(block, scale=-1.0)])),
         Case("unknown ns", lambda: MarkerArray(markers=[_marker(block, ns="alien")])),
@@ -356,11 +401,14 @@ def hostile_topics(
         HostileTopic("/sim/gripper_command", Float64, "sim_node", gripper_cases()),
         HostileTopic("/camera/image_raw", Image, "perception_node", image_cases()),
         HostileTopic("/camera/camera_info", CameraInfo, "perception_node", camera_info_cases()),
+        HostileTopic("/clock", Clock, "perception_node", clock_cases()),
         HostileTopic("/joint_states", JointState, "control_node", joint_state_cases()),
         HostileTopic("/dlgp/action", String, "control_node", action_cases()),
         HostileTopic("/dlgp/block_poses", MarkerArray, "control_node", block_poses_cases(block)),
+        HostileTopic("/clock", Clock, "control_node", clock_cases()),
         HostileTopic("/dlgp/block_poses", MarkerArray, "planner_node", block_poses_cases(block)),
-        HostileTopic("/dlgp/action_status", String, "planner_node", status_cases()),
+        HostileTopic("/dlgp/action_status", String, "planner_node", status_cases(block)),
+        HostileTopic("/clock", Clock, "planner_node", clock_cases()),
     )
 
 
