@@ -2,7 +2,8 @@
 
 The graph is sim, perception and control on the fault bench's two-block problem
 (:class:`dlgp_bench.faults.graph.FaultGraph`), each a subprocess in its own ROS domain; the move is
-A onto B, published at 10 Hz as the planner would.
+A onto B, published at 10 Hz as the planner would. For the planner's kill, planner_node runs too and
+the task is its own: the problem's goal, A at (0.5, 0) on the table.
 """
 
 from __future__ import annotations
@@ -27,11 +28,18 @@ domains = DomainPool(190, 20, stride=5)
 #: Largest drift (m) of the hand allowed while a node is down.
 HOLD_TOLERANCE = 0.002
 MOVE = Action("move", "A", BlockTarget("B"))
+#: Where the planner's test puts A (x, y in m): 0.43 m from the goal, in the camera's view and reach.
+FAR_SPOT = np.array([0.25, 0.35])
 
 
 def _carrying(graph: FaultGraph) -> bool:
     status = graph.status()
     return status.get("phase") == "transit" and (status.get("hand") or {}).get("holds") == "A"
+
+
+def _holds(graph: FaultGraph) -> str | None:
+    holds: str | None = (graph.status().get("hand") or {}).get("holds")
+    return holds
 
 
 def _start_carrying(graph: FaultGraph) -> None:
@@ -126,3 +134,62 @@ def test_control_killed_mid_task_the_sim_holds_the_arm_on_stale_commands(tmp_pat
     finally:
         exits = graph.close()
     assert exits["sim_node"] == 0 and exits["perception_node"] == 0
+
+
+def test_planner_killed_mid_task_control_holds_the_arm_and_the_task_completes_after_a_restart(
+    tmp_path: Path,
+) -> None:
+    """No action for control's ``action_timeout`` (1 s of sim time): it pauses ("/dlgp/action stale")
+    and the arm holds still with the block; a new planner process plans from what it sees (A in the
+    hand) and the goal is reached."""
+    graph = FaultGraph(tmp_path, domains(), real_time_factor=0.5)
+    ee: list[tuple[float, np.ndarray]] = []
+
+    def on_ee(msg: PoseStamped) -> None:
+        p = msg.pose.position
+        ee.append((stamp_s(msg), np.array([p.x, p.y, p.z])))
+
+    def sim_time_passes(seconds: float, timeout: float = 60.0) -> None:
+        since = ee[-1][0]
+        graph.listener.spin_until(lambda: ee[-1][0] - since >= seconds, timeout)
+
+    try:
+        assert graph.wait_ready(), {n: p.output()[-2000:] for n, p in graph.nodes.items()}
+        # A far from the goal (0.5, 0): a transit of 0.43 m, longer than control's 1 s action timeout
+        graph.teleport("A", *FAR_SPOT, 0.025)
+        assert graph.listener.spin_until(lambda: np.linalg.norm(_block(graph)[:2] - FAR_SPOT) < 0.01, 20.0)
+        graph.start("planner_node")
+        lifted = lambda: graph.status().get("phase") in ("lift", "transit") and _holds(graph) == "A"  # noqa: E731
+        assert graph.listener.spin_until(lifted, 150.0), (graph.status(), graph.plans[-1:])
+        graph.listener.subscribe("/dlgp/ee_pose", PoseStamped, depth=100, callback=on_ee, keep_all=False)
+        assert graph.listener.spin_until(lambda: bool(ee), 10.0)
+        graph.kill("planner_node")
+        killed = ee[-1]
+        stale = lambda: "/dlgp/action stale" in graph.status().get("reason", "")  # noqa: E731
+        assert graph.listener.spin_until(stale, 30.0), graph.status()
+        paused = ee[-1]
+        sim_time_passes(0.5)  # the hold settles
+        held_from = len(ee)
+        block_before = _block(graph)
+        sim_time_passes(2.0)
+        status = graph.status()
+        assert status["state"] == "paused" and "/dlgp/action stale" in status["reason"], status
+        assert status["hand"]["holds"] == "A", status
+        hold = ee[held_from:]
+        assert len(hold) > 50 and hold[-1][0] - hold[0][0] >= 1.9, (len(hold), hold[-1][0] - hold[0][0])
+        drift = max(float(np.linalg.norm(p - hold[0][1])) for _, p in hold)
+        print(
+            f"planner killed in {status['phase']}: control went on {paused[0] - killed[0]:.2f} s of sim time "
+            f"({np.linalg.norm(paused[1] - killed[1]) * 1e3:.0f} mm) to its action timeout, paused, and the "
+            f"hand drifted {drift * 1e3:.3f} mm over {hold[-1][0] - hold[0][0]:.2f} s of sim time"
+        )
+        assert drift <= HOLD_TOLERANCE, f"the hand drifted {drift * 1e3:.2f} mm while the planner was gone"
+        assert np.linalg.norm(_block(graph) - block_before) <= HOLD_TOLERANCE, "A stays in the hand"
+        graph.start("planner_node")
+        outcome = graph.planner_task(reset=False)
+        print(f"planner restarted: {outcome}")
+        assert outcome.state == "done", outcome
+        assert graph.goal_holds()
+    finally:
+        exits = graph.close()
+    assert exits == {"planner_node": 0, "control_node": 0, "perception_node": 0, "sim_node": 0}, exits
