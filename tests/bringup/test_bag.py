@@ -111,3 +111,22 @@ def test_dlgp_record_a_running_sim_node(
     assert r.returncode == 1 and "/nobody" in r.stderr
     r = subprocess.run([*cmd, "/clock"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "never overwritten" in r.stderr
+
+
+def test_a_closed_bag_has_its_mcap_summary_and_a_cut_one_has_none(tmp_path: Path) -> None:
+    """What the Ctrl-C test of ``dlgp run`` checks of its recording: the index a closed bag ends with."""
+    from dlgp_bringup.bag import mcap_summary
+
+    bag = tmp_path / "bag"
+    with BagWriter(bag, {"/img": Image, "/clock": Clock}) as writer:
+        for k in range(30):
+            writer.write("/img", _image(k))
+    (mcap,) = bag.glob("*.mcap")
+    summary = mcap_summary(mcap)
+    assert summary is not None and summary.chunk_indexes >= 1
+    assert summary.message_count == 30 == len(list(read_bag(bag)))
+    assert summary.message_end_ns == 29 * 1_000_000_000 + 500
+    data = mcap.read_bytes()
+    cut = tmp_path / "cut.mcap"  # a recorder killed before it closed the file: no footer, no index
+    cut.write_bytes(data[: len(data) // 2])
+    assert mcap_summary(cut) is None

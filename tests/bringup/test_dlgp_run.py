@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -12,7 +13,8 @@ import time
 from pathlib import Path
 
 import pytest
-from dlgp_bringup.bag import BagWriter, read_bag
+import yaml
+from dlgp_bringup.bag import BagWriter, mcap_summary, read_bag
 from dlgp_bringup.disturbances import Push, Teleport
 from dlgp_bringup.ros_graph import DomainPool
 from dlgp_interfaces.problem import save_problem
@@ -249,26 +251,59 @@ def test_a_node_that_dies_stops_the_run_cleanly(tmp_path: Path) -> None:
     assert all(isinstance(node["exit_status"], int) for node in report["nodes"].values())
 
 
-def test_ctrl_c_stops_every_node_and_writes_the_report(tmp_path: Path) -> None:
+def test_ctrl_c_stops_every_node_and_writes_the_report_and_a_complete_bag(tmp_path: Path) -> None:
+    """Ctrl-C mid-run (``--record``): every node stopped by SIGINT (exit status 0, none killed), the
+    report says interrupted, and the bag is closed: each MCAP file ends with its summary (chunk
+    indexes, statistics), which counts what ``metadata.yaml`` and a full read count, up to the
+    interrupt."""
     out = tmp_path / "run"
     # a problem whose plan takes about 40 s of sim time (fig3's 17 s were done before the interrupt
     # on a loaded machine, and the run then ended "goal reached")
     problem, plan = tmp_path / "tt4.json", tmp_path / "tt4.plan.json"
     save_problem(generate("tower_tool", 4, 0), problem)
     subprocess.run([Path(sys.executable).parent / "dlgp-plan", problem, "-o", plan], check=True)
-    command = [*_cheap_run(out, "support.scripted_planner", problem), "--planner-param", f"plan:={plan}"]
+    bag = out / "bag"
+    command = [
+        *_cheap_run(out, "support.scripted_planner", problem),
+        "--planner-param",
+        f"plan:={plan}",
+        "--record",
+        str(bag),
+    ]
     run = subprocess.Popen(command, env=env_in(next_domain()), stderr=subprocess.PIPE, text=True)
     assert run.stderr is not None
-    for line in run.stderr:  # a progress line with the controller's status: every node is up
-        if "[dlgp run] wall" in line and "-: -" not in line:
+    for line in run.stderr:  # a progress line 1.5 s of sim time in, an action under way: mid-run
+        sim = re.search(r"\bsim +([0-9.]+) s", line)
+        if "[dlgp run] wall" in line and " executing/" in line and sim and float(sim[1]) >= 1.5:
             break
     run.send_signal(signal.SIGINT)
+    interrupted = time.monotonic()
     run.communicate(timeout=60)
+    stopped_in = time.monotonic() - interrupted
     assert run.returncode == 130
     report = json.loads((out / "report.json").read_text())
     assert report["outcome"] == "interrupted" and report["sim_time_s"] > 0.0
+    assert "interrupted" in (out / "report.md").read_text()
     assert {name: node["exit_status"] for name, node in report["nodes"].items()} == {
         "planner": 0,
         "control": 0,
         "sim": 0,
     }
+    metadata = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    files = sorted(bag.glob("*.mcap"))
+    summaries = [mcap_summary(f) for f in files]
+    assert files and all(s is not None and s.chunk_indexes >= 1 for s in summaries), summaries
+    messages = list(read_bag(bag))
+    counted = sum(s.message_count for s in summaries if s is not None)
+    assert counted == metadata["message_count"] == len(messages) > 0
+    topics = {m.topic for m in messages}
+    assert {"/clock", "/joint_states", "/sim/effort_command", "/dlgp/action"} <= topics, topics
+    last = max(s.message_end_ns for s in summaries if s is not None) * 1e-9
+    assert abs(last - report["sim_time_s"]) < 1.0, (last, report["sim_time_s"])  # recorded to the end
+    print(
+        f"Ctrl-C at {report['sim_time_s']:.1f} s of sim time: nodes {report['nodes']['planner']['exit_status']}"
+        f"/{report['nodes']['control']['exit_status']}/{report['nodes']['sim']['exit_status']} (planner/"
+        f"control/sim), dlgp run exited 130 in {stopped_in:.1f} s; bag: {len(messages)} messages in "
+        f"{len(files)} MCAP file(s), {sum(s.chunk_indexes for s in summaries if s is not None)} chunk "
+        f"index(es), the last at {last:.2f} s"
+    )

@@ -131,6 +131,55 @@ def read_bag(path: str | Path, topics: Sequence[str] | None = None) -> Iterator[
             yield BagMessage(connection.topic, t_ns, deserialize_message(bytes(raw), kinds[connection.id]))
 
 
+#: The MCAP file's last 8 bytes (and its first).
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+_FOOTER, _CHUNK_INDEX, _STATISTICS = 0x02, 0x08, 0x0B
+
+
+@dataclass(frozen=True)
+class McapSummary:
+    """What the summary section of an MCAP file (written when the recording is closed) says: how many
+    chunk indexes it holds, and its statistics' message count and last message time (ns)."""
+
+    chunk_indexes: int
+    message_count: int
+    message_end_ns: int
+
+
+def mcap_summary(path: str | Path) -> McapSummary | None:
+    """The summary section of the MCAP file ``path`` (spec: mcap.dev/spec): the footer at the file's
+    end points at it. None when there is none: the file does not end with the footer and magic (a
+    recording killed before it was closed), or its footer points at no summary."""
+    with Path(path).open("rb") as f:
+        f.seek(0, 2)
+        size = f.tell()
+        if size < 8 + 29 + 8:
+            return None
+        f.seek(size - 37)
+        tail = f.read(37)
+        if tail[29:] != MCAP_MAGIC or tail[0] != _FOOTER:
+            return None
+        summary_start = int.from_bytes(tail[9:17], "little")
+        if summary_start == 0 or summary_start >= size - 37:
+            return None
+        f.seek(summary_start)
+        section = f.read(size - 37 - summary_start)
+    chunks, count, end = 0, None, 0
+    at = 0
+    while at + 9 <= len(section):
+        opcode, length = section[at], int.from_bytes(section[at + 1 : at + 9], "little")
+        body = section[at + 9 : at + 9 + length]
+        if opcode == _CHUNK_INDEX:
+            chunks += 1
+        elif opcode == _STATISTICS and len(body) >= 42:
+            # message_count u64, schema u16, channel, attachment, metadata, chunk counts u32, then
+            # message_start_time and message_end_time u64
+            count = int.from_bytes(body[0:8], "little")
+            end = int.from_bytes(body[34:42], "little")
+        at += 9 + length
+    return None if count is None else McapSummary(chunks, count, end)
+
+
 def record(
     graph: RosGraph,
     path: str | Path,
