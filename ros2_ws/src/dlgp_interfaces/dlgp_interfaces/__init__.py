@@ -11,7 +11,7 @@
   :mod:`~dlgp_interfaces.hook`, :mod:`~dlgp_interfaces.hand`, :mod:`~dlgp_interfaces.markers`,
   :mod:`~dlgp_interfaces.camera`, :mod:`~dlgp_interfaces.marker_board`;
 - what the nodes share as rclpy adapters: :mod:`~dlgp_interfaces.ros` (parameters declared from a
-  table, throttled warnings).
+  table, throttled warnings, health on ``/diagnostics``, a guarded ``/clock``).
 
 Outside :mod:`dlgp_interfaces.ros` (imported only by nodes), no module imports ROS at import time; the
 message converters import the message classes when called.

@@ -5,8 +5,11 @@
   value, and a clean exit at start-up on a bad value;
 - :mod:`~dlgp_interfaces.ros.throttled_log`: warnings about rejected input, at most one a second per topic.
 - :mod:`~dlgp_interfaces.ros.diagnostics`: health records (rates over a window, rejections by reason,
-  OK/WARN/ERROR levels) and the ``diagnostic_msgs/DiagnosticArray`` each node publishes on ``/diagnostics``.
+  OK/WARN/ERROR levels), the ``diagnostic_msgs/DiagnosticArray`` each node publishes on ``/diagnostics``,
+  and :class:`~dlgp_interfaces.ros.diagnostics.RejectionLog` (a rejected message cut, counted, logged);
+- :mod:`~dlgp_interfaces.ros.sim_clock`: ``/clock`` messages that are no time refused before rclpy's time
+  source raises on them.
 
-:mod:`~dlgp_interfaces.ros.parameters` imports rclpy at module level; the rest of :mod:`dlgp_interfaces`
-does not.
+:mod:`~dlgp_interfaces.ros.parameters` and :mod:`~dlgp_interfaces.ros.sim_clock` import rclpy at module
+level; the rest of :mod:`dlgp_interfaces` does not.
 """
