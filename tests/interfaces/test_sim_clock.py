@@ -70,7 +70,10 @@ def test_the_guard_refuses_what_is_no_time_and_lets_every_time_through(
         limit = time.monotonic() + 5.0
         while (len(refused), node.get_clock().now().nanoseconds) == seen and time.monotonic() < limit:
             executor.spin_once(timeout_sec=0.05)  # raises if a message reaches rclpy's callback unchecked
-    assert refused == [("/clock", "time -5 s is negative"), ("/clock", "nanosec 1500000000 is not in [0, 1e9)")]
+    assert refused == [
+        ("/clock", "time -5 s is negative"),
+        ("/clock", "nanosec 1500000000 is not in [0, 1e9)"),
+    ]
     # the last valid time, 63 years ahead, is the node's time all the same: the guard judges no jumps
     assert node.get_clock().now().nanoseconds == 2_000_000_000 * 10**9 + 5
     executor.shutdown()
