@@ -27,6 +27,8 @@ from sensor_msgs.msg import JointState
 domains = DomainPool(190, 20, stride=5)
 #: Largest drift (m) of the hand allowed while a node is down.
 HOLD_TOLERANCE = 0.002
+#: Sim time (s) over which the hold is measured while perception is down.
+HOLD_S = 1.5
 MOVE = Action("move", "A", BlockTarget("B"))
 #: Where the planner's test puts A (x, y in m): 0.43 m from the goal, in the camera's view and reach.
 FAR_SPOT = np.array([0.25, 0.35])
@@ -62,25 +64,34 @@ def test_perception_killed_mid_task_the_arm_holds_and_the_task_completes_after_a
         _start_carrying(graph)
         publish = graph.publisher_of(MOVE, 0)
         graph.kill("perception_node")
-        paused = graph.listener.spin_until(
-            lambda: "block poses stale" in graph.status().get("reason", ""), 20.0, every=publish
+        paused = graph.listener.spin_until(  # 0.5 s of sim time (pose_timeout), on a loaded machine 10 s
+            lambda: "block poses stale" in graph.status().get("reason", ""), 60.0, every=publish
         )
         assert paused, graph.status()
-        graph.listener.spin_until(lambda: False, 0.5, every=publish)  # the hold settles
-        ee: list[np.ndarray] = []
+        ee: list[tuple[float, np.ndarray]] = []
         graph.listener.subscribe(
             "/dlgp/ee_pose",
             PoseStamped,
             depth=100,
-            callback=lambda m: ee.append(np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z])),
+            callback=lambda m: ee.append(
+                (stamp_s(m), np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z]))
+            ),
             keep_all=False,
         )
+        # windows in sim time (the sim runs at 0.5 x real time, far slower on a loaded machine): the hold
+        # settles for 0.25 s, then is measured over 1.5 s (0.5 s and 3 s of wall time at 0.5)
+        spans = lambda seconds: bool(ee) and ee[-1][0] - ee[0][0] >= seconds  # noqa: E731
+        assert graph.listener.spin_until(lambda: spans(0.25), 60.0, every=publish), len(ee)
+        del ee[:]
         block_before = _block(graph)
-        graph.listener.spin_until(lambda: False, 3.0, every=publish)
+        assert graph.listener.spin_until(lambda: spans(HOLD_S), 90.0, every=publish), len(ee)
         assert graph.status()["state"] == "paused" and "block poses stale" in graph.status()["reason"]
         assert len(ee) > 50, len(ee)
-        drift = max(float(np.linalg.norm(p - ee[0])) for p in ee)
-        print(f"perception killed: the hand drifted {drift * 1e3:.3f} mm over 3 s of stale poses")
+        drift = max(float(np.linalg.norm(p - ee[0][1])) for _, p in ee)
+        print(
+            f"perception killed: the hand drifted {drift * 1e3:.3f} mm over {ee[-1][0] - ee[0][0]:.2f} s of "
+            "sim time of stale poses"
+        )
         assert drift <= HOLD_TOLERANCE, f"the hand drifted {drift * 1e3:.2f} mm while poses were stale"
         assert np.linalg.norm(_block(graph) - block_before) <= HOLD_TOLERANCE, "A stays in the hand"
         assert graph.status()["hand"]["holds"] == "A"
@@ -114,10 +125,11 @@ def test_control_killed_mid_task_the_sim_holds_the_arm_on_stale_commands(tmp_pat
         # The last command is obeyed for effort_timeout (0.05 s), then the sim's joint PD catches the arm
         # from transit speed: it stops within a few cm and has settled 0.7 s later (measured: 16 mm, then
         # 0.00 mm from 0.7 s on). The hold is measured from 1 s after the kill, over 2 s of sim time.
-        graph.listener.spin_until(lambda: bool(states) and states[-1][0] - states[0][0] > 1.0, 20.0)
+        # sim-time windows; the wall-time timeouts leave room for a loaded machine (0.08 x real time seen)
+        graph.listener.spin_until(lambda: bool(states) and states[-1][0] - states[0][0] > 1.0, 60.0)
         block_before = _block(graph)
         settled = states[-1]
-        graph.listener.spin_until(lambda: states[-1][0] - settled[0] >= 2.0, 20.0)
+        graph.listener.spin_until(lambda: states[-1][0] - settled[0] >= 2.0, 90.0)
         assert states[-1][0] - settled[0] >= 2.0, "2 s of sim time observed"
         stopping = max(float(np.linalg.norm(p - states[0][1])) for _, p in states)
         # the kill can come at the transit's top speed (0.4 m/s): the last command is obeyed for
