@@ -24,7 +24,7 @@ from dlgp_bringup.node_process import NodeProcess, params
 from dlgp_bringup.ros_graph import DomainPool, RosGraph
 from dlgp_interfaces.action_command import ActionCommand, parse_action_command
 from dlgp_interfaces.action_status import State, status_document
-from dlgp_interfaces.block_poses import BlockPose, seconds_to_stamp, to_marker_array
+from dlgp_interfaces.block_poses import BlockPose, seconds_to_stamp, stamp_to_seconds, to_marker_array
 from dlgp_interfaces.documents import check_schema
 from dlgp_interfaces.problem import resolve_problem
 from dlgp_planner.dts import dynamic_tree_search
@@ -262,9 +262,18 @@ def test_the_planner_node_reports_its_cycle_inputs_rejections_and_plan_on_diagno
     statuses = health()
     assert set(statuses) == {"planner_node: cycle", "planner_node: inputs", "planner_node: plan"}
     cycle = _values(statuses["planner_node: cycle"])
-    # the scripted clock runs at about real time (TICK of sim time per TICK of wall time, or slower)
-    assert 5.0 <= float(cycle["cycle rate (Hz of sim time)"]) <= 12.0, cycle
-    assert 0.5 <= float(cycle["cycle rate (Hz)"]) <= 12.0, cycle
+    # the sim-time rate is that of the plans published over the last 2 s of sim time before the report
+    # (10 Hz, or fewer on a loaded machine: a timer that misses a period skips it)
+    reported = next(
+        m
+        for m in reversed(g.graph.messages["/diagnostics"])
+        if "planner_node: cycle" in {s.name for s in m.status}
+    )
+    at = stamp_to_seconds(reported.header.stamp)
+    expected = sum(1 for p in g.plans if at - 2.0 < p["stamp"] <= at + 1e-6) / 2.0
+    assert float(cycle["cycle rate (Hz of sim time)"]) == pytest.approx(expected, abs=1.0), (cycle, expected)
+    assert 0.0 < expected <= 10.5
+    assert 0.2 <= float(cycle["cycle rate (Hz)"]) <= 12.0, cycle  # the scripted clock: about real time
     assert 0.0 < float(cycle["p50 cycle (ms)"]) <= float(cycle["p95 cycle (ms)"]), cycle
     assert float(cycle["p95 cycle (ms)"]) == pytest.approx(g.plans[-1]["cycle"]["p95_ms"], rel=0.5, abs=1.0)
     assert cycle["failed cycles"] == "0"
@@ -290,6 +299,7 @@ def test_the_planner_node_reports_its_cycle_inputs_rejections_and_plan_on_diagno
     count, pid = len(g.plans), g.plans[-1]["plan_id"] or solved()[-1]["plan_id"]
     g.graph.publish("/dlgp/block_poses", markers(5))
     g.graph.publish("/dlgp/block_poses", markers(10_000))  # 2.4 MB: not even read
+    g.graph.publisher("/dlgp/block_poses", MarkerArray).publish(b"\x00\x01\x00\x00\xff\xff\xff\x7f")  # no CDR
     g.graph.publish("/dlgp/action_status", String(data="{not json"))
     g.graph.publish("/dlgp/action_status", String(data="{not json either"))
     future = json.loads(json.dumps(g.status_doc()))
@@ -299,10 +309,12 @@ def test_the_planner_node_reports_its_cycle_inputs_rejections_and_plan_on_diagno
     g.graph.publish("/clock", Clock(clock=Time(sec=-5)))
     g.graph.spin_for(0.5)
     rejected = lambda: _values(health()["planner_node: inputs"]).get("rejected")  # noqa: E731
-    assert g.run_until(lambda: rejected() == "6" or not node.alive(), 20.0), rejected()
+    assert g.run_until(lambda: rejected() == "7" or not node.alive(), 20.0), rejected()
     assert node.alive(), node.output()
     inputs = _values(health()["planner_node: inputs"])
-    assert inputs["rejected /dlgp/block_poses"] == "2", inputs  # one count per message
+    assert inputs["rejected /dlgp/block_poses"] == "3", inputs  # one count per message
+    no_cdr = "rejected /dlgp/block_poses: not a MarkerArray: RMWError: failed to deserialize ROS message"
+    assert [v for k, v in inputs.items() if k.startswith(no_cdr)] == ["1"], inputs
     assert inputs["rejected /dlgp/block_poses: unknown object 'm#' (and # more marker(s))"] == "1"
     too_long = "rejected /dlgp/block_poses: message of # bytes, longer than the # bytes of this problem's layout: not read"
     assert inputs[too_long] == "1", inputs

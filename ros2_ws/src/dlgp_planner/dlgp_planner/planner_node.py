@@ -18,8 +18,9 @@ and the node plans again by itself every cycle.
 :func:`max_poses_bytes` of the problem: rclpy needs 2.4 s of this node's one thread to turn an array of
 10 000 markers (2.4 MB) into Python objects, and a flood of them would stop the planning cycle.
 
-Bad input (a marker breaking the layout, a message too long for the problem's layout, a marker of an object the problem does not have, a status
-that is not JSON, breaks its schema or names an unknown object, a pose or status stamped more than
+Bad input (a message too long for the problem's layout or that does not deserialise, a marker
+breaking the layout, a marker of an object the problem does not have, a status that is not JSON,
+breaks its schema or names an unknown object, a pose or status stamped more than
 :data:`~dlgp_planner.closed_loop.MAX_LEAD` ahead of the clock, a ``/clock`` message that is no time) is
 logged with its reason, at most once a second per topic, counted on ``/diagnostics`` (one count per
 message, under its first reason) and ignored; no input crashes the node.
@@ -257,7 +258,11 @@ class PlannerNode(Node):
                 "problem's layout: not read",
             )
             return
-        msg = deserialize_message(data, MarkerArray)
+        try:
+            msg = deserialize_message(data, MarkerArray)
+        except Exception as exc:  # bytes the middleware passed on that are no MarkerArray
+            self.reject("/dlgp/block_poses", f"not a MarkerArray: {type(exc).__name__}: {exc}")
+            return
         records, errors = from_marker_array(msg)
         errors += self.loop.update_poses(records, self._now())
         if errors:  # one rejection per message, under its first reason: 10 000 bad markers are one
