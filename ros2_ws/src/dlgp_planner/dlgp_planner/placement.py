@@ -175,9 +175,15 @@ def keepout_square(center: Sequence[float] | np.ndarray, yaw: float, half_side: 
 
 
 def static_regions(
-    state: WorldState, obj: str, margin: float = geo.PLANNER_MARGIN, to_base: bool = False
+    state: WorldState,
+    obj: str,
+    margin: float = geo.PLANNER_MARGIN,
+    to_base: bool = False,
+    resting_hook: bool = True,
 ) -> list[ForbiddenRegion]:
-    """Forbidden regions that do not depend on where the columns are: r_min, holder, tower base."""
+    """Forbidden regions that do not depend on where the columns are: r_min, holder, tower base, and
+    with ``resting_hook`` the resting hook's footprint (a project rule for the robot's table, beyond the
+    spec: planning under the spec's rules alone leaves it out)."""
     p = state.problem
     out = []
     if isinstance(p.goal, TowerGoal) and not to_base:
@@ -190,6 +196,7 @@ def static_regions(
         holder = np.asarray(p.tool.holder[:2], dtype=float)
         disk = pg.circumscribed_polygon(holder, geo.HOLDER_CLEARANCE + margin, N_HOLDER)
         out.append(ForbiddenRegion.from_polygon("holder", disk))
+    if p.tool is not None and resting_hook:
         # project rule beyond the spec: keep blocks off the resting hook (see dlgp_interfaces.hook)
         grow = p.size / geo.SQRT2 + p.clearance + margin
         out.append(ForbiddenRegion.from_polygon("hook", resting_footprint(p.tool, margin=grow)))
@@ -202,8 +209,10 @@ def forbidden_regions(
     reserved: Sequence[ForbiddenRegion] = (),
     margin: float = geo.PLANNER_MARGIN,
     to_base: bool = False,
+    resting_hook: bool = True,
 ) -> list[ForbiddenRegion]:
-    """All forbidden regions of a table placement of ``obj`` in ``state`` (see module docstring)."""
+    """All forbidden regions of a table placement of ``obj`` in ``state`` (see module docstring;
+    ``resting_hook``: :func:`static_regions`)."""
     p = state.problem
     a = geo.keepout_half_side(p.size, p.clearance) + margin
     out = [
@@ -211,7 +220,7 @@ def forbidden_regions(
         for c in state.columns()
         if c != obj
     ]
-    return out + static_regions(state, obj, margin, to_base) + list(reserved)
+    return out + static_regions(state, obj, margin, to_base, resting_hook) + list(reserved)
 
 
 def pull_corridor(state: WorldState, block: str, margin: float = geo.PLANNER_MARGIN) -> ForbiddenRegion:
@@ -230,15 +239,17 @@ def table_placement_problem(
     anchors: Sequence[Sequence[float] | np.ndarray],
     weights: Sequence[float] | None = None,
     reserved: Sequence[ForbiddenRegion] = (),
+    resting_hook: bool = True,
 ) -> PlacementProblem:
-    """Placement of ``obj`` on the table, minimising the weighted squared distances to ``anchors``."""
+    """Placement of ``obj`` on the table, minimising the weighted squared distances to ``anchors``
+    (``resting_hook``: :func:`static_regions`)."""
     anc = np.asarray(anchors, dtype=float).reshape(-1, 2)
     w = np.ones(len(anc)) if weights is None else np.asarray(weights, dtype=float)
     return PlacementProblem(
         anchors=anc,
         weights=w,
         region=feasible_region(state),
-        forbidden=forbidden_regions(state, obj, reserved),
+        forbidden=forbidden_regions(state, obj, reserved, resting_hook=resting_hook),
         label=f"place {obj}",
     )
 
@@ -249,8 +260,10 @@ def pull_placement_problem(
     anchors: Sequence[Sequence[float] | np.ndarray],
     weights: Sequence[float] | None = None,
     reserved: Sequence[ForbiddenRegion] = (),
+    resting_hook: bool = True,
 ) -> PlacementProblem:
-    """Pull target of ``obj``: on the segment toward the origin, r <= r_max - 0.02, a valid table target."""
+    """Pull target of ``obj``: on the segment toward the origin, r <= r_max - 0.02, a valid table target
+    (``resting_hook``: :func:`static_regions`)."""
     p = state.problem
     start = state.xy(obj)
     r0 = geo.radius(start)
@@ -258,7 +271,7 @@ def pull_placement_problem(
     # u = start + s * direction; r(u) = r0 - s. Pull ends with r(u) <= r_max - PULL_MARGIN.
     s_lo = r0 - (p.r_max - geo.PULL_MARGIN) + geo.PLANNER_MARGIN
     s_hi = r0 - p.r_min - geo.PLANNER_MARGIN
-    prob = table_placement_problem(state, obj, anchors, weights, reserved)
+    prob = table_placement_problem(state, obj, anchors, weights, reserved, resting_hook)
     prob.line = (start, direction, max(0.0, s_lo), s_hi)
     prob.label = f"pull {obj}"
     # Other columns' centres keep pull_sweep_clearance from the swept segment [start, u]: for a column

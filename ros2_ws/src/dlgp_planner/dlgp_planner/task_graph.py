@@ -180,7 +180,9 @@ class TaskGraph:
             if pre:
                 yield step, pre
                 return
-            base = pull_placement_problem(state, step.object, self._pull_anchors(state, step))
+            base = pull_placement_problem(
+                state, step.object, self._pull_anchors(state, step), resting_hook=self.hand
+            )
             if self.hand:
                 base = restrict_pull(base, state.problem, state, step.object)
                 problems = placement_options(state, step.object, base, list(AXES), held_yaw=False)
@@ -208,7 +210,9 @@ class TaskGraph:
                 reserved += grasp_keep_regions(state, step.object, step.keep_grasps)
             if step.out_of_shadow:
                 reserved += shadow_regions(state, step.object)
-            base = table_placement_problem(state, step.object, anchors, reserved=reserved)
+            base = table_placement_problem(
+                state, step.object, anchors, reserved=reserved, resting_hook=self.hand
+            )
             options: list[int] | None = None
             if not self.hand:
                 problems = [(None, base)]
