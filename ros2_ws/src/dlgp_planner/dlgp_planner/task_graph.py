@@ -45,6 +45,7 @@ from dlgp_planner.placement import (
     table_placement_problem,
 )
 from dlgp_planner.pull_reach import pull_hand_conflicts, restrict_pull, sweep_regions
+from dlgp_planner.pull_stops import pull_stop_conflicts
 from dlgp_planner.state import TABLE, WorldState
 from dlgp_planner.tower_shadow import shadow_conflicts, shadow_regions
 
@@ -173,6 +174,10 @@ class TaskGraph:
             return
         if step.kind == "pull":
             pre = [c for c in pull_conflicts(state, step.object, None) if c.kind != "pull_needs_table_target"]
+            if state.support[step.object] == TABLE:
+                # columns that leave the pull no stop go first, before the hook is fetched (with the
+                # hook in the hand it would have to go back before they can be moved: the search loops)
+                pre = pull_stop_conflicts(state, step.object) + pre
             if self.hand:
                 # the hand's sweep first: its columns are cleared before the hook is fetched
                 hand = pull_hand_conflicts(state, step.object)
@@ -434,6 +439,10 @@ class TaskGraph:
                 for s in steps:
                     s.keep_free = np.asarray(step.to.pose[:2], dtype=float)
             return steps
+        if "pull_stops_blocked" in by_kind:
+            # the columns that leave the pull no stop, the one that takes the most of its stops first
+            blockers = [c.blocker for c in by_kind["pull_stops_blocked"] if c.blocker]
+            return clear_steps(blockers, f"{{b}} out of the way of every pull of {step.object}")
         if "pull_sweep_blocked" in by_kind or "pull_hand_sweep_blocked" in by_kind:
             swept = by_kind.get("pull_sweep_blocked", []) + by_kind.get("pull_hand_sweep_blocked", [])
             blockers = [c.blocker for c in swept if c.blocker]
