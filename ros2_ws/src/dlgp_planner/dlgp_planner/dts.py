@@ -12,9 +12,12 @@ merged into one where that move is feasible (:mod:`dlgp_planner.plan_shortcuts`)
 skeleton only, never reconsidered.
 
 Outcomes: ``solved``; ``infeasible`` only with a proof (a fact no action can change: a block beyond
-every reach, the tower base outside the workspace, or a block the goal needs that the hand can never
-take, :mod:`dlgp_planner.hand_relaxation`; the proof is the reason); ``exhausted`` when every
-alternative was tried without a plan and without a proof; ``timeout`` when the clock ran out. Because
+every reach, the tower base outside the workspace, or a block the goal needs that can never be taken:
+under the spec's rules, :mod:`dlgp_planner.spec_relaxation`, under the hand's too,
+:mod:`dlgp_planner.hand_relaxation`; the proof is the reason); ``exhausted`` when every
+alternative was tried without a plan and without a proof; ``timeout`` when the clock ran out (in both,
+the spec's relaxation has found no proof either: on a problem with a hook it is tried before the
+search, on one without after it). Because
 every search restarts from the target at every state, it is the same computation that the closed loop
 runs at 10 Hz on perceived states.
 """
@@ -34,6 +37,7 @@ from dlgp_planner.metrics import ee_displacement
 from dlgp_planner.placement import PlacementProblem, PlacementResult
 from dlgp_planner.plan_shortcuts import merge_repeated_moves
 from dlgp_planner.planar_solver import solve_planar
+from dlgp_planner.spec_relaxation import spec_relaxation_proof
 from dlgp_planner.state import WorldState
 from dlgp_planner.task_graph import Expansion, TaskGraph
 
@@ -184,14 +188,28 @@ def dynamic_tree_search(
     hand_proof = relaxation_proof(first) if rules == "panda" else None
     if hand_proof is not None:
         return result("infeasible", [], hand_proof)
+    # The spec's relaxation holds under the Panda's rules too (they only add conditions). With a hook it
+    # is tried first (pulls that block each other make a long search of a problem without a plan, ~1 ms
+    # on Tower-Tool-8); without one only once the search has found no plan (it costs ~5 ms on OP-15, an
+    # eighth of the search's median there, and without a hook the chain itself meets the blocks beyond
+    # reach that a proof would name).
+    early = problem.tool is not None
+
+    def no_plan(status: str, reason: str) -> PlanResult:
+        spec_proof = None if early else spec_relaxation_proof(first)
+        return result("infeasible", [], spec_proof) if spec_proof else result(status, [], reason)
+
+    spec_proof = spec_relaxation_proof(first) if early else None
+    if spec_proof is not None:
+        return result("infeasible", [], spec_proof)
     try:
         actions = plan_from(first, 0)
     except _TimeoutError:
-        return result("timeout", [], f"time limit {timeout} s reached ({counts['states']} states searched)")
+        return no_plan("timeout", f"time limit {timeout} s reached ({counts['states']} states searched)")
     except _BoundError:
-        return result("exhausted", [], f"search bound reached: {max_states} states expanded without a plan")
+        return no_plan("exhausted", f"search bound reached: {max_states} states expanded without a plan")
     except RecursionError:
-        return result("exhausted", [], "the search went deeper than Python's recursion limit")
+        return no_plan("exhausted", "the search went deeper than Python's recursion limit")
     if actions is not None:
         shorter = merge_repeated_moves(first, actions, graph.conflicts)
         counts["merged"] = len(actions) - len(shorter)
@@ -199,5 +217,5 @@ def dynamic_tree_search(
     if proof:
         return result("infeasible", [], proof)
     if search == "greedy":
-        return result("exhausted", [], f"the greedy chain stops: {last_reason}")
-    return result("exhausted", [], f"no alternative left after {counts['states']} states: {last_reason}")
+        return no_plan("exhausted", f"the greedy chain stops: {last_reason}")
+    return no_plan("exhausted", f"no alternative left after {counts['states']} states: {last_reason}")

@@ -40,10 +40,14 @@ class Conflict:
         return " ".join(parts)
 
 
-def obstructing_neighbours(state: WorldState, block: str) -> list[str]:
+def obstructing_neighbours(
+    state: WorldState, block: str, gaps: dict[tuple[str, str], float] | None = None
+) -> list[str]:
     """Bases of the columns that obstruct picking ``block`` (the top of its column).
 
     Another column C obstructs iff gap(C_b, C) < clearance and top(C) > z_b (strictly taller).
+    ``gaps`` memoises the footprint gaps (m) between column bases, for a caller whose columns do not
+    move between calls (the removal relaxations).
     """
     p = state.problem
     base = state.column_base(block)
@@ -59,7 +63,12 @@ def obstructing_neighbours(state: WorldState, block: str) -> list[str]:
             continue  # circumscribed circles are further apart than the clearance
         if state.column_height(other) <= z_b + geo.CHECK_TOL:
             continue
-        if geo.footprint_gap(c_b[:2], c_b[2], c[:2], c[2], p.size) < p.clearance - geo.CHECK_TOL:
+        gap = None if gaps is None else gaps.get((base, other))
+        if gap is None:
+            gap = geo.footprint_gap(c_b[:2], c_b[2], c[:2], c[2], p.size)
+            if gaps is not None:
+                gaps[(base, other)] = gaps[(other, base)] = gap
+        if gap < p.clearance - geo.CHECK_TOL:
             out.append(other)
     return out
 
@@ -187,6 +196,36 @@ def pull_conflicts(state: WorldState, obj: str, target: Target | None) -> list[C
         if geo.point_segment_distance(state.xy(base), start, to) < d_min - geo.CHECK_TOL:
             out.append(Conflict("pull_sweep_blocked", obj, base))
     return out
+
+
+def unavoidable_pull_segment(state: WorldState, obj: str) -> tuple[np.ndarray, np.ndarray]:
+    """The part (ends in m) of the segment that every pull of ``obj`` sweeps: from its centre toward the
+    origin to where it first lies at ``r_max - PULL_MARGIN`` (the farthest a pull may end; just the centre
+    when the block is there already). Every valid ``to`` lies on the ray (within ``PULL_LINE_TOL``) at
+    most that far out, so the pull's segment ``[centre, to]`` passes within ``PULL_LINE_TOL`` of every
+    point of this one."""
+    p = state.problem
+    start = state.xy(obj)
+    r0 = geo.radius(start)
+    far = p.r_max - geo.PULL_MARGIN
+    end = start * (far / r0) if r0 > far else start
+    return start, end
+
+
+def unavoidable_sweep_conflicts(state: WorldState, obj: str, slack: float = geo.CHECK_TOL) -> list[Conflict]:
+    """``pull_sweep_blocked`` for every other column whose centre is nearer than the sweep clearance
+    (``2·size/√2 + clearance``) minus ``slack`` (m) to :func:`unavoidable_pull_segment`: while it stands
+    there no pull of ``obj`` is feasible, wherever it ends. With ``slack >= PULL_LINE_TOL + CHECK_TOL``
+    this holds for every ``to`` the validator accepts (a proof); the planner, whose pulls end on the
+    ray, uses the validator's own ``CHECK_TOL``."""
+    p = state.problem
+    start, end = unavoidable_pull_segment(state, obj)
+    d_min = geo.pull_sweep_clearance(p.size, p.clearance) - slack
+    return [
+        Conflict("pull_sweep_blocked", obj, base, "in the way of every pull")
+        for base in state.columns()
+        if base != obj and geo.point_segment_distance(state.xy(base), start, end) < d_min
+    ]
 
 
 def action_conflicts(state: WorldState, action: Action) -> list[Conflict]:
