@@ -201,9 +201,9 @@ def pull_conflicts(state: WorldState, obj: str, target: Target | None) -> list[C
 def unavoidable_pull_segment(state: WorldState, obj: str) -> tuple[np.ndarray, np.ndarray]:
     """The part (ends in m) of the segment that every pull of ``obj`` sweeps: from its centre toward the
     origin to where it first lies at ``r_max - PULL_MARGIN`` (the farthest a pull may end; just the centre
-    when the block is there already). Every valid ``to`` lies on the ray (within ``PULL_LINE_TOL``) at
-    most that far out, so the pull's segment ``[centre, to]`` passes within ``PULL_LINE_TOL`` of every
-    point of this one."""
+    when the block is there already). Every valid ``to`` lies within ``PULL_LINE_TOL`` of the ray and at
+    ``r(to) <= r_max - PULL_MARGIN + CHECK_TOL``, so the pull's segment ``[centre, to]`` passes within
+    ``2·PULL_LINE_TOL + CHECK_TOL`` (m) of every point of this one."""
     p = state.problem
     start = state.xy(obj)
     r0 = geo.radius(start)
@@ -215,9 +215,10 @@ def unavoidable_pull_segment(state: WorldState, obj: str) -> tuple[np.ndarray, n
 def unavoidable_sweep_conflicts(state: WorldState, obj: str, slack: float = geo.CHECK_TOL) -> list[Conflict]:
     """``pull_sweep_blocked`` for every other column whose centre is nearer than the sweep clearance
     (``2·size/√2 + clearance``) minus ``slack`` (m) to :func:`unavoidable_pull_segment`: while it stands
-    there no pull of ``obj`` is feasible, wherever it ends. With ``slack >= PULL_LINE_TOL + CHECK_TOL``
-    this holds for every ``to`` the validator accepts (a proof); the planner, whose pulls end on the
-    ray, uses the validator's own ``CHECK_TOL``."""
+    there no pull of ``obj`` is feasible, wherever it ends. With ``slack >= 2·PULL_LINE_TOL +
+    2·CHECK_TOL`` this holds for every ``to`` the validator accepts (the proofs of
+    :mod:`dlgp_planner.spec_relaxation`); by default it is the validator's own ``CHECK_TOL``, for pulls
+    that end on the ray."""
     p = state.problem
     start, end = unavoidable_pull_segment(state, obj)
     d_min = geo.pull_sweep_clearance(p.size, p.clearance) - slack

@@ -7,7 +7,7 @@ rules only). Relax the problem: a block vanishes from the table for good as soon
   and has no obstructing neighbour (a taller column nearer than ``clearance``), or
 - *pulled*: the hook can be had (it is in the hand, or its holder is reachable), the block is a single
   clear table-level block at ``r <= r_max + hook_reach``, and no other column's centre is nearer than
-  the sweep clearance ``2·size/√2 + clearance`` (less ``PULL_LINE_TOL``) to the part of its ray that
+  the sweep clearance ``2·size/√2 + clearance`` (less :data:`PROOF_SLACK`) to the part of its ray that
   every pull sweeps (:func:`~dlgp_planner.feasibility.unavoidable_pull_segment`: from the centre to
   ``r_max - 0.02``, the farthest a pull may end),
 
@@ -27,9 +27,10 @@ and what is on b in the final scene is on b in the plan's state too. So:
   the plan's state, so it would obstruct there too: b can be taken in the final scene;
 - if b can be pulled in the plan's state, the hook is in the hand (so it can be had), b is a single
   clear table-level block (in the final scene too) within ``r_max + hook_reach``, and every other
-  column's centre keeps the sweep clearance from the pull's segment ``[b, to]``, which passes within
-  ``PULL_LINE_TOL`` of every point of the unavoidable part of the ray: the final scene's columns (a
-  subset, at the same places) keep the clearance less ``PULL_LINE_TOL`` from that part.
+  column's centre keeps the sweep clearance (less ``CHECK_TOL``) from the pull's segment ``[b, to]``,
+  which passes within ``2·PULL_LINE_TOL + CHECK_TOL`` of every point of the unavoidable part of the
+  ray (:func:`~dlgp_planner.feasibility.unavoidable_pull_segment`): the final scene's columns (a
+  subset, at the same places) keep the clearance less :data:`PROOF_SLACK` from that part.
 
 Either way the relaxation would have removed b: a contradiction. So every block a plan touches is in R,
 and a plan must take each needed block. The relaxation asks less than the rules (no targets, no hand,
@@ -55,10 +56,12 @@ from dlgp_planner.feasibility import (
 from dlgp_planner.hand_relaxation import needed_blocks
 from dlgp_planner.state import TABLE, WorldState
 
-PROOF_SLACK = geo.PULL_LINE_TOL + geo.CHECK_TOL
+PROOF_SLACK = 2.0 * geo.PULL_LINE_TOL + 2.0 * geo.CHECK_TOL
 """How much nearer (m) than the sweep clearance a column's centre must be to the unavoidable part of a
-pull's ray to block it in the proof: a valid ``to`` may lie ``PULL_LINE_TOL`` off the ray, and the
-validator allows ``CHECK_TOL``."""
+pull's ray to block it in the proof: a valid pull's segment passes within ``2·PULL_LINE_TOL +
+CHECK_TOL`` of every point of that part (its ``to`` may lie ``PULL_LINE_TOL`` off the ray and, along
+it, that much and ``CHECK_TOL`` short of ``r_max - 0.02``), and the validator's sweep check allows
+``CHECK_TOL``."""
 
 
 @dataclass(frozen=True)
