@@ -52,6 +52,7 @@ from dlgp_interfaces.ros.parameters import (
     construct_node_or_exit,
     problem_parameter,
 )
+from dlgp_interfaces.ros.shutdown import shutting_down
 from dlgp_interfaces.ros.sim_clock import guard_clock
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
@@ -391,9 +392,10 @@ def main(args: list[str] | None = None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
-        if rclpy.ok():
+        if not shutting_down():
             raise
-        # a callback that published while SIGINT shut the context down: the node is stopping anyway
+        # an error of SIGINT's shutdown (a callback that published into the context, the interrupt
+        # inside the events executor's call of a callback): the node is stopping anyway
     finally:
         node.close()
         node.destroy_node()

@@ -57,6 +57,7 @@ from dlgp_interfaces.ros.parameters import (
     construct_node_or_exit,
     problem_parameter,
 )
+from dlgp_interfaces.ros.shutdown import shutting_down
 from dlgp_interfaces.ros.sim_clock import guard_clock
 from dlgp_interfaces.ros.throttled_log import ThrottledLog
 from rclpy.clock import Clock, ClockType
@@ -378,7 +379,7 @@ def main(args: list[str] | None = None) -> None:
     except Exception:
         # rclpy may fail to take or publish a message while SIGINT shuts the context down: the node is
         # stopping anyway
-        if rclpy.ok():
+        if not shutting_down():
             raise
     finally:
         node.destroy_node()

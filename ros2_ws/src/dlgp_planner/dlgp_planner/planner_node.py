@@ -70,6 +70,7 @@ from dlgp_interfaces.ros.parameters import (
     construct_node_or_exit,
     problem_parameter,
 )
+from dlgp_interfaces.ros.shutdown import shutting_down
 from dlgp_interfaces.ros.sim_clock import guard_clock
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
@@ -387,7 +388,7 @@ def main(args: list[str] | None = None) -> None:
         pass
     except Exception:
         # a timer that published while SIGINT shut the context down: the node is stopping anyway
-        if rclpy.ok():
+        if not shutting_down():
             raise
     finally:
         node.loop.close()

@@ -8,8 +8,11 @@
   OK/WARN/ERROR levels), the ``diagnostic_msgs/DiagnosticArray`` each node publishes on ``/diagnostics``,
   and :class:`~dlgp_interfaces.ros.diagnostics.RejectionLog` (a rejected message cut, counted, logged);
 - :mod:`~dlgp_interfaces.ros.sim_clock`: ``/clock`` messages that are no time refused before rclpy's time
-  source raises on them.
+  source raises on them;
+- :mod:`~dlgp_interfaces.ros.shutdown`: an exception out of a node's spin told apart from SIGINT's
+  shutdown racing it.
 
-:mod:`~dlgp_interfaces.ros.parameters` and :mod:`~dlgp_interfaces.ros.sim_clock` import rclpy at module
-level; the rest of :mod:`dlgp_interfaces` does not.
+:mod:`~dlgp_interfaces.ros.parameters`, :mod:`~dlgp_interfaces.ros.sim_clock` and
+:mod:`~dlgp_interfaces.ros.shutdown` import rclpy at module level; the rest of :mod:`dlgp_interfaces`
+does not.
 """

@@ -42,7 +42,9 @@ def guard_clock(node: Node, reject: Callable[[str, str], None]) -> bool:
     whether there was such a subscription (False without ``use_sim_time``: nothing to guard).
 
     Call it at the end of the node's ``__init__``. The executors (rclpy's and the C++ events executor)
-    read the subscription's ``callback`` at every message, so the wrapper sees each one first."""
+    read the subscription's ``callback`` (a public property) at every message, so the wrapper sees each
+    one first. With it, a SIGINT more often lands inside Python code the events executor called:
+    :func:`dlgp_interfaces.ros.shutdown.shutting_down` tells that error of the shutdown from a real one."""
     clocks = [sub for sub in node.subscriptions if sub.topic_name == CLOCK_TOPIC]
     for sub in clocks:
         inner = sub.callback
