@@ -224,12 +224,17 @@ def forbidden_regions(
 
 
 def pull_corridor(state: WorldState, block: str, margin: float = geo.PLANNER_MARGIN) -> ForbiddenRegion:
-    """The region a future pull of ``block`` toward the origin sweeps (other columns keep out of it)."""
+    """The region a future pull of ``block`` toward the origin sweeps (other columns keep out of it).
+
+    Its half-width is the sweep clearance plus twice ``margin`` (m): the pull's own placement keeps the
+    clearance plus one ``margin`` from every column, so a block parked on the corridor's edge must not
+    sit on the pull's (with equal margins rounding decided: adversarial Tower-Tool-4 seed 10 parked B
+    where the pull of A then had no stop)."""
     p = state.problem
     start = state.xy(block)
     r = geo.radius(start)
     end = start * max(0.0, (p.r_max - geo.PULL_MARGIN - PULL_CORRIDOR_EXTRA) / r) if r > 0 else start
-    d = geo.pull_sweep_clearance(p.size, p.clearance) + margin
+    d = geo.pull_sweep_clearance(p.size, p.clearance) + 2.0 * margin
     return ForbiddenRegion.from_polygon(f"pull({block})", pg.rectangle_around_segment(start, end, d))
 
 
