@@ -123,7 +123,7 @@ def test_dlgp_run_builds_a_two_block_tower_through_a_teleport(tmp_path: Path) ->
         "--budget",
         "40",
         "--timeout",
-        "110",
+        "300",  # wall s, a safety stop only: at a load of 6-10 the stack ran at 0.047 x real time
         "--out",
         str(out),
     ]
@@ -138,7 +138,7 @@ def test_dlgp_run_builds_a_two_block_tower_through_a_teleport(tmp_path: Path) ->
             capture_output=True,
             text=True,
         )
-        stdout, stderr = run.communicate(timeout=150)
+        stdout, stderr = run.communicate(timeout=340)
     finally:
         if run.poll() is None:
             run.kill()
