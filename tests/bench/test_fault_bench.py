@@ -47,7 +47,15 @@ def test_a_slice_of_the_fault_bench(tmp_path: Path) -> None:
     assert [r.topic for r in results] == topics
     for result in results:
         assert result.crashed == ()
-        assert result.rejected >= 500, result  # the rest lost in transport, never taken
+        # what the node did not take of the 1 000 was dropped by the subscription's queue (how many
+        # depends on the load); of what it took, every wrench is invalid and rejected, and so is each
+        # action but three cases of 13 that are valid documents by design (docs/action-format.md): an
+        # unknown object or frame fails at execution ("no pose known"), a 1 MB plan id is a plan id
+        assert result.received >= 50, result
+        if result.topic == "/sim/wrench":
+            assert result.rejected == result.received, result
+        else:
+            assert 0.6 * result.received <= result.rejected < result.received, result
         assert result.rates_after["/joint_states"] > 100.0, result
         assert result.rates_after["/camera/image_raw"] > 5.0, result
         assert result.rates_after["/dlgp/block_poses"] > 5.0, result
@@ -56,3 +64,4 @@ def test_a_slice_of_the_fault_bench(tmp_path: Path) -> None:
     assert exits == {"control_node": 0, "perception_node": 0, "sim_node": 0}
     text = report(results, exits, "dlgp-fault-bench --out x.md", 60.0, 0.5)
     assert text.count("\n| `/") == 2 and BEGIN not in text and END not in text
+    assert f"| {results[0].received} | {results[0].rejected} |" in text

@@ -13,6 +13,7 @@ from collections.abc import Callable, Iterator
 import pytest
 import rclpy
 from builtin_interfaces.msg import Time
+from dlgp_interfaces.ros.diagnostics import RejectionCounter, count_received
 from dlgp_interfaces.ros.sim_clock import clock_problem, guard_clock
 from rclpy.context import Context
 from rclpy.executors import Executor, SingleThreadedExecutor
@@ -20,6 +21,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
 
 
 def test_a_negative_time_or_a_second_of_nanoseconds_is_no_time() -> None:
@@ -84,4 +86,41 @@ def test_the_guard_refuses_what_is_no_time_and_lets_every_time_through(
 def test_a_node_without_sim_time_has_no_clock_to_guard(context: Context) -> None:
     node = Node("wall_clock_user", context=context)
     assert not guard_clock(node, lambda topic, reason: None)
+    node.destroy_node()
+
+
+@pytest.mark.parametrize("make_executor", [SingleThreadedExecutor, EventsExecutor])
+def test_received_counts_every_message_the_callbacks_take_refused_clocks_included(
+    context: Context, make_executor: Callable[..., Executor]
+) -> None:
+    """:func:`count_received` over a guarded /clock and a plain topic: received = taken, refused or not."""
+    node = _sim_time_node(context)
+    counter = RejectionCounter()
+    taken: list[str] = []
+    node.create_subscription(String, "/words", lambda msg: taken.append(msg.data), 10)
+    assert guard_clock(node, counter.add)
+    assert count_received(node, counter) == 2
+    sender = Node("sender", context=context)
+    clock = sender.create_publisher(Clock, "/clock", 10)
+    words = sender.create_publisher(String, "/words", 10)
+    executor = make_executor(context=context)
+    executor.add_node(node)
+    end = time.monotonic() + 10.0
+    while (
+        clock.get_subscription_count() == 0 or words.get_subscription_count() == 0
+    ) and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    for i, stamp in enumerate([Time(sec=7), Time(sec=-5), Time(sec=9)]):
+        clock.publish(Clock(clock=stamp))
+        words.publish(String(data=f"w{i}"))
+        limit = time.monotonic() + 5.0
+        while sum(counter.received.values()) < 2 * (i + 1) and time.monotonic() < limit:
+            executor.spin_once(timeout_sec=0.05)
+    assert counter.received == {"/clock": 3, "/words": 3} and taken == ["w0", "w1", "w2"]
+    values = counter.values()
+    assert values["received /clock"] == "3" and values["rejected /clock"] == "1"
+    assert values["received /words"] == "3" and values["rejected /words"] == "0"
+    assert node.get_clock().now().nanoseconds == 9 * 10**9
+    executor.shutdown()
+    sender.destroy_node()
     node.destroy_node()

@@ -60,10 +60,14 @@ def test_absurd_wrenches_and_teleports_are_rejected_on_diagnostics_and_the_camer
             f"{len(poses)} block poses, {sim_rate(poses):.1f} Hz"
         )
         inputs = graph.health[("sim_node", "sim_node: inputs")]
-        assert int(inputs["rejected /sim/wrench"]) >= 800, inputs  # the rest lost in transport
+        # every wrench and teleport sent is invalid: each one sim_node took was rejected; the rest was
+        # dropped by the subscription's queue before the node saw it (how many depends on the load)
+        assert int(inputs["rejected /sim/wrench"]) == int(inputs["received /sim/wrench"]), inputs
+        assert int(inputs["received /sim/wrench"]) >= 100, inputs
         assert int(inputs["rejected /sim/wrench: wrench force # N is above the limit # N"]) > 0
         assert int(inputs["rejected /sim/wrench: wrench torque # N·m is above the limit # N·m"]) > 0
-        assert int(inputs["rejected /sim/teleport"]) >= 50, inputs
+        assert int(inputs["rejected /sim/teleport"]) == int(inputs["received /sim/teleport"]), inputs
+        assert int(inputs["received /sim/teleport"]) >= 10, inputs
         for reason in (
             "inside the robot (panda_link#)",
             "outside the teleport box",

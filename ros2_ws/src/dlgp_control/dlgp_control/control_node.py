@@ -42,6 +42,7 @@ from dlgp_interfaces.ros.diagnostics import (
     Level,
     RateMeter,
     RejectionLog,
+    count_received,
     diagnostic_array,
     rate_check,
 )
@@ -205,6 +206,7 @@ class ControlNode(Node):
         self._last_status_key: Any = None
         self._stats_wall = time.monotonic()
         guard_clock(self, self._warn)  # a /clock message that is no time: rejected, not the node's end
+        count_received(self, self.rejected)  # after guard_clock: a refused /clock counts as received
         self.get_logger().info(
             f"problem {self.problem.name}: OSC at {gains.position_frequency:.0f} rad/s, "
             f"v_max {gains.max_linear_speed:.2f} m/s; one cycle per /joint_states"

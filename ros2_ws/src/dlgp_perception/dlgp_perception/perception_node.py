@@ -46,6 +46,7 @@ from dlgp_interfaces.ros.diagnostics import (
     RateMeter,
     RejectionCounter,
     RejectionLog,
+    count_received,
     diagnostic_array,
     rate_check,
 )
@@ -212,6 +213,7 @@ class PerceptionNode(Node):
         )
         # a /clock message that is no time: rejected (counted with the others), not the node's end
         guard_clock(self, RejectionLog(self.get_logger(), counter=self.rejected))
+        count_received(self, self.rejected)
         c = self.pose.t_world_cam
         self.get_logger().info(
             f"problem {self.problem.name}: {len(self.scene.objects)} marked objects, dictionary "

@@ -60,6 +60,7 @@ from dlgp_interfaces.ros.diagnostics import (
     RateMeter,
     RejectionLog,
     clip_reason,
+    count_received,
     diagnostic_array,
     rate_check,
 )
@@ -237,6 +238,7 @@ class PlannerNode(Node):
             DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
         guard_clock(self, self.reject)
+        count_received(self, self.reject.counter)
         self._last_event: tuple[str, str | None] | None = None
         self._stats_wall = time.monotonic()
         self.get_logger().info(

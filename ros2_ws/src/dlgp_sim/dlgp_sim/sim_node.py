@@ -48,6 +48,7 @@ from dlgp_interfaces.ros.diagnostics import (
     Level,
     RateMeter,
     RejectionLog,
+    count_received,
     diagnostic_array,
     rate_check,
     reason_key,
@@ -220,6 +221,7 @@ class SimNode(Node):
         # a flood costs a line a second; on the disturbance topics, each new kind of fault is still seen
         self._reject = RejectionLog(self.get_logger(), per_reason=("/sim/teleport", "/sim/wrench"))
         self.rejected = self._reject.counter
+        count_received(self, self.rejected)  # every subscription exists by now
         self.meters = {
             "/joint_states": RateMeter(),
             "/camera/image_raw": RateMeter(),

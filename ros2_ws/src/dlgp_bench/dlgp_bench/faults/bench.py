@@ -2,7 +2,8 @@
 
 For each row of :data:`dlgp_bench.faults.hostile.HOSTILE_TOPICS`: ``--count`` hostile messages at up
 to ``--rate`` Hz; then whether every node still runs, the wall-time rates of the stack's outputs over
-3 s, how many messages the attacked node reported rejected in its ``/diagnostics``, and whether the
+3 s, how many messages the attacked node reported received and rejected in its ``/diagnostics`` (the
+difference to ``--count``: lost in the subscription's queue before the node saw them), and whether the
 graph still completes a task. The rows of sim, perception and control come first, on a graph of those
 three, and their task is the next documented move (``dlgp-action/1`` move of A onto B, or back,
 published by the bench as the planner would). Then planner_node is started (its first task is printed,
@@ -46,6 +47,8 @@ class AttackResult:
     node: str
     sent: int
     rate_hz: float
+    received: int
+    """Messages of the flood that reached the node's callback (its ``/diagnostics``)."""
     rejected: int
     crashed: tuple[str, ...]
     rates_after: dict[str, float]
@@ -57,13 +60,17 @@ def attack(
 ) -> AttackResult:
     """One flood on ``graph``, its aftermath measured (see the module docstring)."""
     before = graph.rejected(hostile.node, hostile.topic)
+    received_before = graph.received(hostile.node, hostile.topic)
     reached = graph.flood(hostile, count, rate_hz)
     graph.listener.spin_for(2.5)  # the next /diagnostics of every node counts the whole flood
     rejected = graph.rejected(hostile.node, hostile.topic) - before
+    received = graph.received(hostile.node, hostile.topic) - received_before
     rates = graph.rates(3.0)
     crashed = tuple(name for name, alive in graph.alive().items() if not alive)
     outcome = "not tried" if not move else "nodes down" if crashed else str(task(graph, hostile.node))
-    return AttackResult(hostile.topic, hostile.node, count, reached, rejected, crashed, rates, outcome)
+    return AttackResult(
+        hostile.topic, hostile.node, count, reached, received, rejected, crashed, rates, outcome
+    )
 
 
 def task(graph: FaultGraph, node: str) -> object:
@@ -122,14 +129,14 @@ def _row(r: AttackResult) -> str:
         f"{r.rates_after[t]:.0f}" if t != "/dlgp/plan" or r.node == PLANNER else "-" for t in SHOWN
     )
     crashed = ", ".join(r.crashed) or "none"
-    return f"| `{r.topic}` | {r.node} | {r.sent} | {r.rate_hz:.0f} | {r.rejected} | {crashed} | {rates} | {r.move} |"
+    return f"| `{r.topic}` | {r.node} | {r.sent} | {r.rate_hz:.0f} | {r.received} | {r.rejected} | {crashed} | {rates} | {r.move} |"
 
 
 def table(results: Sequence[AttackResult]) -> str:
-    head = "| topic | node | sent | sent at (Hz) | rejected (its /diagnostics) | crashed | " + " | ".join(
+    head = "| topic | node | sent | sent at (Hz) | received | rejected | crashed | " + " | ".join(
         f"`{t}` after (Hz)" for t in SHOWN
     )
-    lines = [head + " | task afterwards |", "|" + "---|" * (8 + len(SHOWN) - 1)]
+    lines = [head + " | task afterwards |", "|" + "---|" * (9 + len(SHOWN) - 1)]
     lines += [_row(r) for r in results]
     return "\n".join(lines)
 
@@ -160,20 +167,23 @@ def report(
             "Each row: the hostile messages of one input topic (malformed and empty documents, wrong types,",
             "non-finite and absurd numbers, unknown names and frames, 1 MB strings, 10 000 markers; cases in",
             "`dlgp_bench/faults/hostile.py`) sent to the running graph; then the messages the node reported",
-            "rejected on `/diagnostics`, the nodes that died, wall-time rates of the outputs over 3 s, and the",
-            "task after it. Sim, perception and control rows: on those three nodes; the task is the next move",
-            "of A (onto B, or back), published by the bench at 10 Hz as the planner would. Planner rows: with",
-            "`planner_node` started after the others' rows; the task is the planner's: A teleported back to",
-            "its start, then done when the problem's goal (A at (0.5, 0) on the table) has held for 1 s of sim",
-            "time by ground truth (2 cm, 1 cm, upright, hand empty) while the planner's last `/dlgp/plan` is a",
-            "solved plan made after the attack with every action done (`seq` = `makespan`). `/clock` reaches",
-            "every node run on sim time at once (perception, control, then also the planner): each of its rows",
-            "counts the rejections of its node. Fewer are rejected than sent where a case is valid and ignored",
-            "by design (an empty MarkerArray, markers of unknown names or older than the last, a joint state",
-            "older than the last, a valid but absurd `/clock` time: the nodes follow the clock) and where the",
+            "received and rejected on `/diagnostics`, the nodes that died, wall-time rates of the outputs over",
+            "3 s, and the task after it. Sim, perception and control rows: on those three nodes; the task is",
+            "the next move of A (onto B, or back), published by the bench at 10 Hz as the planner would.",
+            "Planner rows: with `planner_node` started after the others' rows; the task is the planner's: A",
+            "teleported back to its start, then done when the problem's goal (A at (0.5, 0) on the table) has",
+            "held for 1 s of sim time by ground truth (2 cm, 1 cm, upright, hand empty) while the planner's",
+            "last `/dlgp/plan` is a solved plan made after the attack with every action done (`seq` =",
+            "`makespan`). `/clock` reaches every node run on sim time at once (perception, control, then also",
+            "the planner): each of its rows counts its node. *received*: the messages the node's callback took",
+            "during the row, the stack's own traffic on that topic included (`/clock`, `/joint_states`, the",
+            "camera's, `/dlgp/block_poses`, `/dlgp/action_status` also carry it); fewer than sent where the",
             "subscription's queue dropped part of the flood before the node saw it (`/camera/image_raw` keeps",
             "3, `/joint_states` on control 1, `/clock` 1, the others 10; 10 000-marker arrays take long to",
-            "serialise and send, so that flood runs slower than 1 kHz).",
+            "serialise and send, so that flood runs slower than 1 kHz). *rejected*: fewer than the hostile",
+            "messages received where a case is valid and ignored by design (an empty MarkerArray, markers of",
+            "unknown names or older than the last, a joint state older than the last, a valid but absurd",
+            "`/clock` time: the nodes follow the clock).",
             "",
             table(results),
             "",

@@ -180,6 +180,14 @@ class FaultGraph:
             if hardware == node
         )
 
+    def received(self, node: str, topic: str) -> int:
+        """Messages on ``topic`` that reached ``node``'s callback, by its latest ``/diagnostics``."""
+        return sum(
+            int(values.get(f"received {topic}", "0"))
+            for (hardware, _), values in self.health.items()
+            if hardware == node
+        )
+
     def status(self) -> dict[str, Any]:
         return self.listener.statuses[-1] if self.listener.statuses else {}
 

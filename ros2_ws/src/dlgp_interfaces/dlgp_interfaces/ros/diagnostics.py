@@ -6,7 +6,9 @@ The nodes keep plain-Python records of their health and turn them into one messa
   default, so that it tells what a listener sees even when the sim runs slower than real time);
 - :class:`RejectionCounter`: rejected messages counted per topic and per reason (the reason with its
   numbers blanked, so that "force 1e+09 N" and "force 5e+08 N" are one reason; at most
-  :data:`MAX_REASONS` reasons per topic, the rest under ``other``);
+  :data:`MAX_REASONS` reasons per topic, the rest under ``other``), and the messages each topic's
+  callback received (:func:`count_received` puts the count in front of every subscription of a node),
+  so that a reader can tell "rejected" from "lost in transport before the node saw it";
 - :class:`RejectionLog`: what a node does with a message it ignores: the reason cut to
   :data:`MAX_REASON_CHARS` (:func:`clip_reason`), counted in a :class:`RejectionCounter` and logged,
   throttled (:class:`~dlgp_interfaces.ros.throttled_log.ThrottledLog`);
@@ -26,9 +28,11 @@ from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from enum import IntEnum
+from typing import Any
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
 
 from dlgp_interfaces.ros.throttled_log import ThrottledLog, WarningLogger
 
@@ -100,11 +104,17 @@ def reason_key(reason: str) -> str:
 
 @dataclass
 class RejectionCounter:
-    """Rejected messages by topic and by reason (:func:`reason_key`)."""
+    """Rejected messages by topic and by reason (:func:`reason_key`), and received messages by topic."""
 
     counts: dict[str, dict[str, int]] = field(default_factory=dict)
+    received: dict[str, int] = field(default_factory=dict)
+    """Messages each topic's callback was called with (:meth:`take`), rejected ones included."""
     reported: int = 0
     """The total at the last :meth:`report`."""
+
+    def take(self, topic: str) -> None:
+        """One message of ``topic`` reached the node's callback."""
+        self.received[topic] = self.received.get(topic, 0) + 1
 
     def add(self, topic: str, reason: str) -> None:
         reasons = self.counts.setdefault(topic, {})
@@ -120,10 +130,15 @@ class RejectionCounter:
         return sum(sum(r.values()) for r in self.counts.values())
 
     def values(self) -> dict[str, str]:
-        """Key/value pairs: ``rejected TOPIC`` (the count) and ``rejected TOPIC: REASON`` (each count)."""
+        """Key/value pairs: ``received TOPIC`` (for the topics :meth:`take` saw), ``rejected TOPIC`` (the
+        count, 0 for a topic received and never rejected) and ``rejected TOPIC: REASON`` (each count)."""
         out: dict[str, str] = {}
-        for topic in sorted(self.counts):
+        for topic in sorted(self.received):
+            out[f"received {topic}"] = str(self.received[topic])
+        for topic in sorted(self.counts.keys() | self.received.keys()):
             out[f"rejected {topic}"] = str(self.total(topic))
+            if topic not in self.counts:
+                continue
             for reason, count in sorted(self.counts[topic].items(), key=lambda item: -item[1]):
                 out[f"rejected {topic}: {reason}"] = str(count)
         return out
@@ -137,6 +152,24 @@ class RejectionCounter:
         if total > self.reported:
             health.worsen(Level.WARN, f"{total - self.reported} message(s) rejected in the last period")
         self.reported = total
+
+
+def count_received(node: Node, counter: RejectionCounter) -> int:
+    """Put ``counter.take(topic)`` in front of the callback of every subscription ``node`` has now (its
+    ``/clock`` one included, and a :func:`~dlgp_interfaces.ros.sim_clock.guard_clock` wrapper already
+    there); returns how many. Call it at the end of the node's ``__init__``, like ``guard_clock`` (the
+    executors read a subscription's ``callback`` at every message)."""
+    subscriptions = list(node.subscriptions)
+    for sub in subscriptions:
+        inner = sub.callback
+        topic = sub.topic_name
+
+        def counted(msg: Any, inner: Callable[[Any], None] = inner, topic: str = topic) -> None:
+            counter.take(topic)
+            inner(msg)
+
+        sub.callback = counted
+    return len(subscriptions)
 
 
 def clip_reason(reason: str, limit: int = MAX_REASON_CHARS) -> str:
