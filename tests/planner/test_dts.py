@@ -55,12 +55,13 @@ def test_every_generated_problem_is_solved_and_valid_under_the_specs_rules(famil
 def test_under_the_pandas_rules_a_plan_keeps_them_and_no_plan_is_proved_or_exhausted(family: str) -> None:
     """A plan satisfies the spec and the hand's rules; without a plan the status says why (infeasible
     with its proof, or exhausted). The search is bounded by states, not by the clock, so that the
-    outcome is the same on a slow machine."""
+    outcome is the same on a slow machine. 150 states: Tower-Tool's 30 problems have the same 13 plans
+    as with 400 (measured), in a third of the time (four of them exhaust the bound)."""
     solved = 0
     for x in SIZES[family]:
         for seed in range(3):
             p = generate(family, x, seed)
-            r = dynamic_tree_search(p, timeout=math.inf, max_states=400)
+            r = dynamic_tree_search(p, timeout=math.inf, max_states=150)
             assert r.status in ("solved", "infeasible", "exhausted"), (p.name, r.status, r.reason)
             if r.solved:
                 solved += 1
@@ -150,17 +151,23 @@ def test_hook_skeleton(fig3_doc: dict[str, Any]) -> None:
 
 
 def test_blocks_stay_off_the_resting_hook() -> None:
-    """Generated blocks and planned table placements keep clear of the hook's resting footprint."""
+    """Generated blocks and planned table placements keep clear of the hook's resting footprint.
+
+    The search is bounded by states, not by the clock (two of these seeds searched for the whole 60 s
+    default limit): the same plans on any machine, in seconds."""
     from dlgp_interfaces.hook import resting_footprint
     from dlgp_planner import geometry as geo
     from dlgp_planner.polygons import point_polygon_distance
 
-    for seed in range(6):
+    solved = 0
+    for seed in range(12):
         p = generate("tower_tool", 8, seed)
         assert p.tool is not None
         foot = resting_footprint(p.tool, margin=p.size / geo.SQRT2 + p.clearance)
         table = [b.pose[:2] for b in p.blocks if b.pose is not None]
-        r = dynamic_tree_search(p)
+        r = dynamic_tree_search(p, timeout=math.inf, max_states=60)
+        solved += r.solved
         table += [a.to.pose[:2] for a in r.actions if isinstance(a.to, TableTarget)]
         for xy in table:
             assert point_polygon_distance(np.asarray(xy), foot) > 0.0
+    assert solved >= 4  # seeds 2, 5, 8, 10 and 11 have plans within 60 states (measured)

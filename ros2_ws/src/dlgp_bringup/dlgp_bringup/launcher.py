@@ -464,7 +464,11 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
     def on_term(signum: int, _frame: Any) -> None:
         stop_signal.append(signum)
 
+    # SIGINT (Ctrl-C) and SIGTERM only set a flag that the loop below reads every 0.1 s: a
+    # KeyboardInterrupt raised inside a callback that the C++ events executor runs can be lost there
+    # (a loaded machine spends more time in those callbacks: a run went on for 20 s after its SIGINT)
     previous_term = signal.signal(signal.SIGTERM, on_term)
+    previous_int = signal.signal(signal.SIGINT, on_term)
     specs = node_specs(settings)
     wall0 = time.monotonic()
     outcome = "interrupted"
@@ -518,6 +522,7 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
         outcome = "interrupted"
     finally:
         signal.signal(signal.SIGTERM, previous_term)
+        signal.signal(signal.SIGINT, previous_int)
         wall = time.monotonic() - wall0
         sim_time = observer.sim_time
         truth = dict(observer.truth)
