@@ -14,7 +14,10 @@ from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.reference_search import reference_search, spots
 from dlgp_planner.validate import validate_plan
 
-SLICE = [p for p in small_problems(48) if p[1] <= 3]
+#: Every family's problems of up to 3 objects, seeds 0-2, plain and adversarial; of Tower-Tool-3 only
+#: seed 1: its seeds 0 and 2 took 16-51 s of CPU each per rule set (the reference search over the
+#: hook's pulls), 130 s of make test; they stay in the bench's full set.
+SLICE = [p for p in small_problems(48) if p[1] <= 3 and (p[0] != "tower_tool" or p[2] == 1)]
 
 
 @pytest.mark.parametrize("rules", ["spec", "panda"])
@@ -22,7 +25,7 @@ SLICE = [p for p in small_problems(48) if p[1] <= 3]
 def test_dts_is_never_beaten_by_the_reference(
     family: str, x: int, seed: int, adversarial: bool, rules: str
 ) -> None:
-    # no clock: both searches are bounded by states (the slowest here takes 12 s of CPU; a time limit
+    # no clock: both searches are bounded by states (the slowest here takes 16 s of CPU; a time limit
     # made the outcome depend on the machine's load)
     run = compare_with_reference(family, x, seed, adversarial, rules, timeout=math.inf)
     assert not run.violation, run
