@@ -100,3 +100,5 @@ def test_execute_bench_writes_its_section(tmp_path: Path) -> None:
     assert "| Tower-2 | 1 | 1 |" in text and "| Tower-3 |" not in text
     assert "Not run (no machine time left; counted nowhere above): Tower-3 seeds 0." in text
     assert "Tabulated by `--report-only`" in text
+    # the CSV keeps the runs of the rows this report did not ask for (adv Tower-2), as they were
+    assert runs.read_text() == before

@@ -185,6 +185,12 @@ def write_runs(path: Path, runs: list[ExecuteRun]) -> None:
             writer.writerow(asdict(r))
 
 
+def _with_held(held: list[ExecuteRun], runs: list[ExecuteRun]) -> list[ExecuteRun]:
+    """The CSV's runs (``held``, of any row) in their order, then the new ``runs`` it did not hold."""
+    keys = {(r.row, r.seed) for r in held}
+    return held + [r for r in runs if (r.row, r.seed) not in keys]
+
+
 def main(argv: list[str] | None = None) -> int:
     from dlgp_bench.sim.bench import machine
 
@@ -202,7 +208,8 @@ def main(argv: list[str] | None = None) -> int:
         "--resume",
         action="store_true",
         help="keep the runs the CSV already holds for these rows and seeds, run only the others "
-        "(the CSV is rewritten after every run, so an interrupted bench loses nothing)",
+        "(the CSV is rewritten after every run, so an interrupted bench loses nothing; its runs of "
+        "other rows and seeds are kept as they are)",
     )
     parser.add_argument(
         "--report-only",
@@ -224,8 +231,10 @@ def main(argv: list[str] | None = None) -> int:
     order = {(("adv " if t[3] else "") + row_label(t[0], t[1]), t[2]): i for i, t in enumerate(tasks)}
     csv_path = Path(args.csv)
     runs: list[ExecuteRun] = []
+    held: list[ExecuteRun] = []  # the CSV's runs, of every row and seed: written back where they were
     if args.resume and csv_path.exists():
-        runs = [r for r in read_runs(csv_path) if (r.row, r.seed) in order]
+        held = read_runs(csv_path)
+        runs = [r for r in held if (r.row, r.seed) in order]
         print(f"resuming: {len(runs)} of {len(tasks)} runs kept from {csv_path}", file=sys.stderr, flush=True)
     kept = {(r.row, r.seed) for r in runs}
     todo = [t for t in tasks if (("adv " if t[3] else "") + row_label(t[0], t[1]), t[2]) not in kept]
@@ -238,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
             run = future.result()
             runs.append(run)
             runs.sort(key=lambda r: order[(r.row, r.seed)])
-            write_runs(csv_path, runs)
+            write_runs(csv_path, _with_held(held, runs))
             what = run.carried_out if run.status == "solved" else f"no plan ({run.status}: {run.reason[:90]})"
             print(
                 f"[{k}/{len(tasks)}] {run.row} seed {run.seed}: {what} {run.failure}",
@@ -246,7 +255,7 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
     runs.sort(key=lambda r: order[(r.row, r.seed)])
-    write_runs(csv_path, runs)
+    write_runs(csv_path, _with_held(held, runs))
     command = recorded_command("dlgp-execute-bench", sys.argv[1:] if argv is None else argv)
     body = markdown(runs, command, where, time.perf_counter() - started)
     if args.report_only:
