@@ -167,9 +167,11 @@ def test_block_grasped_lifted_and_carried_through_the_node(
     index = SceneIndex.of(model, problem)
     bias = BiasModel(model, index)
     fk = mujoco.MjData(model)
-    # Half real time and 500 Hz joint states: this Python controller in another process must keep up
-    # even on a loaded machine (the slip measured is the gripper's, not the controller's latency).
-    node = sim_process(str(problem_path), real_time_factor=0.5, joint_state_rate=500.0)
+    # 500 Hz joint states in lock-step (the launcher's default): after each joint state the node waits
+    # for the effort command answering it, so this Python controller in another process is never late,
+    # however loaded the machine (the slip measured is the gripper's, not the controller's latency:
+    # free-running at half real time, a loaded machine once made it 6.9 mm).
+    node = sim_process(str(problem_path), real_time_factor=0.5, joint_state_rate=500.0, lockstep_timeout=0.5)
     graph = RosGraph(ros_domain)
     effort = graph.publisher("/sim/effort_command", JointState)
     gripper = graph.publisher("/sim/gripper_command", Float64)
