@@ -40,17 +40,14 @@ def test_execute_bench_writes_its_section(tmp_path: Path) -> None:
     md = tmp_path / "b.md"
     md.write_text("# B\n\n<!-- other:begin -->\nkept\n<!-- other:end -->\n")
     runs = tmp_path / "execute.csv"
-    r = _run(
-        "dlgp-execute-bench",
-        "--rows",
-        "tower-2,adv:tower-2",
-        "--seeds",
-        "1",
-        "--out",
-        str(md),
-        "--csv",
-        str(runs),
-    )
+
+    def bench(rows: str, *extra: str) -> subprocess.CompletedProcess[str]:
+        """The bench on ``rows``, seed 0 only, writing ``md`` and ``runs``."""
+        return _run(
+            "dlgp-execute-bench", "--rows", rows, "--seeds", "1", "--out", str(md), "--csv", str(runs), *extra
+        )
+
+    r = bench("tower-2,adv:tower-2")
     assert r.returncode == 0, r.stderr
     text = md.read_text()
     assert "kept" in text and "<!-- execute-bench:begin -->" in text
@@ -67,34 +64,12 @@ def test_execute_bench_writes_its_section(tmp_path: Path) -> None:
     assert str(tmp_path) not in text
     # resumed, it keeps both runs and runs nothing again; the CSV is what it was
     before = runs.read_text()
-    again = _run(
-        "dlgp-execute-bench",
-        "--rows",
-        "tower-2,adv:tower-2",
-        "--seeds",
-        "1",
-        "--out",
-        str(md),
-        "--csv",
-        str(runs),
-        "--resume",
-    )
+    again = bench("tower-2,adv:tower-2", "--resume")
     assert again.returncode == 0, again.stderr
     assert "resuming: 2 of 2 runs kept" in again.stderr and "seed 0: yes" not in again.stderr
     assert runs.read_text() == before
     # a report of only what the CSV holds lists what it lacks and runs nothing
-    only = _run(
-        "dlgp-execute-bench",
-        "--rows",
-        "tower-2,tower-3",
-        "--seeds",
-        "1",
-        "--out",
-        str(md),
-        "--csv",
-        str(runs),
-        "--report-only",
-    )
+    only = bench("tower-2,tower-3", "--report-only")
     assert only.returncode == 0, only.stderr
     text = md.read_text()
     assert "| Tower-2 | 1 | 1 |" in text and "| Tower-3 |" not in text
