@@ -518,8 +518,6 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
                     file=out,
                     flush=True,
                 )
-    except KeyboardInterrupt:
-        outcome = "interrupted"
     finally:
         signal.signal(signal.SIGTERM, previous_term)
         signal.signal(signal.SIGINT, previous_int)
