@@ -97,7 +97,9 @@ class ArmController:
         kin = self.model.compute(q, v)
         tcp = Pose(kin.position, kin.rotation)
         speed = float(np.linalg.norm(kin.twist[:3]))
-        obs = Observation(t, tcp, speed, float(finger_width), self._current_poses(), dict(self.seen))
+        obs = Observation(
+            t, tcp, speed, float(finger_width), self._current_poses(), dict(self.seen), tuple(q[:7].tolist())
+        )
         self.last_observation = obs
         age = None if self.poses_time is None else t - self.poses_time
         setpoint = self.executor.step(obs, age)

@@ -10,10 +10,11 @@ Lengths in m, angles in rad, times in s (sim time), poses in the world frame.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from dlgp_description.panda import ARM_LOWER, ARM_UPPER
 from dlgp_interfaces.transforms import Pose
 
 from dlgp_control.osc import orientation_error
@@ -29,7 +30,8 @@ class Observation:
     ``t`` sim time (s); ``tcp`` TCP pose (world); ``tcp_speed`` its linear speed (m/s);
     ``finger_width`` opening between the pads (m); ``poses`` latest world pose of every block and of the
     tool (centre of a block; the tool frame of :mod:`dlgp_sim.hook`), as last seen, and ``seen`` the sim
-    time (s) each was last seen (a block under the hand is not seen: its pose is older).
+    time (s) each was last seen (a block under the hand is not seen: its pose is older); ``q`` the arm's
+    joint positions.
     """
 
     t: float
@@ -38,6 +40,8 @@ class Observation:
     finger_width: float
     poses: Mapping[str, Pose]
     seen: Mapping[str, float] = field(default_factory=dict)
+    q: tuple[float, ...] = ()
+    """The arm's seven joint positions (rad), panda_joint1..7 (empty when the caller does not give them)."""
 
 
 @dataclass(frozen=True)
@@ -130,6 +134,24 @@ STALL_SPEED = 0.005
 """Standing still: the TCP slower than this (m/s)."""
 STALL_DISTANCE = 0.015
 """Far from the target: further than this (m)."""
+STALL_TURN = 0.01
+"""A TCP standing still within :data:`STALL_DISTANCE` but turned from its target by more than the
+phase's angle tolerance is stalled too unless its angle error shrinks by this much (rad) within
+:data:`STALL_TIME` (a wrist at its joint limit: adversarial OP-6 seed 0, joint 7 at -2.90 rad, the
+approach reported only at its 8 s time limit)."""
+LIMIT_NEAR = 0.02
+"""A joint within this (rad) of its limit is named as at it."""
+
+
+def joints_at_limits(q: Sequence[float]) -> list[str]:
+    """The arm's joints within :data:`LIMIT_NEAR` of a limit, as "joint 7 at its lower limit (-2.90 rad)"."""
+    out = []
+    for i, (qi, lo, hi) in enumerate(zip(q, ARM_LOWER, ARM_UPPER, strict=False)):
+        if qi <= lo + LIMIT_NEAR:
+            out.append(f"joint {i + 1} at its lower limit ({qi:.2f} rad)")
+        elif qi >= hi - LIMIT_NEAR:
+            out.append(f"joint {i + 1} at its upper limit ({qi:.2f} rad)")
+    return out
 
 
 class Reach(Phase):
@@ -169,6 +191,7 @@ class Reach(Phase):
         """``max_speed`` applies only within this distance (m) of the target (a gentle touch-down)."""
         self._slow_since: float | None = None
         self._still_since: float | None = None
+        self._still_angle = float("inf")
         self._last_target: Pose | None = None
 
     def setpoint(self, obs: Observation) -> Setpoint:
@@ -205,18 +228,29 @@ class Reach(Phase):
             return None
         offset = self._last_target.position - obs.tcp.position
         distance = float(np.linalg.norm(offset))
-        if obs.tcp_speed >= STALL_SPEED or distance <= STALL_DISTANCE:
+        angle = float(np.linalg.norm(orientation_error(self._last_target.rotation, obs.tcp.rotation)))
+        far = distance > STALL_DISTANCE
+        turned = angle > self.tolerance.angle
+        if obs.tcp_speed >= STALL_SPEED or not (far or turned):
             self._still_since = None
             return None
-        if self._still_since is None:
-            self._still_since = obs.t
+        if self._still_since is None or (not far and angle < self._still_angle - STALL_TURN):
+            self._still_since, self._still_angle = obs.t, angle  # still, or still turning toward it
             return None
         if obs.t - self._still_since < STALL_TIME:
             return None
+        limits = joints_at_limits(obs.q)
+        held = f"{', '.join(limits)}" if limits else "the hand is held"
+        if far:
+            return (
+                f"{self.name} stalled {1000 * distance:.0f} mm from its target "
+                f"({1000 * float(offset[2]):+.0f} mm in height, {1000 * float(np.linalg.norm(offset[:2])):.0f} mm "
+                f"sideways) with the TCP still for {STALL_TIME:.1f} s: {held}"
+            )
         return (
-            f"{self.name} stalled {1000 * distance:.0f} mm from its target "
-            f"({1000 * float(offset[2]):+.0f} mm in height, {1000 * float(np.linalg.norm(offset[:2])):.0f} mm "
-            f"sideways) with the TCP still for {STALL_TIME:.1f} s: the hand is held"
+            f"{self.name} stalled {np.degrees(angle):.0f} deg from its target's orientation "
+            f"({1000 * distance:.0f} mm from its position) with the TCP still for {STALL_TIME:.1f} s: "
+            f"{held if limits else 'the wrist does not turn'}"
         )
 
     def start(self, obs: Observation) -> None:

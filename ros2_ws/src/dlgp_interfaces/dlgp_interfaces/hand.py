@@ -107,6 +107,19 @@ planned place is still within reach."""
 PLAN_SLACK = 0.005
 """The planner's grasp sites keep this much room (m) sideways beyond :data:`CLEARANCE`
 (:attr:`GraspSite.slack`); the controller's keep none."""
+PULL_END_SLACK = 0.015
+"""Room (m) the planner adds, beyond :data:`PLAN_SLACK`, around a block that a pull has left where it
+is (until the hand next takes it): the hook's drag stops within 1 cm of its target along the pull's
+line, but pushes the block sideways, by up to 2 cm in the execute bench's pulls (the controller accepts
+3.5 cm, ``pull_slide``). As a neighbour its square grows by this on every side; grasped, its site keeps
+this much more room. Tower-Tool-8 seed 13 failed so: E was to be put down 9 cm from a pulled H that
+ended nearer than the plan said, and the controller, checking the hand with no slack, found no grasp."""
+PULL_YAW_MARGIN = 0.1
+"""Angle (rad) the planner keeps inside :data:`PICK_REL_MAX` when picking a block where a pull left it.
+A pull turns the block flush with its heading, which is radial, so two of its four hand yaws lie at
+exactly ±90 degrees from radial, on the window's edge; the block ends up to 2 cm sideways (2.5 degrees
+of azimuth at r = 0.45 m) and a few degrees turned, and the controller, checking the window at the
+block's real pose, may find the planned yaw just outside (adversarial Tower-Tool-4 seed 3: 92 degrees)."""
 AXES = (0, 1)
 """The two grasp axes of a square block: 0 = hand yaw along the block's yaw, 1 = a quarter turn."""
 

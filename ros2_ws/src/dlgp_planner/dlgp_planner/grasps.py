@@ -32,6 +32,8 @@ from dlgp_interfaces.hand import (
     PICK_REL_MAX,
     PLACE_REL_MAX,
     PLAN_SLACK,
+    PULL_END_SLACK,
+    PULL_YAW_MARGIN,
     GraspSite,
     Neighbour,
     grasp_depth,
@@ -55,15 +57,31 @@ def hand_yaw(object_yaw: float, option: int) -> float:
     return object_yaw + option * math.pi / 2.0
 
 
+def column_size(state: WorldState, base: str) -> float:
+    """Side (m) of the square the hand's rules keep clear of the column on ``base``: the blocks' size,
+    grown by :data:`~dlgp_interfaces.hand.PULL_END_SLACK` on every side where a pull left the base
+    (:meth:`~dlgp_planner.state.WorldState.left_by_pull`)."""
+    grow = 2.0 * PULL_END_SLACK if state.left_by_pull(base) else 0.0
+    return state.problem.size + grow
+
+
+def site_slack(state: WorldState, obj: str) -> float:
+    """The room (m) a grasp site of ``obj`` keeps beyond the clearance: :data:`PLAN_SLACK`, plus
+    :data:`~dlgp_interfaces.hand.PULL_END_SLACK` when ``obj``'s column stands where a pull left it."""
+    pulled = state.support.get(obj) not in (None, HAND) and state.left_by_pull(state.column_base(obj))
+    return PLAN_SLACK + (PULL_END_SLACK if pulled else 0.0)
+
+
 def column_neighbours(state: WorldState, exclude: Sequence[str] = ()) -> list[tuple[str, Neighbour]]:
     """Every column on the table but those whose base is in ``exclude``, as hand neighbours (with its
-    base's name): centre and seated yaw of its base, top = the column's height."""
-    size = state.problem.size
+    base's name): centre and seated yaw of its base, top = the column's height, side
+    :func:`column_size`."""
     out = []
     for base in state.columns():
         if base in exclude:
             continue
         x, y, _ = state.pose[base]
+        size = column_size(state, base)
         out.append((base, Neighbour(x, y, state.seated_yaw(base), size, state.column_height(base))))
     return out
 
@@ -85,7 +103,7 @@ def pick_site(state: WorldState, obj: str, option: int) -> GraspSite:
     x, y, _ = state.pose[obj]
     yaw = state.seated_yaw(obj)
     tcp_z = state.top_height(obj) - grasp_depth(spec.height)
-    return GraspSite(x, y, hand_yaw(yaw, option), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
+    return GraspSite(x, y, hand_yaw(yaw, option), tcp_z, grasp_opening(spec.size), site_slack(state, obj))
 
 
 def place_site(
@@ -108,7 +126,8 @@ def place_site(
         yaw = nearest_equivalent(state.seated_yaw(target.block), own, math.pi / 2.0)
         base = state.top_height(target.block)
     tcp_z = base + spec.height - grasp_depth(spec.height)
-    return GraspSite(x, y, hand_yaw(yaw, option), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
+    slack = PLAN_SLACK if isinstance(target, TableTarget) else site_slack(state, target.block)
+    return GraspSite(x, y, hand_yaw(yaw, option), tcp_z, grasp_opening(spec.size), slack)
 
 
 def blockers(state: WorldState, site: GraspSite, exclude: Sequence[str]) -> list[str]:
@@ -136,10 +155,19 @@ class OptionCheck:
         return set(self.at_pick) | set(self.at_place)
 
 
+def pick_rel_max(state: WorldState, obj: str) -> float:
+    """The wrist's window (rad from radial) the planner allows for a pick of ``obj`` where it stands:
+    :data:`PICK_REL_MAX`, less :data:`~dlgp_interfaces.hand.PULL_YAW_MARGIN` where a pull left its
+    column (its azimuth and yaw are known only to the drag's precision)."""
+    pulled = state.support.get(obj) not in (None, HAND) and state.left_by_pull(state.column_base(obj))
+    return PICK_REL_MAX - (PULL_YAW_MARGIN if pulled else 0.0)
+
+
 def pick_options(state: WorldState, obj: str) -> list[int]:
     """The options of picking block ``obj`` where it stands whose hand yaw is within
-    :data:`PICK_REL_MAX` of radial (two or three of the four)."""
-    return [k for k in OPTIONS if wrist_allows(radial_angle(pick_site(state, obj, k)), PICK_REL_MAX)]
+    :func:`pick_rel_max` of radial (two or three of the four)."""
+    max_rel = pick_rel_max(state, obj)
+    return [k for k in OPTIONS if wrist_allows(radial_angle(pick_site(state, obj, k)), max_rel)]
 
 
 def option_checks(
@@ -154,7 +182,7 @@ def option_checks(
     for k in options:
         pick = pick_site(state, obj, k)
         at_pick = tuple(blockers(state, pick, (base,)))
-        reachable = grasp_reachable(pick, PICK_REL_MAX)
+        reachable = grasp_reachable(pick, pick_rel_max(state, obj))
         at_place: tuple[str, ...] = ()
         if target is not None:
             place = place_site(lifted, obj, target, k, state.seated_yaw(obj))

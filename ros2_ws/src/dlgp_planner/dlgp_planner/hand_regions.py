@@ -36,7 +36,6 @@ import numpy as np
 from dlgp_interfaces.actions import Action
 from dlgp_interfaces.hand import (
     AXES,
-    PICK_REL_MAX,
     PLACE_REL_MAX,
     PLAN_SLACK,
     REL_MIN,
@@ -59,7 +58,9 @@ from dlgp_planner.grasps import (
     column_neighbours,
     hand_yaw,
     pick_options,
+    pick_rel_max,
     pick_site,
+    site_slack,
     tool_site,
 )
 from dlgp_planner.placement import N_RMIN, ForbiddenRegion, PlacementProblem
@@ -140,7 +141,7 @@ def _needed_sites(scene: WorldState, obj: str) -> list[tuple[str, list[GraspSite
         by_axis: dict[int, GraspSite] = {}
         for k in pick_options(scene, name):
             site = pick_site(scene, name, k)
-            if grasp_reachable(site, PICK_REL_MAX):
+            if grasp_reachable(site, pick_rel_max(scene, name)):
                 by_axis.setdefault(k % 2, site)
         # an axis the arm does not reach is no grasp to keep: the one it reaches is the last one
         sites = [by_axis[a] for a in AXES if a in by_axis]
@@ -172,9 +173,8 @@ def _needed_sites(scene: WorldState, obj: str) -> list[tuple[str, list[GraspSite
                 yaw = nearest_equivalent(scene.seated_yaw(order[settled - 1]), yaw, math.pi / 2.0)
             tcp_z = below + nxt.height - grasp_depth(nxt.height)
             bx, by = p.goal.base
-            sites = [
-                GraspSite(bx, by, hand_yaw(yaw, a), tcp_z, grasp_opening(nxt.size), PLAN_SLACK) for a in AXES
-            ]
+            slack = site_slack(scene, order[settled - 1]) if settled > 0 else PLAN_SLACK
+            sites = [GraspSite(bx, by, hand_yaw(yaw, a), tcp_z, grasp_opening(nxt.size), slack) for a in AXES]
             skip = (order[0],) if settled > 0 else ()
             out.append(("tower base", sites, [blockers(scene, s, skip) for s in sites]))
     elif isinstance(p.goal, HoldingGoal):

@@ -90,6 +90,12 @@ class WorldState:
             b = self.support[b]
         return b
 
+    def left_by_pull(self, block: str) -> bool:
+        """Whether ``block`` stands on the table where a pull left it (not taken by the hand since): its
+        position is the pull's target only to within the drag's precision
+        (:data:`~dlgp_interfaces.hand.PULL_END_SLACK`)."""
+        return block in self.turned and self.support.get(block) == TABLE
+
     def column(self, base: str) -> list[str]:
         """The blocks of the column on ``base``, bottom to top."""
         out = [base]

@@ -22,11 +22,11 @@ Lengths in m, world frame.
 from __future__ import annotations
 
 from dlgp_interfaces.actions import Action, BlockTarget
-from dlgp_interfaces.hand import PICK_REL_MAX, PLAN_SLACK, Neighbour, arm_shadow, grasp_depth, grasp_reachable
+from dlgp_interfaces.hand import PLAN_SLACK, Neighbour, arm_shadow, grasp_depth, grasp_reachable
 from dlgp_interfaces.problem import TowerGoal
 
 from dlgp_planner.feasibility import Conflict
-from dlgp_planner.grasps import blockers, pick_options, pick_site
+from dlgp_planner.grasps import blockers, pick_options, pick_rel_max, pick_site
 from dlgp_planner.placement import ForbiddenRegion
 from dlgp_planner.state import HAND, WorldState
 
@@ -56,7 +56,7 @@ def _shadowed(state: WorldState, block: str, tower: str) -> bool:
     reachable = [
         s
         for s in (pick_site(state, block, k) for k in pick_options(state, block))
-        if grasp_reachable(s, PICK_REL_MAX)
+        if grasp_reachable(s, pick_rel_max(state, block))
     ]
     return bool(reachable) and all(tower in blockers(state, s, (base,)) for s in reachable)
 

@@ -45,7 +45,7 @@ from dlgp_interfaces.transforms import nearest_equivalent
 
 from dlgp_planner import geometry as geo
 from dlgp_planner import polygons as pg
-from dlgp_planner.grasps import hand_yaw, option_checks, pick_options, tool_site
+from dlgp_planner.grasps import column_size, hand_yaw, option_checks, pick_options, site_slack, tool_site
 from dlgp_planner.hand_regions import wedge_region, without
 from dlgp_planner.placement import N_RMIN
 from dlgp_planner.pull_reach import pull_sweep
@@ -107,18 +107,21 @@ def grasp_events(actions: list[Action], states: list[WorldState]) -> Iterator[Gr
         if a.kind in ("move", "pick"):
             yaw = s.seated_yaw(a.object)
             tcp_z = s.top_height(a.object) - grasp_depth(spec.height)
-            site = GraspSite(0.0, 0.0, hand_yaw(yaw, k), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
+            slack = site_slack(s, a.object)
+            site = GraspSite(0.0, 0.0, hand_yaw(yaw, k), tcp_z, grasp_opening(spec.size), slack)
             yield GraspEvent(i, "pick", a.object, site, s, (s.column_base(a.object),), k)
         if a.kind in ("move", "place") and not isinstance(a.to, HolderTarget):
             scene = without(s, a.object)
             yaw = s.yaw(a.object)
             base = 0.0
             skip: tuple[str, ...] = ()
+            slack = PLAN_SLACK
             if isinstance(a.to, BlockTarget):
                 yaw = nearest_equivalent(s.seated_yaw(a.to.block), s.seated_yaw(a.object), np.pi / 2.0)
                 base, skip = scene.top_height(a.to.block), (scene.column_base(a.to.block),)
+                slack = site_slack(scene, a.to.block)
             tcp_z = base + spec.height - grasp_depth(spec.height)
-            site = GraspSite(0.0, 0.0, hand_yaw(yaw, k), tcp_z, grasp_opening(spec.size), PLAN_SLACK)
+            site = GraspSite(0.0, 0.0, hand_yaw(yaw, k), tcp_z, grasp_opening(spec.size), slack)
             yield GraspEvent(i, "place", a.object, site, scene, skip, k)
 
 
@@ -133,8 +136,8 @@ def clearance_polygon(event: GraspEvent, column: str) -> np.ndarray | None:
     rect = event.site.hand_reach_of(scene.column_height(column))
     if rect is None:
         return None
-    size = scene.problem.size
-    square = rectangle(0.0, 0.0, scene.yaw(column), size / 2.0, size / 2.0)
+    size = column_size(scene, column)
+    square = rectangle(0.0, 0.0, scene.seated_yaw(column), size / 2.0, size / 2.0)
     return minkowski_sum(square, rect)
 
 
@@ -148,7 +151,8 @@ def arm_polygon(
     :func:`~dlgp_interfaces.hand.arm_shadow`). None if the arm passes over the column."""
     scene = event.scene
     top = scene.column_height(column)
-    size = scene.problem.size
+    size = column_size(scene, column)
+    yaw = scene.seated_yaw(column)
     if at is not None:
         site = GraspSite(
             float(at[0]),
@@ -161,9 +165,9 @@ def arm_polygon(
         rect = site.arm(top)
         if rect is None:
             return None
-        return minkowski_sum(rectangle(0.0, 0.0, scene.yaw(column), size / 2.0, size / 2.0), rect)
+        return minkowski_sum(rectangle(0.0, 0.0, yaw, size / 2.0, size / 2.0), rect)
     assert column_at is not None
-    n = Neighbour(float(column_at[0]), float(column_at[1]), scene.yaw(column), size, top)
+    n = Neighbour(float(column_at[0]), float(column_at[1]), yaw, size, top)
     return arm_shadow(n, event.site.tcp_z, event.site.slack)
 
 
