@@ -27,6 +27,7 @@ from dlgp_control.osc import OperationalSpaceController, OscGains
 from dlgp_control.panda import PandaModel, Vec
 from dlgp_control.phases import Observation, Setpoint
 from dlgp_control.target_velocity import TargetVelocity
+from dlgp_control.wrist_turn import wrist_turn_target
 
 
 def pose_of(record: BlockPose) -> Pose:
@@ -111,7 +112,10 @@ class ArmController:
             twist = np.concatenate([self.target_velocity.update(t, setpoint.tcp.position), np.zeros(3)])
         else:
             self.target_velocity.reset()
-        tau = self.osc.terms(kin, q, v, setpoint.tcp, dt, setpoint.max_speed, twist).tau
+        # the way round a large turn of the hand is the one joint 7 can go (wrist_turn)
+        turn = wrist_turn_target(tcp.rotation, setpoint.tcp.rotation, float(q[6]))
+        commanded = setpoint.tcp if turn is setpoint.tcp.rotation else Pose(setpoint.tcp.position, turn)
+        tau = self.osc.terms(kin, q, v, commanded, dt, setpoint.max_speed, twist).tau
         tau = self.limiter(tau, dt)
         error = float(np.linalg.norm(setpoint.tcp.position - tcp.position))
         return ControlOutput(tau, setpoint.opening, tcp, setpoint, error)
