@@ -22,12 +22,12 @@ from dlgp_interfaces.transforms import Pose
 
 from dlgp_control.executor import ActionExecutor
 from dlgp_control.executor_config import ExecutorConfig
+from dlgp_control.hand_turn import turn_target
 from dlgp_control.limits import TorqueLimiter
 from dlgp_control.osc import OperationalSpaceController, OscGains
 from dlgp_control.panda import PandaModel, Vec
 from dlgp_control.phases import Observation, Setpoint
 from dlgp_control.target_velocity import TargetVelocity
-from dlgp_control.wrist_turn import wrist_turn_target
 
 
 def pose_of(record: BlockPose) -> Pose:
@@ -112,8 +112,8 @@ class ArmController:
             twist = np.concatenate([self.target_velocity.update(t, setpoint.tcp.position), np.zeros(3)])
         else:
             self.target_velocity.reset()
-        # the way round a large turn of the hand is the one joint 7 can go (wrist_turn)
-        turn = wrist_turn_target(tcp.rotation, setpoint.tcp.rotation, float(q[6]))
+        # the way round a large turn of the hand is the one joint 7 can go (hand_turn)
+        turn = turn_target(tcp.rotation, setpoint.tcp.rotation, float(q[6]))
         commanded = setpoint.tcp if turn is setpoint.tcp.rotation else Pose(setpoint.tcp.position, turn)
         tau = self.osc.terms(kin, q, v, commanded, dt, setpoint.max_speed, twist).tau
         tau = self.limiter(tau, dt)

@@ -4,7 +4,7 @@ The OSC turns the TCP along the shortest rotation to its target. For a hand poin
 yaw near half a turn makes that rotation ambiguous, and the way it takes may drive joint 7 (which turns
 the hand: about ``-dyaw`` for a hand pointing down) into its limit, where the hand stops short of its
 target for good (adversarial OP-6 seed 0: the hand at +84 deg, its grasp at -97 deg, turned 180.8 deg
-the other way and stopped with joint 7 at -2.90 rad). :func:`wrist_turn_target` makes the way explicit:
+the other way and stopped with joint 7 at -2.90 rad). :func:`turn_target` makes the way explicit:
 of the two ways round, the one after which joint 7 (estimated as ``q7 - dyaw``) stays within its limits
 less :data:`JOINT7_MARGIN`, the shorter if both do; and a target more than :data:`MAX_TURN` away is
 replaced by the orientation :data:`MAX_TURN` along that way, so that the OSC's shortest rotation is
@@ -50,9 +50,7 @@ def turn_needed(current_yaw: float, target_yaw: float, q7: float) -> float:
     return other if lo <= q7 - other <= hi else short
 
 
-def wrist_turn_target(
-    current: NDArray[np.float64], target: NDArray[np.float64], q7: float
-) -> NDArray[np.float64]:
+def turn_target(current: NDArray[np.float64], target: NDArray[np.float64], q7: float) -> NDArray[np.float64]:
     """The orientation to command now toward ``target`` (3x3) from ``current`` (3x3), joint 7 at ``q7``:
     ``target`` itself unless both point down and the turn (:func:`turn_needed`) is more than
     :data:`MAX_TURN`; then ``target`` turned about the world z axis to :data:`MAX_TURN` along it."""

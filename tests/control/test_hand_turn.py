@@ -1,4 +1,4 @@
-"""The way a top-down hand turns to a new yaw (``dlgp_control.wrist_turn``): the way joint 7 can go, a
+"""The way a top-down hand turns to a new yaw (``dlgp_control.hand_turn``): the way joint 7 can go, a
 quarter turn at a time, with the numbers of adversarial OP-6 seed 0 (the hand at +83.9 deg, its grasp at
 -96.9 deg, joint 7 at -0.65 rad: the shortest way, +179.2 deg, would take joint 7 to -3.78 rad)."""
 
@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from dlgp_control.wrist_turn import MAX_TURN, turn_needed, wrist_turn_target, yaw_of
+from dlgp_control.hand_turn import MAX_TURN, turn_needed, turn_target, yaw_of
 from dlgp_description.panda import ARM_LOWER, ARM_UPPER
 from dlgp_interfaces.transforms import wrap_angle
 
@@ -37,7 +37,7 @@ def test_the_shortest_way_when_joint7_allows_it() -> None:
 
 def test_a_large_turn_is_commanded_a_quarter_turn_at_a_time_and_keeps_the_hand_down() -> None:
     current, target = down(math.radians(83.9)), down(math.radians(-96.9))
-    step = wrist_turn_target(current, target, -0.65)
+    step = turn_target(current, target, -0.65)
     assert math.degrees(wrap_angle(yaw_of(step) - yaw_of(current))) == pytest.approx(-math.degrees(MAX_TURN))
     assert step[:, 2] == pytest.approx(target[:, 2])
     assert np.allclose(step @ step.T, np.eye(3)) and np.linalg.det(step) == pytest.approx(1.0)
@@ -47,10 +47,10 @@ def test_a_large_turn_is_commanded_a_quarter_turn_at_a_time_and_keeps_the_hand_d
 def test_a_turn_within_a_quarter_is_the_target_itself(degrees: float) -> None:
     current = down(0.4)
     target = down(0.4 + math.radians(degrees))
-    assert wrist_turn_target(current, target, 0.785) is target
+    assert turn_target(current, target, 0.785) is target
 
 
 def test_a_hand_not_pointing_down_is_left_to_the_osc() -> None:
     side = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
     target = down(3.0)
-    assert wrist_turn_target(side, target, 0.785) is target
+    assert turn_target(side, target, 0.785) is target
