@@ -71,6 +71,33 @@ def resting_footprint(
     return np.asarray(local @ rotation_2d(yaw).T + np.array([x, y]))
 
 
+def rail_extent(tool: ToolSpec, geometry: HookGeometry | None = None) -> tuple[float, float, float] | None:
+    """The holder's two rails in the holder's frame (x along the resting handle): (x start, x end, y of
+    each rail's centre line, ±); None when the hook is too short for rails (m)."""
+    g = geometry or HookGeometry()
+    x_end = tool.hook_reach - g.pad / 2.0 - 0.01
+    if x_end <= g.rail_start:
+        return None
+    return g.rail_start, x_end, g.width / 2.0 + g.rail_gap + g.rail_width / 2.0
+
+
+def holder_rails(tool: ToolSpec, geometry: HookGeometry | None = None) -> list[np.ndarray]:
+    """World-frame rectangles (4 x 2, ccw, m) of the holder's rails, which stay on the table when the
+    hook is taken (``rail_height`` tall): a fixture the hook and the hand must not sweep into."""
+    g = geometry or HookGeometry()
+    extent = rail_extent(tool, g)
+    if extent is None:
+        return []
+    x0, x1, offset = extent
+    x, y, yaw = tool.holder
+    out = []
+    for sign in (1.0, -1.0):
+        c, h = sign * offset, g.rail_width / 2.0
+        local = np.array([[x0, c - h], [x1, c - h], [x1, c + h], [x0, c + h]])
+        out.append(np.asarray(local @ rotation_2d(yaw).T + np.array([x, y])))
+    return out
+
+
 def tool_scale(tool: ToolSpec, geometry: HookGeometry | None = None) -> tuple[float, float, float]:
     """The ``scale`` reported for the tool on the block-pose topics: handle length, handle width, height (m)."""
     g = geometry or HookGeometry()

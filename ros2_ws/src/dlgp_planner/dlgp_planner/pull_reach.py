@@ -35,7 +35,7 @@ from dlgp_interfaces.hand import (
     palm_half_across,
     reach_annulus,
 )
-from dlgp_interfaces.hook import DRAG_HEIGHT, HOOK_GAP, HookGeometry, tool_grasp_delta
+from dlgp_interfaces.hook import DRAG_HEIGHT, HOOK_GAP, HookGeometry, holder_rails, tool_grasp_delta
 from dlgp_interfaces.problem import Problem
 
 from dlgp_planner import geometry as geo
@@ -93,7 +93,8 @@ def pull_hand_conflicts(state: WorldState, obj: str, to: Target | None = None) -
                 detail=f"r={r0:.4f} > {limits.r_start_max:.4f}, where the hand holding the hook reaches behind it",
             )
         )
-    reached = pull_sweep(state, obj).reached_at(state, obj)
+    sweep = pull_sweep(state, obj)
+    reached = sweep.reached_at(state, obj)
     # the pull must at least bring the block into reach: every column the sweep meets before must go
     s_need = max(0.0, r0 - (state.problem.r_max - geo.PULL_MARGIN))
     blocked = sorted(c for c, s in reached.items() if s <= s_need)
@@ -101,6 +102,16 @@ def pull_hand_conflicts(state: WorldState, obj: str, to: Target | None = None) -
     out += [
         Conflict("pull_hand_sweep_blocked", obj, c, "the hand or the hook would meet it") for c in blocked
     ]
+    fixed = sweep.fixture_stop(state)
+    if fixed <= s_need:
+        out.append(
+            Conflict(
+                "pull_hand_sweep_blocked",
+                obj,
+                detail=f"the hook would meet its holder's rails after {max(fixed, 0.0):.3f} m of the pull",
+            )
+        )
+    s_max = min(s_max, fixed)
     if isinstance(to, TableTarget) and not blocked:
         s_to = r0 - geo.radius(to.pose)
         if s_to > s_max + geo.CHECK_TOL:
@@ -151,6 +162,11 @@ class PullSweep:
     cx: float
     ay: float
     bands: tuple[tuple[float, float, float, float], ...]
+    low_parts: tuple[tuple[float, float, float, float], ...] = ()
+    """The parts that come down to the table, as rectangles relative to the hand (t from, t to, e from,
+    e to; m, grown by the clearance and the slack): the handle, the open fingers, the elbow pad with the
+    foot (which spans the block, toward +e). A fixture on the table (the holder's rails) must keep out
+    of their sweep (:meth:`fixture_stop`)."""
 
     def reached_at(self, state: WorldState, obj: str) -> dict[str, float]:
         """For every other column in the sweep's way, the stop s (m) at which the sweep reaches it
@@ -173,12 +189,35 @@ class PullSweep:
                 out[c] = min(out.get(c, math.inf), s_c)
         return out
 
+    def fixture_stop(self, state: WorldState) -> float:
+        """The stop s (m) at which the parts that come down to the table meet a fixture of the scene (the
+        holder's rails, :func:`~dlgp_interfaces.hook.holder_rails`, which stay when the hook is taken):
+        inf if never, <= 0 if where the drag begins. A fixture cannot be moved, so no pull may stop
+        beyond it (adversarial Tower-Tool-4 seed 4: the hook's handle and pad rode onto the left rail
+        and the drag stalled 117 mm short)."""
+        tool = state.problem.tool
+        if tool is None:
+            return math.inf
+        u = np.array(self.u)
+        v = np.array([-u[1], u[0]])
+        start = self.r0 - self.cx + HOOK_GAP
+        out = math.inf
+        for rail in holder_rails(tool):
+            t, e = rail @ u, rail @ v
+            for t_lo, t_hi, e_lo, e_hi in self.low_parts:
+                if e.max() < -self.ay + e_lo or e.min() > -self.ay + e_hi or t.min() > start + t_hi:
+                    continue
+                out = min(out, self.r0 - self.cx + t_lo - float(t.max()))
+        return out
+
     def stop_limit(self, state: WorldState, obj: str) -> tuple[list[str], float]:
         """The columns in the way where the hand comes down (the pull cannot start), and the largest
-        stop s (m) before the sweep meets another column (inf if none)."""
+        stop s (m) before the sweep meets another column (inf if none) or a fixture (whatever its sign:
+        a fixture cannot be moved out of the way)."""
         reached = self.reached_at(state, obj)
         blocked = sorted(c for c, s in reached.items() if s <= 0.0)
-        return blocked, min((s for s in reached.values() if s > 0.0), default=math.inf)
+        s_max = min((s for s in reached.values() if s > 0.0), default=math.inf)
+        return blocked, min(s_max, self.fixture_stop(state))
 
 
 def pull_sweep(state: WorldState, obj: str) -> PullSweep:
@@ -202,7 +241,18 @@ def pull_sweep(state: WorldState, obj: str) -> PullSweep:
         (fingers_along + PLAN_SLACK, fingers_across + PLAN_SLACK, fingers_across + PLAN_SLACK, 0.0),
         (hook.width / 2.0 + room, hook.rear + room, p.tool.hook_reach - hook.pad / 2.0, 0.0),
     )
-    return PullSweep((float(u[0]), float(u[1])), r0, cx, ay, bands)
+    reach = p.tool.hook_reach
+    low_parts = (
+        (-hook.rear - room, reach - hook.pad / 2.0, -hook.width / 2.0 - room, hook.width / 2.0 + room),
+        (-fingers_across - room, fingers_across + room, -fingers_along - room, fingers_along + room),
+        (
+            reach - hook.pad / 2.0 - room,
+            reach + hook.pad / 2.0 + room,
+            -hook.pad / 2.0 - room,
+            hook.foot + room,
+        ),
+    )
+    return PullSweep((float(u[0]), float(u[1])), r0, cx, ay, bands, low_parts)
 
 
 def sweep_regions(state: WorldState, obj: str, placed_height: float) -> list[np.ndarray]:

@@ -11,7 +11,7 @@ The holder is a pair of low rails beside the handle, clear of the fingers at the
 from __future__ import annotations
 
 import mujoco
-from dlgp_interfaces.hook import HookGeometry
+from dlgp_interfaces.hook import HookGeometry, rail_extent
 from dlgp_interfaces.problem import ToolSpec
 from dlgp_interfaces.transforms import yaw_quaternion_wxyz
 
@@ -61,15 +61,15 @@ def add_holder(spec: mujoco.MjSpec, tool: ToolSpec, geometry: HookGeometry) -> N
     g = geometry
     x, y, yaw = tool.holder
     body = spec.worldbody.add_body(name=HOLDER_BODY, pos=[x, y, 0.0], quat=yaw_quaternion_wxyz(yaw))
-    x_end = tool.hook_reach - g.pad / 2.0 - 0.01
-    if x_end <= g.rail_start:
+    extent = rail_extent(tool, g)
+    if extent is None:
         return
-    offset = g.width / 2.0 + g.rail_gap + g.rail_width / 2.0
+    x_start, x_end, offset = extent
     for side, sign in (("left", 1.0), ("right", -1.0)):
         body.add_geom(
             name=f"{HOLDER_BODY}_{side}",
             type=mujoco.mjtGeom.mjGEOM_BOX,
-            pos=[(g.rail_start + x_end) / 2.0, sign * offset, g.rail_height / 2.0],
-            size=[(x_end - g.rail_start) / 2.0, g.rail_width / 2.0, g.rail_height / 2.0],
+            pos=[(x_start + x_end) / 2.0, sign * offset, g.rail_height / 2.0],
+            size=[(x_end - x_start) / 2.0, g.rail_width / 2.0, g.rail_height / 2.0],
             rgba=[0.3, 0.3, 0.35, 1.0],
         )

@@ -1,0 +1,82 @@
+"""The hook's holder as a fixture of the pull's sweep (``dlgp_planner.pull_reach``): the rails stay on
+the table when the hook is taken, and a pull whose handle, fingers or foot would sweep into them is
+refused or stopped short, since the rails cannot be moved. Adversarial Tower-Tool-4 seed 4 was planned
+with such a pull: in MuJoCo the handle and pad rode onto the left rail and the drag stalled 117 mm short.
+The rails' rectangles are checked against the MuJoCo model (one source: ``dlgp_interfaces.hook``)."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from dlgp_interfaces.actions import Action, TableTarget
+from dlgp_interfaces.hook import HookGeometry, holder_rails
+from dlgp_planner.generators import generate, generate_adversarial
+from dlgp_planner.pull_reach import pull_hand_conflicts, pull_sweep
+from dlgp_planner.state import WorldState
+from dlgp_sim.hook import HOLDER_BODY
+from dlgp_sim.scene_builder import build_scene
+
+
+def _seed4_before_the_pull() -> WorldState:
+    """Adversarial Tower-Tool-4 seed 4 with the hook in the hand, C moved as its old plan did: B at
+    r = 0.78 m, beside the holder's rails on the pull's line."""
+    problem = generate_adversarial("tower_tool", 4, 4)
+    state = WorldState.initial(problem)
+    state = state.apply(Action("move", "C", TableTarget((0.52023, 0.23542, -0.41657))))
+    return state.apply(Action("pick", "hook"))
+
+
+def test_a_pull_whose_handle_crosses_the_rails_is_refused_naming_them() -> None:
+    state = _seed4_before_the_pull()
+    assert pull_sweep(state, "B").fixture_stop(state) <= 0.0
+    conflicts = pull_hand_conflicts(state, "B")
+    assert any("holder's rails" in c.detail and c.blocker is None for c in conflicts), conflicts
+    # the old plan's pull, 0.16 m inward, is refused too
+    old = TableTarget((0.496234836, -0.374643661, -0.41364))
+    assert any("holder's rails" in c.detail for c in pull_hand_conflicts(state, "B", old))
+
+
+def test_the_same_pull_mirrored_away_from_the_holder_is_not_touched_by_the_rule() -> None:
+    state = _seed4_before_the_pull()
+    x, y, yaw = state.pose["B"]
+    state.pose["B"] = (x, -y, yaw)  # the other side of the x axis, 1 m from the holder
+    assert math.isinf(pull_sweep(state, "B").fixture_stop(state))
+    assert not any("holder's rails" in c.detail for c in pull_hand_conflicts(state, "B"))
+
+
+def test_a_pull_toward_the_rails_stops_before_them() -> None:
+    """B at (0.95, -0.60): its sweep meets the rails only after 7.7 cm of the pull, and that is where
+    the pull must stop (``stop_limit``, which cuts the pull's placement line in ``restrict_pull``, read
+    by DTS and the full optimisation)."""
+    state = _seed4_before_the_pull()
+    state.pose["B"] = (0.95, -0.60, state.pose["B"][2])
+    stop = pull_sweep(state, "B").fixture_stop(state)
+    assert 0.05 < stop < 0.1
+    del state.support["A"], state.pose["A"]  # A (at (0.81, -0.56)) would be in the way too
+    _, s_max = pull_sweep(state, "B").stop_limit(state, "B")
+    assert s_max == pytest.approx(stop)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_the_rails_are_the_simulators(seed: int) -> None:
+    problem = generate("tower_tool", 4, seed)
+    assert problem.tool is not None
+    model = build_scene(problem)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, HOLDER_BODY)
+    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == body]
+    expected = sorted(holder_rails(problem.tool), key=lambda r: float(r[:, 1].mean()))
+    assert len(geoms) == len(expected) == 2
+    corners = []
+    for g in geoms:
+        centre, rot, half = data.geom_xpos[g], data.geom_xmat[g].reshape(3, 3), model.geom_size[g]
+        local = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half[:2]
+        corners.append(local @ rot[:2, :2].T + centre[:2])
+        assert 2.0 * half[2] == pytest.approx(HookGeometry().rail_height)
+    corners.sort(key=lambda r: float(r[:, 1].mean()))
+    for got, want in zip(corners, expected, strict=True):
+        assert sorted(map(tuple, np.round(got, 6))) == sorted(map(tuple, np.round(want, 6)))
