@@ -94,3 +94,19 @@ def test_the_controller_reaches_the_inner_edge_and_not_beyond() -> None:
         sim.close()
     assert errors[lo + 0.01] < 0.002
     assert errors[lo - 0.03] > 0.005
+
+
+def test_the_annulus_is_the_intersection_of_the_windows_intervals_to_the_bit() -> None:
+    """``annulus`` (all the window's yaws at once, in numpy) is exactly the intersection of
+    ``interval`` over the table's yaw steps in the window: the planner's plans do not depend on which."""
+    table = reach_table()
+    step = 2.0 * math.pi / len(table.rel_yaws)
+    rng = np.random.default_rng(3)
+    heights = [*table.heights, *rng.uniform(-0.05, 0.8, 400)]
+    for z in heights:
+        for max_rel in (0.0, 0.4, math.pi / 2.0 - 0.1, math.pi / 2.0, 3.0 * math.pi / 4.0):
+            for centre in (0.0, math.pi, float(rng.uniform(-3.0, 3.0))):
+                count = math.ceil(max_rel / step - 1e-9)
+                intervals = [table.interval(z, centre + k * step) for k in range(-count, count + 1)]
+                expected = (max(lo for lo, _ in intervals), min(hi for _, hi in intervals))
+                assert table.annulus(z, max_rel, centre) == expected, (z, max_rel, centre)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
 
@@ -34,6 +34,8 @@ class ReachTable:
     r_hi: np.ndarray
     joint_margin: float
     """Distance (rad, m) kept from every joint limit by the solutions behind the table."""
+    _windows: dict[tuple[float, float], np.ndarray] = field(default_factory=dict, compare=False, repr=False)
+    """:meth:`_window_columns` per (max_rel, centre)."""
 
     def interval(self, z: float, rel_yaw: float) -> tuple[float, float]:
         """The reachable radii (m) at height ``z`` (m) and relative yaw ``rel_yaw`` (rad): linear in z
@@ -63,10 +65,42 @@ class ReachTable:
         """The radii (m) reachable at height ``z`` (m) for every relative yaw within ``centre ± max_rel``
         (rad): the intersection of the intervals of the table's yaws within that range (and of their
         neighbours), conservative as :meth:`interval`."""
-        step = 2.0 * math.pi / len(self.rel_yaws)
+        heights = np.asarray(self.heights)
+        if not heights[0] - 1e-9 <= z <= heights[-1] + 1e-9:
+            return math.inf, -math.inf
+        idx = int(np.clip(np.searchsorted(heights, z - 1e-9), 0, len(heights) - 1))
+        if abs(heights[idx] - z) < 1e-9:
+            rows, weights = [idx], [1.0]
+        else:
+            w = (z - heights[idx - 1]) / (heights[idx] - heights[idx - 1])
+            rows, weights = [idx - 1, idx], [1.0 - w, w]
+        # the same arithmetic as interval() for every yaw of the window at once (same floats)
+        cols = self._window_columns(max_rel, centre)
+        lo = np.zeros(len(cols))
+        hi = np.zeros(len(cols))
+        for i, w in zip(rows, weights, strict=True):
+            lo = lo + w * self.r_lo[i][cols].max(axis=1)
+            hi = hi + w * self.r_hi[i][cols].min(axis=1)
+        if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+            return math.inf, -math.inf
+        return float(lo.max()), float(hi.min())
+
+    def _window_columns(self, max_rel: float, centre: float) -> np.ndarray:
+        """For each table yaw step k within ``centre ± max_rel``, the two columns around
+        ``centre + k·step`` that :meth:`interval` uses (K x 2 indices; a column twice when on the grid)."""
+        cached = self._windows.get((max_rel, centre))
+        if cached is not None:
+            return cached
+        n = len(self.rel_yaws)
+        step = 2.0 * math.pi / n
         count = math.ceil(max_rel / step - 1e-9)
-        los, his = zip(*(self.interval(z, centre + k * step) for k in range(-count, count + 1)), strict=True)
-        return max(los), min(his)
+        out = []
+        for k in range(-count, count + 1):
+            kk = ((centre + k * step - self.rel_yaws[0]) % (2.0 * math.pi)) / step
+            out.append((math.floor(kk + 1e-9) % n, math.ceil(kk - 1e-9) % n))
+        cols = np.array(out, dtype=int)
+        self._windows[(max_rel, centre)] = cols
+        return cols
 
     def reaches(self, r: float, z: float, rel_yaw: float, margin: float = 0.0) -> bool:
         """Whether a TCP pointing down at radius ``r``, height ``z``, relative yaw ``rel_yaw`` lies at least
