@@ -170,4 +170,6 @@ def test_blocks_stay_off_the_resting_hook() -> None:
         table += [a.to.pose[:2] for a in r.actions if isinstance(a.to, TableTarget)]
         for xy in table:
             assert point_polygon_distance(np.asarray(xy), foot) > 0.0
-    assert solved >= 4  # seeds 2, 5, 8, 10 and 11 have plans within 60 states (measured)
+    # seeds 2, 5 and 11 have plans within 60 states (measured; 8 and 10 need more since the planner
+    # keeps room around pulled blocks, and 200 states do not find them either)
+    assert solved >= 3

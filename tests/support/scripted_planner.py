@@ -10,7 +10,6 @@ never re-plans: a disturbance that breaks the plan is not repaired.
 
 from __future__ import annotations
 
-import contextlib
 import json
 from typing import Any
 
@@ -18,6 +17,7 @@ import rclpy
 from dlgp_interfaces.action_command import make_action_command
 from dlgp_interfaces.plan import load_plan
 from dlgp_interfaces.problem import resolve_problem
+from dlgp_interfaces.ros.shutdown import shutting_down
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
@@ -60,10 +60,18 @@ class ScriptedPlanner(Node):
 def main() -> None:
     rclpy.init()
     node = ScriptedPlanner()
-    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
+    try:
         rclpy.spin(node)
-    node.destroy_node()
-    rclpy.try_shutdown()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:
+        # a timer that published while SIGINT shut the context down (as planner_node): stopping anyway;
+        # on a loaded machine the Ctrl-C test saw this node exit 1
+        if not shutting_down():
+            raise
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
 
 
 if __name__ == "__main__":
