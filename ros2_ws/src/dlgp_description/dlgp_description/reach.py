@@ -43,37 +43,42 @@ class ReachTable:
         of their intervals (conservative in yaw; in z a chord, which lies inside the reach where the
         inner radius is convex and the outer concave in z, as the arm's spherical reach is). Empty
         (lo > hi) outside the table's heights or where a row around z is empty."""
-        heights = np.asarray(self.heights)
-        if not heights[0] - 1e-9 <= z <= heights[-1] + 1e-9:
+        rows_weights = self._rows(z)
+        if rows_weights is None:
             return math.inf, -math.inf
-        idx = int(np.clip(np.searchsorted(heights, z - 1e-9), 0, len(heights) - 1))
-        if abs(heights[idx] - z) < 1e-9:
-            rows, weights = [idx], [1.0]
-        else:
-            w = (z - heights[idx - 1]) / (heights[idx] - heights[idx - 1])
-            rows, weights = [idx - 1, idx], [1.0 - w, w]
-        step = 2.0 * math.pi / len(self.rel_yaws)
-        k = ((rel_yaw - self.rel_yaws[0]) % (2.0 * math.pi)) / step
-        cols = {math.floor(k + 1e-9) % len(self.rel_yaws), math.ceil(k - 1e-9) % len(self.rel_yaws)}
+        rows, weights = rows_weights
+        cols = set(self._columns(rel_yaw))
         lo = sum(w * max(float(self.r_lo[i, j]) for j in cols) for i, w in zip(rows, weights, strict=True))
         hi = sum(w * min(float(self.r_hi[i, j]) for j in cols) for i, w in zip(rows, weights, strict=True))
         if not (math.isfinite(lo) and math.isfinite(hi)):
             return math.inf, -math.inf
         return lo, hi
 
+    def _rows(self, z: float) -> tuple[list[int], list[float]] | None:
+        """The table's rows around height ``z`` (m) and their linear weights; None outside the table."""
+        heights = np.asarray(self.heights)
+        if not heights[0] - 1e-9 <= z <= heights[-1] + 1e-9:
+            return None
+        idx = int(np.clip(np.searchsorted(heights, z - 1e-9), 0, len(heights) - 1))
+        if abs(heights[idx] - z) < 1e-9:
+            return [idx], [1.0]
+        w = (z - heights[idx - 1]) / (heights[idx] - heights[idx - 1])
+        return [idx - 1, idx], [1.0 - w, w]
+
+    def _columns(self, rel_yaw: float) -> tuple[int, int]:
+        """The table's two yaw columns around ``rel_yaw`` (rad; the same one twice on the grid)."""
+        n = len(self.rel_yaws)
+        k = ((rel_yaw - self.rel_yaws[0]) % (2.0 * math.pi)) / (2.0 * math.pi / n)
+        return math.floor(k + 1e-9) % n, math.ceil(k - 1e-9) % n
+
     def annulus(self, z: float, max_rel: float, centre: float = 0.0) -> tuple[float, float]:
         """The radii (m) reachable at height ``z`` (m) for every relative yaw within ``centre ± max_rel``
         (rad): the intersection of the intervals of the table's yaws within that range (and of their
         neighbours), conservative as :meth:`interval`."""
-        heights = np.asarray(self.heights)
-        if not heights[0] - 1e-9 <= z <= heights[-1] + 1e-9:
+        rows_weights = self._rows(z)
+        if rows_weights is None:
             return math.inf, -math.inf
-        idx = int(np.clip(np.searchsorted(heights, z - 1e-9), 0, len(heights) - 1))
-        if abs(heights[idx] - z) < 1e-9:
-            rows, weights = [idx], [1.0]
-        else:
-            w = (z - heights[idx - 1]) / (heights[idx] - heights[idx - 1])
-            rows, weights = [idx - 1, idx], [1.0 - w, w]
+        rows, weights = rows_weights
         # the same arithmetic as interval() for every yaw of the window at once (same floats)
         cols = self._window_columns(max_rel, centre)
         lo = np.zeros(len(cols))
@@ -91,14 +96,9 @@ class ReachTable:
         cached = self._windows.get((max_rel, centre))
         if cached is not None:
             return cached
-        n = len(self.rel_yaws)
-        step = 2.0 * math.pi / n
+        step = 2.0 * math.pi / len(self.rel_yaws)
         count = math.ceil(max_rel / step - 1e-9)
-        out = []
-        for k in range(-count, count + 1):
-            kk = ((centre + k * step - self.rel_yaws[0]) % (2.0 * math.pi)) / step
-            out.append((math.floor(kk + 1e-9) % n, math.ceil(kk - 1e-9) % n))
-        cols = np.array(out, dtype=int)
+        cols = np.array([self._columns(centre + k * step) for k in range(-count, count + 1)], dtype=int)
         self._windows[(max_rel, centre)] = cols
         return cols
 
