@@ -17,8 +17,7 @@ import rclpy
 from dlgp_interfaces.action_command import make_action_command
 from dlgp_interfaces.plan import load_plan
 from dlgp_interfaces.problem import resolve_problem
-from dlgp_interfaces.ros.shutdown import shutting_down
-from rclpy.executors import ExternalShutdownException
+from dlgp_interfaces.ros.shutdown import stopping_on_shutdown
 from rclpy.node import Node
 from std_msgs.msg import String
 
@@ -61,14 +60,10 @@ def main() -> None:
     rclpy.init()
     node = ScriptedPlanner()
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # a timer that published while SIGINT shut the context down (as planner_node): stopping anyway;
-        # on a loaded machine the Ctrl-C test saw this node exit 1
-        if not shutting_down():
-            raise
+        # a timer that publishes while SIGINT shuts the context down (on a loaded machine the Ctrl-C
+        # test saw this node exit 1 before it stopped on it as planner_node does)
+        with stopping_on_shutdown():
+            rclpy.spin(node)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -53,12 +53,11 @@ from dlgp_interfaces.ros.parameters import (
     construct_node_or_exit,
     problem_parameter,
 )
-from dlgp_interfaces.ros.shutdown import shutting_down
+from dlgp_interfaces.ros.shutdown import stopping_on_shutdown
 from dlgp_interfaces.ros.sim_clock import guard_clock
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -389,15 +388,11 @@ def main(args: list[str] | None = None) -> None:
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        if not shutting_down():
-            raise
         # an error of SIGINT's shutdown (a callback that published into the context, the interrupt
         # inside the events executor's call of a callback): the node is stopping anyway
+        with stopping_on_shutdown():
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
     finally:
         node.close()
         node.destroy_node()

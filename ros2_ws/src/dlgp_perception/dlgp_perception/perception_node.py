@@ -58,11 +58,10 @@ from dlgp_interfaces.ros.parameters import (
     construct_node_or_exit,
     problem_parameter,
 )
-from dlgp_interfaces.ros.shutdown import shutting_down
+from dlgp_interfaces.ros.shutdown import stopping_on_shutdown
 from dlgp_interfaces.ros.sim_clock import guard_clock
 from dlgp_interfaces.ros.throttled_log import ThrottledLog
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
@@ -375,14 +374,9 @@ def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     node = construct_node_or_exit(PerceptionNode, "perception_node")
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # rclpy may fail to take or publish a message while SIGINT shuts the context down: the node is
-        # stopping anyway
-        if not shutting_down():
-            raise
+        # rclpy may fail to take or publish a message while SIGINT shuts the context down
+        with stopping_on_shutdown():
+            rclpy.spin(node)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -71,10 +71,9 @@ from dlgp_interfaces.ros.parameters import (
     construct_node_or_exit,
     problem_parameter,
 )
-from dlgp_interfaces.ros.shutdown import shutting_down
+from dlgp_interfaces.ros.shutdown import stopping_on_shutdown
 from dlgp_interfaces.ros.sim_clock import guard_clock
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
@@ -385,13 +384,9 @@ def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     node = construct_node_or_exit(PlannerNode, "planner_node")
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # a timer that published while SIGINT shut the context down: the node is stopping anyway
-        if not shutting_down():
-            raise
+        # a timer that publishes while SIGINT shuts the context down: the node is stopping anyway
+        with stopping_on_shutdown():
+            rclpy.spin(node)
     finally:
         node.loop.close()
         node.destroy_node()

@@ -11,10 +11,13 @@ True; 4 of 66 SIGINTs with the /clock guard, whose callback is Python, 0 of 48 w
 
 from __future__ import annotations
 
+import contextlib
 import time
+from collections.abc import Iterator
 
 import rclpy
 from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException
 
 #: Longest wall time (s) :func:`shutting_down` waits for the context to go down.
 SHUTDOWN_WAIT_S = 0.5
@@ -29,3 +32,16 @@ def shutting_down(context: Context | None = None, wait_s: float = SHUTDOWN_WAIT_
             return False
         time.sleep(0.01)
     return True
+
+
+@contextlib.contextmanager
+def stopping_on_shutdown() -> Iterator[None]:
+    """Around a node's spin: SIGINT's ``KeyboardInterrupt``, ``ExternalShutdownException`` and any error
+    raised while the context goes down (:func:`shutting_down`) end it quietly; any other is re-raised."""
+    try:
+        yield
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:
+        if not shutting_down():
+            raise
