@@ -65,11 +65,15 @@ def column_size(state: WorldState, base: str) -> float:
     return state.problem.size + grow
 
 
+def _on_pulled_column(state: WorldState, obj: str) -> bool:
+    """Whether ``obj`` stands in a column whose base a pull left where it is."""
+    return state.support.get(obj) not in (None, HAND) and state.left_by_pull(state.column_base(obj))
+
+
 def site_slack(state: WorldState, obj: str) -> float:
     """The room (m) a grasp site of ``obj`` keeps beyond the clearance: :data:`PLAN_SLACK`, plus
     :data:`~dlgp_interfaces.hand.PULL_END_SLACK` when ``obj``'s column stands where a pull left it."""
-    pulled = state.support.get(obj) not in (None, HAND) and state.left_by_pull(state.column_base(obj))
-    return PLAN_SLACK + (PULL_END_SLACK if pulled else 0.0)
+    return PLAN_SLACK + (PULL_END_SLACK if _on_pulled_column(state, obj) else 0.0)
 
 
 def column_neighbours(state: WorldState, exclude: Sequence[str] = ()) -> list[tuple[str, Neighbour]]:
@@ -159,8 +163,7 @@ def pick_rel_max(state: WorldState, obj: str) -> float:
     """The wrist's window (rad from radial) the planner allows for a pick of ``obj`` where it stands:
     :data:`PICK_REL_MAX`, less :data:`~dlgp_interfaces.hand.PULL_YAW_MARGIN` where a pull left its
     column (its azimuth and yaw are known only to the drag's precision)."""
-    pulled = state.support.get(obj) not in (None, HAND) and state.left_by_pull(state.column_base(obj))
-    return PICK_REL_MAX - (PULL_YAW_MARGIN if pulled else 0.0)
+    return PICK_REL_MAX - (PULL_YAW_MARGIN if _on_pulled_column(state, obj) else 0.0)
 
 
 def pick_options(state: WorldState, obj: str) -> list[int]:
