@@ -225,3 +225,68 @@ def _inside(polygon: np.ndarray, point: np.ndarray) -> bool:
         if (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]) < -1e-12:
             return False
     return True
+
+
+def _touching_by_separating_axes(site: hc.GraspSite, n: hc.Neighbour) -> str | None:
+    """``part_touching`` by its definition, without the circle tests that let it skip parts."""
+    square = hc.rectangle(n.x, n.y, n.yaw, n.size / 2.0, n.size / 2.0)
+    rect = site.hand_reach_of(n.top)
+    if rect is not None and hc.rectangles_overlap(rect, square, hc.TOUCH_TOL):
+        return "hand"
+    arm = site.arm(n.top)
+    if arm is not None and hc.rectangles_overlap(arm, square, hc.TOUCH_TOL):
+        return "arm"
+    return None
+
+
+def test_the_circle_tests_skip_only_parts_that_cannot_touch() -> None:
+    """The bounding-circle culls of ``part_touching`` change no answer: 6000 random sites and
+    neighbours around the arm's workspace, at every height of the hand and the arm."""
+    rng = np.random.default_rng(11)
+    kinds: dict[str | None, int] = {}
+    for _ in range(6000):
+        r, phi = rng.uniform(0.3, 0.75), rng.uniform(-math.pi, math.pi)
+        site = hc.GraspSite(
+            r * math.cos(phi),
+            r * math.sin(phi),
+            rng.uniform(-math.pi, math.pi),
+            rng.uniform(0.0, 0.25),
+            0.062,
+            rng.choice([0.0, hc.PLAN_SLACK]),
+        )
+        d, psi = rng.uniform(0.0, 0.4), rng.uniform(-math.pi, math.pi)
+        n = hc.Neighbour(
+            site.x + d * math.cos(psi),
+            site.y + d * math.sin(psi),
+            rng.uniform(-1.0, 1.0),
+            rng.choice([0.05, 0.08]),
+            rng.uniform(0.0, 0.35),
+        )
+        expected = _touching_by_separating_axes(site, n)
+        assert site.part_touching(n) == expected
+        kinds[expected] = kinds.get(expected, 0) + 1
+    assert min(kinds.get(k, 0) for k in ("hand", "arm", None)) > 100, kinds
+
+
+def _overlap_reference(a: np.ndarray, b: np.ndarray, tol: float) -> bool:
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        for nx, ny in np.column_stack([-edges[:, 1], edges[:, 0]]):
+            normal = np.array([nx, ny]) / math.hypot(nx, ny)
+            pa, pb = a @ normal, b @ normal
+            if pa.max() < pb.min() + tol or pb.max() < pa.min() + tol:
+                return False
+    return True
+
+
+def test_rectangles_overlap_agrees_with_a_numpy_separating_axis_test() -> None:
+    rng = np.random.default_rng(5)
+    hits = 0
+    for _ in range(3000):
+        a = hc.rectangle(0.0, 0.0, rng.uniform(-3, 3), rng.uniform(0.01, 0.1), rng.uniform(0.01, 0.1))
+        b = hc.rectangle(*rng.uniform(-0.2, 0.2, 2), rng.uniform(-3, 3), *rng.uniform(0.01, 0.1, 2))
+        tol = float(rng.choice([0.0, 1e-4, 0.01]))
+        expected = _overlap_reference(a, b, tol)
+        assert hc.rectangles_overlap(a, b, tol) == expected
+        hits += expected
+    assert 300 < hits < 2700

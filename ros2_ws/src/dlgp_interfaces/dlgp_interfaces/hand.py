@@ -183,17 +183,30 @@ class GraspSite:
 
     def part_touching(self, neighbour: Neighbour) -> str | None:
         """Which part at this site would touch ``neighbour``: "hand" (the palm or the fingers), else
-        "arm" (:meth:`arm`), else None."""
-        square = rectangle(
-            neighbour.x, neighbour.y, neighbour.yaw, neighbour.size / 2.0, neighbour.size / 2.0
-        )
+        "arm" (:meth:`arm`), else None.
+
+        Each part is first tested by its circumscribed circle against the neighbour's (a part whose
+        circle misses the square's cannot overlap it), and only then by the separating axis test."""
+        square: np.ndarray | None = None
+        circle = neighbour.size / math.sqrt(2.0)
         reach = math.hypot(PALM_HALF_ALONG, PALM_PROFILE[-1][1]) + math.sqrt(2.0) * (CLEARANCE + self.slack)
-        if math.hypot(neighbour.x - self.x, neighbour.y - self.y) <= reach + neighbour.size / math.sqrt(2.0):
+        if math.hypot(neighbour.x - self.x, neighbour.y - self.y) <= reach + circle:
             rect = self.hand_reach_of(neighbour.top)
-            if rect is not None and rectangles_overlap(rect, square, TOUCH_TOL):
-                return "hand"
-        arm = self.arm(neighbour.top)
-        if arm is not None and rectangles_overlap(arm, square, TOUCH_TOL):
+            if rect is not None:
+                square = _neighbour_square(neighbour)
+                if rectangles_overlap(rect, square, TOUCH_TOL):
+                    return "hand"
+        box = _arm_box(
+            self.x, self.y, self.tcp_z, neighbour.top + CLEARANCE - self.tcp_z, CLEARANCE + self.slack
+        )
+        if box is None:
+            return None
+        cx, cy, yaw, half_x, half_y = box
+        if math.hypot(neighbour.x - cx, neighbour.y - cy) > math.hypot(half_x, half_y) + circle + 1e-9:
+            return None
+        if square is None:
+            square = _neighbour_square(neighbour)
+        if rectangles_overlap(rectangle(cx, cy, yaw, half_x, half_y), square, TOUCH_TOL):
             return "arm"
         return None
 
@@ -219,6 +232,14 @@ def arm_footprint(x: float, y: float, tcp_z: float, above: float, grow: float) -
     top-down TCP at (``x``, ``y``, ``tcp_z``) (:meth:`~dlgp_description.arm_clearance.ArmClearanceTable.footprint`:
     along the radial direction, from ``rho_lo`` to ``rho_hi`` beyond the TCP, ``±half_width`` across),
     grown by ``grow`` (m) on every side; None when no part is that low or (x, y) is at the base's axis."""
+    box = _arm_box(x, y, tcp_z, above, grow)
+    return None if box is None else rectangle(*box)
+
+
+def _arm_box(
+    x: float, y: float, tcp_z: float, above: float, grow: float
+) -> tuple[float, float, float, float, float] | None:
+    """:func:`arm_footprint` as the arguments of :func:`rectangle`: centre (m), yaw (rad), half extents (m)."""
     radius = math.hypot(x, y)
     if radius < 1e-9:
         return None
@@ -228,7 +249,13 @@ def arm_footprint(x: float, y: float, tcp_z: float, above: float, grow: float) -
     lo, hi, half = f
     ux, uy = x / radius, y / radius
     mid = (lo + hi) / 2.0
-    return rectangle(x + mid * ux, y + mid * uy, math.atan2(uy, ux), (hi - lo) / 2.0 + grow, half + grow)
+    return x + mid * ux, y + mid * uy, math.atan2(uy, ux), (hi - lo) / 2.0 + grow, half + grow
+
+
+def _neighbour_square(neighbour: Neighbour) -> np.ndarray:
+    """The neighbour's footprint square (4 x 2 corners, ccw)."""
+    half = neighbour.size / 2.0
+    return rectangle(neighbour.x, neighbour.y, neighbour.yaw, half, half)
 
 
 @functools.lru_cache(maxsize=65536)
@@ -396,21 +423,30 @@ def rectangle(cx: float, cy: float, yaw: float, half_x: float, half_y: float) ->
     """Corners (4 x 2, ccw) of the rectangle centred at (cx, cy) with half extents ``half_x`` along the
     direction ``yaw`` and ``half_y`` across it."""
     c, s = math.cos(yaw), math.sin(yaw)
-    local = np.array([[-half_x, -half_y], [half_x, -half_y], [half_x, half_y], [-half_x, half_y]])
-    return np.asarray(local @ np.array([[c, s], [-s, c]]) + np.array([cx, cy]))
+    return np.array(
+        [
+            [lx * c - ly * s + cx, lx * s + ly * c + cy]
+            for lx, ly in ((-half_x, -half_y), (half_x, -half_y), (half_x, half_y), (-half_x, half_y))
+        ]
+    )
 
 
 def rectangles_overlap(a: np.ndarray, b: np.ndarray, tol: float = 0.0) -> bool:
     """Whether two convex polygons (k x 2 corners, in order) overlap (separating axis test). With
     ``tol`` = 0 they are closed sets (touching counts as overlap); with ``tol`` > 0 (m) polygons that
     overlap by less than ``tol`` along some axis do not count (touching, within rounding)."""
-    for poly in (a, b):
-        for k in range(len(poly)):
-            edge = poly[(k + 1) % len(poly)] - poly[k]
-            normal = np.array([-edge[1], edge[0]])
-            normal /= max(float(np.linalg.norm(normal)), 1e-300)
-            pa, pb = a @ normal, b @ normal
-            if pa.max() < pb.min() + tol or pb.max() < pa.min() + tol:
+    pa = a.tolist()
+    pb = b.tolist()
+    for poly in (pa, pb):
+        k = len(poly)
+        for i in range(k):
+            (x0, y0), (x1, y1) = poly[i], poly[(i + 1) % k]
+            nx, ny = y0 - y1, x1 - x0
+            norm = max(math.hypot(nx, ny), 1e-300)
+            nx, ny = nx / norm, ny / norm
+            da = [x * nx + y * ny for x, y in pa]
+            db = [x * nx + y * ny for x, y in pb]
+            if max(da) < min(db) + tol or max(db) < min(da) + tol:
                 return False
     return True
 
@@ -426,23 +462,24 @@ def minkowski_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Convex hull (ccw, no collinear points) of a set of planar points (Andrew's monotone chain)."""
-    pts = sorted({(float(p[0]), float(p[1])) for p in points})
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, dtype=float).tolist()})
     if len(pts) < 3:
         return np.array(pts, dtype=float)
 
-    def cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    def hull_half(points: Iterable[tuple[float, float]]) -> list[tuple[float, float]]:
+        # keeps left turns only (cross product of the last two edges > 1e-15)
+        half: list[tuple[float, float]] = []
+        for p in points:
+            while len(half) >= 2:
+                (ox, oy), (ax, ay) = half[-2], half[-1]
+                if (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox) > 1e-15:
+                    break
+                half.pop()
+            half.append(p)
+        return half
 
-    lower: list[tuple[float, float]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, float]] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
-            upper.pop()
-        upper.append(p)
+    lower = hull_half(pts)
+    upper = hull_half(reversed(pts))
     return np.array(lower[:-1] + upper[:-1], dtype=float)
 
 

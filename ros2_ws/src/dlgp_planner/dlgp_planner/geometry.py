@@ -85,7 +85,7 @@ def polygon_distance(pa: np.ndarray, pb: np.ndarray) -> float:
     best = math.inf
     for poly, other in ((pa, pb), (pb, pa)):
         a = other
-        e = np.roll(other, -1, axis=0) - a
+        e = np.concatenate((other[1:], other[:1])) - a
         denom = np.maximum(np.einsum("ij,ij->i", e, e), 1e-300)
         rel = poly[:, None, :] - a[None, :, :]
         t = np.clip(np.einsum("kij,ij->ki", rel, e) / denom, 0.0, 1.0)

@@ -28,7 +28,7 @@ _EPS = 1e-12
 
 
 def _edges(polys: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    return np.concatenate(polys), np.concatenate([np.roll(p, -1, axis=0) for p in polys])
+    return np.concatenate(polys), np.concatenate([np.concatenate((p[1:], p[:1])) for p in polys])
 
 
 def _feasible_mask(

@@ -62,19 +62,23 @@ def circumscribed_polygon(center: np.ndarray, radius: float, count: int) -> np.n
 
 def polygon_edges(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Edge start points and end points of a polygon."""
-    return poly, np.roll(poly, -1, axis=0)
+    return poly, np.concatenate((poly[1:], poly[:1]))
 
 
 def outward_halfplanes(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Normals n_j (unit, outward) and offsets o_j of the edges: the polygon is {n_j . u <= o_j}."""
-    a, b = polygon_edges(poly)
-    e = b - a
-    normals = np.stack([e[:, 1], -e[:, 0]], axis=1)
-    norms = np.linalg.norm(normals, axis=1)
-    keep = norms > 1e-12
-    normals = normals[keep] / norms[keep, None]
-    offsets = np.einsum("ij,ij->i", normals, a[keep])
-    return normals, offsets
+    """Normals n_j (unit, outward) and offsets o_j of the edges: the polygon is {n_j . u <= o_j}.
+    Edges shorter than 1e-12 m are left out."""
+    pts = np.asarray(poly, dtype=float).tolist()
+    normals: list[tuple[float, float]] = []
+    offsets: list[float] = []
+    for (ax, ay), (bx, by) in zip(pts, pts[1:] + pts[:1], strict=True):
+        nx, ny = by - ay, -(bx - ax)
+        norm = math.sqrt(nx * nx + ny * ny)
+        if norm > 1e-12:
+            nx, ny = nx / norm, ny / norm
+            normals.append((nx, ny))
+            offsets.append(nx * ax + ny * ay)
+    return np.array(normals, dtype=float).reshape(-1, 2), np.array(offsets, dtype=float)
 
 
 def point_polygon_distance(p: np.ndarray, poly: np.ndarray) -> float:
