@@ -15,26 +15,16 @@ from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.grasps import hand_violations
 from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
+from support.problems import problem_document
 
 
 def _boxed_in() -> dict[str, Any]:
-    block = {"size": 0.05}
     blocks = [
-        {"name": "T", "marker_id": 0, "height": 0.04, "pose": [0.5, 0.0, 0.0], **block},
-        {"name": "N", "marker_id": 1, "height": 0.10, "pose": [0.5, 0.095, 0.0], **block},
-        {"name": "E", "marker_id": 2, "height": 0.10, "pose": [0.595, 0.0, 0.0], **block},
+        {"name": "T", "height": 0.04, "pose": [0.5, 0.0, 0.0]},
+        {"name": "N", "height": 0.10, "pose": [0.5, 0.095, 0.0]},
+        {"name": "E", "height": 0.10, "pose": [0.595, 0.0, 0.0]},
     ]
-    return {
-        "format": "dlgp-problem/1",
-        "name": "boxed-in",
-        "family": "op",
-        "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-        "reach": {"r_min": 0.25, "r_max": 0.75},
-        "clearance": 0.02,
-        "ee_home": [0.4, 0.0],
-        "blocks": blocks,
-        "goal": {"holding": "T"},
-    }
+    return problem_document("boxed-in", "op", blocks, {"holding": "T"})
 
 
 def test_a_short_target_between_taller_neighbours_is_taken_after_one_of_them_moves() -> None:

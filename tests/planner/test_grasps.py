@@ -18,6 +18,7 @@ from dlgp_planner.hand_regions import placement_options
 from dlgp_planner.placement import table_placement_problem
 from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.state import WorldState
+from support.problems import problem_document
 
 PULLED_TO = (0.55, 0.0)
 MEASURED_SIDEWAYS = 0.0188
@@ -26,25 +27,12 @@ MEASURED_SIDEWAYS = 0.0188
 
 def _initial() -> WorldState:
     blocks = [
-        {"name": "D", "marker_id": 0, "height": 0.09, "pose": [0.93, 0.0, 0.0]},
-        {"name": "E", "marker_id": 1, "height": 0.05, "pose": [0.30, 0.35, 0.0]},
-        {"name": "F", "marker_id": 2, "height": 0.04, "pose": [0.30, -0.35, 0.0]},
+        {"name": "D", "height": 0.09, "pose": [0.93, 0.0, 0.0]},
+        {"name": "E", "height": 0.05, "pose": [0.30, 0.35, 0.0]},
+        {"name": "F", "height": 0.04, "pose": [0.30, -0.35, 0.0]},
     ]
-    for b in blocks:
-        b["size"] = 0.05
-    doc = {
-        "format": "dlgp-problem/1",
-        "name": "pulled",
-        "family": "tower_tool",
-        "workspace": {"x": [0.15, 1.0], "y": [-0.6, 0.6]},
-        "reach": {"r_min": 0.25, "r_max": 0.75},
-        "clearance": 0.02,
-        "ee_home": [0.4, 0.0],
-        "tool": {"name": "hook", "hook_reach": 0.3, "holder": [0.3, -0.55, 0.0]},
-        "blocks": blocks,
-        "goal": {"tower": {"base": [0.5, 0.3], "order": ["E", "D", "F"]}},
-    }
-    return WorldState.initial(parse_problem(doc))
+    goal = {"tower": {"base": [0.5, 0.3], "order": ["E", "D", "F"]}}
+    return WorldState.initial(parse_problem(problem_document("pulled", "tower_tool", blocks, goal)))
 
 
 def _pulled() -> WorldState:

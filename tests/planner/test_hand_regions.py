@@ -18,6 +18,7 @@ from dlgp_planner.miqp_solver import solve_miqp
 from dlgp_planner.placement import table_placement_problem
 from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.state import WorldState
+from support.problems import problem_document
 
 
 @pytest.mark.parametrize("hand_yaw", [0.0, 1.2, -2.5, 3.0])
@@ -48,24 +49,12 @@ def _strictly_inside(polygon: np.ndarray, point: np.ndarray) -> bool:
 def _tower_and_block() -> WorldState:
     """A 0.3 m column (three 10 cm blocks) at 0.45 m on the x axis and a 5 cm block X off to the side."""
     blocks = [
-        {"name": "A", "marker_id": 0, "height": 0.10, "pose": [0.45, 0.0, 0.0]},
-        {"name": "B", "marker_id": 1, "height": 0.10, "pose": [0.40, 0.30, 0.0]},
-        {"name": "C", "marker_id": 2, "height": 0.10, "pose": [0.40, -0.30, 0.0]},
-        {"name": "X", "marker_id": 3, "height": 0.05, "pose": [0.30, 0.35, 0.0]},
+        {"name": "A", "height": 0.10, "pose": [0.45, 0.0, 0.0]},
+        {"name": "B", "height": 0.10, "pose": [0.40, 0.30, 0.0]},
+        {"name": "C", "height": 0.10, "pose": [0.40, -0.30, 0.0]},
+        {"name": "X", "height": 0.05, "pose": [0.30, 0.35, 0.0]},
     ]
-    for b in blocks:
-        b["size"] = 0.05
-    doc = {
-        "format": "dlgp-problem/1",
-        "name": "tower-and-block",
-        "family": "op",
-        "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-        "reach": {"r_min": 0.25, "r_max": 0.75},
-        "clearance": 0.02,
-        "ee_home": [0.4, 0.0],
-        "blocks": blocks,
-        "goal": {"holding": "X"},
-    }
+    doc = problem_document("tower-and-block", "op", blocks, {"holding": "X"})
     state = WorldState.initial(parse_problem(doc))
     return state.apply(Action("move", "B", BlockTarget("A"))).apply(Action("move", "C", BlockTarget("B")))
 

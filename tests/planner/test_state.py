@@ -10,24 +10,15 @@ from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
 from dlgp_interfaces.problem import parse_problem
 from dlgp_interfaces.transforms import wrap_angle
 from dlgp_planner.state import WorldState
+from support.problems import problem_document
 
 
 def _two_blocks() -> dict[str, Any]:
     blocks = [
-        {"name": "A", "marker_id": 0, "size": 0.05, "height": 0.05, "pose": [0.5, 0.2, 0.5]},
-        {"name": "B", "marker_id": 1, "size": 0.05, "height": 0.05, "pose": [0.5, -0.2, -0.4]},
+        {"name": "A", "height": 0.05, "pose": [0.5, 0.2, 0.5]},
+        {"name": "B", "height": 0.05, "pose": [0.5, -0.2, -0.4]},
     ]
-    return {
-        "format": "dlgp-problem/1",
-        "name": "two",
-        "family": "tower",
-        "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-        "reach": {"r_min": 0.25, "r_max": 0.75},
-        "clearance": 0.02,
-        "ee_home": [0.4, 0.0],
-        "blocks": blocks,
-        "goal": {"tower": {"base": [0.5, 0.2], "order": ["A", "B"]}},
-    }
+    return problem_document("two", "tower", blocks, {"tower": {"base": [0.5, 0.2], "order": ["A", "B"]}})
 
 
 def test_a_stacked_block_is_seated_square_with_its_column_and_keeps_its_own_yaw() -> None:

@@ -19,27 +19,17 @@ from dlgp_planner.grasps import (
 from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.state import WorldState
 from dlgp_planner.task_graph import TaskGraph
+from support.problems import problem_document
 
 
 def _boxed_in(offset: float) -> dict[str, Any]:
     """A 4 cm target with 10 cm neighbours ``offset`` away on both grasp axes."""
-    block = {"size": 0.05}
     blocks = [
-        {"name": "T", "marker_id": 0, "height": 0.04, "pose": [0.5, 0.0, 0.0], **block},
-        {"name": "N", "marker_id": 1, "height": 0.10, "pose": [0.5, offset, 0.0], **block},
-        {"name": "E", "marker_id": 2, "height": 0.10, "pose": [0.5 + offset, 0.0, 0.0], **block},
+        {"name": "T", "height": 0.04, "pose": [0.5, 0.0, 0.0]},
+        {"name": "N", "height": 0.10, "pose": [0.5, offset, 0.0]},
+        {"name": "E", "height": 0.10, "pose": [0.5 + offset, 0.0, 0.0]},
     ]
-    return {
-        "format": "dlgp-problem/1",
-        "name": "boxed-in",
-        "family": "op",
-        "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-        "reach": {"r_min": 0.25, "r_max": 0.75},
-        "clearance": 0.02,
-        "ee_home": [0.4, 0.0],
-        "blocks": blocks,
-        "goal": {"holding": "T"},
-    }
+    return problem_document("boxed-in", "op", blocks, {"holding": "T"})
 
 
 def _one_usable_axis() -> dict[str, Any]:
@@ -50,25 +40,15 @@ def _one_usable_axis() -> dict[str, Any]:
     tx, ty = 0.5 * math.cos(math.radians(60.0)), 0.5 * math.sin(math.radians(60.0))
     along = yaw + math.pi / 2.0
     blocks = [
-        {"name": "D", "marker_id": 0, "height": 0.05, "pose": [tx, -ty, 0.0]},
-        {"name": "T", "marker_id": 1, "height": 0.04, "pose": [tx, ty, yaw]},
+        {"name": "D", "height": 0.05, "pose": [tx, -ty, 0.0]},
+        {"name": "T", "height": 0.04, "pose": [tx, ty, yaw]},
         {
             "name": "N",
-            "marker_id": 2,
             "height": 0.10,
             "pose": [tx + 0.095 * math.cos(along), ty + 0.095 * math.sin(along), yaw],
         },
     ]
-    for b in blocks:
-        b["size"] = 0.05
-    doc = _boxed_in(0.1)
-    doc.update(
-        name="one-axis",
-        family="tower",
-        blocks=blocks,
-        goal={"tower": {"base": [tx, -ty], "order": ["D", "T"]}},
-    )
-    return doc
+    return problem_document("one-axis", "tower", blocks, {"tower": {"base": [tx, -ty], "order": ["D", "T"]}})
 
 
 def test_a_neighbour_moved_out_of_the_only_usable_grasp_does_not_go_back_into_it() -> None:
