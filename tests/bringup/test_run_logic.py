@@ -29,6 +29,7 @@ from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.documents import DocumentError
 from dlgp_interfaces.problem import parse_problem
 from dlgp_interfaces.transforms import yaw_quaternion
+from support.problems import problem_document
 
 
 def schedule_doc(*entries: dict[str, object]) -> dict[str, object]:
@@ -178,22 +179,13 @@ def test_unknown_bodies_and_bad_durations_are_refused() -> None:
 
 # -- the goal -------------------------------------------------------------------------------------
 def tower_problem() -> object:
+    blocks = [
+        {"name": "A", "height": 0.06, "pose": [0.4, 0.1, 0.0]},
+        {"name": "B", "height": 0.04, "pose": [0.4, -0.1, 0.0]},
+        {"name": "C", "height": 0.05, "pose": [0.3, -0.2, 0.0]},
+    ]
     return parse_problem(
-        {
-            "format": "dlgp-problem/1",
-            "name": "t2",
-            "family": "tower",
-            "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-            "reach": {"r_min": 0.25, "r_max": 0.75},
-            "clearance": 0.02,
-            "ee_home": [0.4, 0.0],
-            "blocks": [
-                {"name": "A", "marker_id": 0, "size": 0.05, "height": 0.06, "pose": [0.4, 0.1, 0.0]},
-                {"name": "B", "marker_id": 1, "size": 0.05, "height": 0.04, "pose": [0.4, -0.1, 0.0]},
-                {"name": "C", "marker_id": 2, "size": 0.05, "height": 0.05, "pose": [0.3, -0.2, 0.0]},
-            ],
-            "goal": {"tower": {"base": [0.6, 0.0], "order": ["A", "B"]}},
-        }
+        problem_document("t2", "tower", blocks, {"tower": {"base": [0.6, 0.0], "order": ["A", "B"]}})
     )
 
 

@@ -16,6 +16,7 @@ from dlgp_planner.generators import generate
 from dlgp_planner.grasps import hand_violations
 from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
+from support.problems import problem_document
 
 
 def test_fig3_gives_the_papers_skeleton(fig3_path: Path) -> None:
@@ -92,17 +93,7 @@ def _random_tower(seed: int) -> dict[str, Any]:
             entry["on"] = names[k - 2]
         blocks.append(entry)
     order = [names[i] for i in rng.permutation(len(names))]
-    return {
-        "format": "dlgp-problem/1",
-        "name": f"grid-{seed}",
-        "family": "tower",
-        "workspace": {"x": [0.15, 0.85], "y": [-0.6, 0.6]},
-        "reach": {"r_min": 0.25, "r_max": 0.75},
-        "clearance": 0.02,
-        "ee_home": [0.4, 0.0],
-        "blocks": blocks,
-        "goal": {"tower": {"base": [0.5, 0.3], "order": order}},
-    }
+    return problem_document(f"grid-{seed}", "tower", blocks, {"tower": {"base": [0.5, 0.3], "order": order}})
 
 
 @pytest.mark.parametrize("seed", range(5))

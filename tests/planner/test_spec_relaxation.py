@@ -9,7 +9,6 @@ generator's Tower-Tool-3 ``far_pair`` draws."""
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 import pytest
@@ -21,33 +20,19 @@ from dlgp_planner.reference_search import reference_search
 from dlgp_planner.spec_relaxation import relax_spec, spec_relaxation_proof
 from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
+from support.problems import problem_document
 
 SWEEP = geo.pull_sweep_clearance(0.05, 0.02)
 
 
 def _problem(blocks: list[tuple[str, float, float, float]], order: list[str]) -> Problem:
     """A Tower-Tool problem with the family's table, reach and hook; ``blocks``: (name, r, angle, height)."""
-    doc: dict[str, Any] = {
-        "format": "dlgp-problem/1",
-        "name": "relaxation-" + "-".join(f"{n}{r:.3f}" for n, r, _, _ in blocks),
-        "family": "tower_tool",
-        "workspace": {"x": [0.15, 1.0], "y": [-0.6, 0.6]},
-        "reach": {"r_min": 0.25, "r_max": 0.75},
-        "clearance": 0.02,
-        "ee_home": [0.4, 0.0],
-        "blocks": [
-            {
-                "name": name,
-                "marker_id": k,
-                "size": 0.05,
-                "height": h,
-                "pose": [r * math.cos(ang), r * math.sin(ang), ang],
-            }
-            for k, (name, r, ang, h) in enumerate(blocks)
-        ],
-        "tool": {"name": "hook", "hook_reach": 0.3, "holder": [0.3, -0.55, 0.0]},
-        "goal": {"tower": {"base": [0.5, -0.1], "order": order}},
-    }
+    name = "relaxation-" + "-".join(f"{n}{r:.3f}" for n, r, _, _ in blocks)
+    entries = [
+        {"name": n, "height": h, "pose": [r * math.cos(ang), r * math.sin(ang), ang]}
+        for n, r, ang, h in blocks
+    ]
+    doc = problem_document(name, "tower_tool", entries, {"tower": {"base": [0.5, -0.1], "order": order}})
     return parse_problem(doc)
 
 
