@@ -304,3 +304,34 @@ def test_a_placed_block_hidden_under_the_hand_is_believed_where_the_plan_put_it(
     loop.update_status(replace(world.status(2.0), ee=None))
     out = loop.cycle(2.0)
     assert obj not in loop.beliefs and out.verdict == "replan" and f"'{obj}'" in out.reason
+
+
+def test_a_block_moved_again_before_it_is_seen_is_believed_where_the_last_move_put_it() -> None:
+    """The same block placed twice in a row with the hand over it each time (closed loop, Tower-4 s1
+    with a block dropped on the base: 15 re-plans of the same move): the second place's belief
+    replaces the first's, or the plan just carried out looks wrong and is planned again for ever."""
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem)
+    run(loop, world, 1)
+    plan = loop.monitor.plan
+    assert plan is not None and plan.current is not None
+    obj = plan.current.object
+    frozen = world.poses(1.0)
+    before = frozen[obj]
+    # the belief an earlier place left: on the table elsewhere, newer than the last sighting
+    on_table = (0.35, -0.3, problem.block(obj).height / 2.0)
+    loop.beliefs[obj] = replace(before, position=on_table, stamp=1.001)
+    for i in range(1, 4):
+        now = 1.0 + i * DT
+        poses = world.poses(now)
+        poses[obj] = frozen[obj]
+        loop.update_poses(poses.values())
+        x, y, _ = plan.states[1].pose[obj]
+        loop.update_status(replace(world.status(now), ee=(x, y, 0.2)))
+        out = loop.cycle(now)
+        world.receive(out.action)
+        world.step()
+    assert plan.seq == 1 and out.verdict == "advance", out.reason
+    belief = loop.beliefs[obj]
+    assert belief.position[:2] == pytest.approx(plan.states[1].pose[obj][:2])

@@ -292,7 +292,8 @@ class ClosedLoopPlanner:
         """The controller reports the current action done but its object (not in the hand) has not been
         seen since (a camera above sees the hand hovering over it, or the poses lag the status): until
         perception shows it, the object is believed where the plan puts it (``beliefs``, stamped with the
-        status's time). A belief goes as soon as a pose at least as new arrives."""
+        status's time), and where the last place of it puts it if it was placed again before being seen
+        (a belief is replaced by a newer one). A belief goes as soon as a pose at least as new arrives."""
         plan, status = self.monitor.plan, self.status
         if plan is None or plan.current is None or status is None:
             return
@@ -303,7 +304,9 @@ class ClosedLoopPlanner:
         if status.holds == obj or (seen is not None and seen.stamp >= status.stamp):
             return
         expected = poses_of_state(plan.states[plan.seq + 1], status.stamp).get(obj)
-        if expected is not None and obj not in self.beliefs:
+        older = self.beliefs.get(obj)
+        if expected is not None and (older is None or older.stamp < expected.stamp):
+            # a belief from an earlier place of the same object, never seen since, gives way
             self.beliefs[obj] = expected
 
     def believed_poses(self) -> dict[str, BlockPose]:
