@@ -15,7 +15,7 @@ from dlgp_interfaces.documents import check_schema
 from dlgp_planner.closed_loop import ClosedLoopPlanner
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.feasibility import goal_conflicts
-from dlgp_planner.perceived_state import perceive_state
+from dlgp_planner.perceived_state import perceive_state, poses_of_state
 from dlgp_planner.validate import validate_plan
 from support.problems import problem_of
 
@@ -335,3 +335,31 @@ def test_a_block_moved_again_before_it_is_seen_is_believed_where_the_last_move_p
     assert plan.seq == 1 and out.verdict == "advance", out.reason
     belief = loop.beliefs[obj]
     assert belief.position[:2] == pytest.approx(plan.states[1].pose[obj][:2])
+
+
+def test_a_plan_made_during_a_grasp_starts_with_the_grasped_block_in_the_hand() -> None:
+    """The controller finishes a grasp before it takes a new action: a re-plan while it grasps X (the
+    fingers closing, the hand not yet holding X, X seen where it stood) must put X down first, not send
+    a pick that the hand holding X will refuse (closed loop, Tower-4 s1)."""
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem, cycles_per_action=5)
+    run(loop, world, 2)
+    assert world.state_name == State.EXECUTING and world.command is not None and world.before is not None
+    action = world.command.action
+    assert action.kind == "move"
+    scene = world.before.copy()  # the world as the camera sees it during the grasp
+    still = next(
+        b for b in ("A", "B", "C") if b != action.object and scene.support[b] == "table" and scene.is_clear(b)
+    )
+    x, y, yaw = scene.pose[still]
+    scene.pose[still] = (x, y + 0.08, yaw)  # and a block pushed meanwhile: the world changed
+    now = 2.0
+    loop.update_poses(poses_of_state(scene, now).values())
+    grasping = replace(world.status(now), holds=None, phase="grasp", kind=action.kind, object=action.object)
+    loop.update_status(grasping)
+    out = loop.cycle(now)
+    assert out.verdict == "replan" and out.action is not None, out.reason
+    first = out.action.action
+    assert (first.kind, first.object) == ("place", action.object), first
+    assert replace(grasping, phase="lift").holds_after_gripper is None

@@ -5,7 +5,8 @@ the ``dlgp-plan/1`` document and the action to send. Plain Python, no ROS: ``pla
 One cycle (sim time ``now``, s):
 
 1. the WorldState from the latest block poses, the hand's contents and the TCP's position
-   (:func:`~dlgp_planner.perceived_state.perceive_state`); when the controller reports the current
+   (:func:`~dlgp_planner.perceived_state.perceive_state`; during a grasp, the hand holds the object
+   grasped: :attr:`~dlgp_planner.controller_status.ControllerStatus.holds_after_gripper`); when the controller reports the current
    action done and its object has not been seen since, the object is believed where the plan puts it
    until a pose at least as new arrives (a camera above cannot see a block the hand hovers over after
    placing it);
@@ -198,7 +199,7 @@ class ClosedLoopPlanner:
 
     def _decide(self, now: float) -> tuple[str, str]:
         status = self.status
-        holds = status.holds if status is not None else None
+        holds = status.holds_after_gripper if status is not None else None
         hand_xy = None if status is None or status.ee is None else (status.ee[0], status.ee[1])
         self._believe_done()
         poses = self.believed_poses()

@@ -36,6 +36,23 @@ class ControllerStatus:
     reason: str = ""
     ee: tuple[float, float, float] | None = None
     """The TCP's position in world (m), if the status gives it."""
+    phase: str | None = None
+    """The phase the controller runs (``grasp``, ``release``, ...; ``hold`` when none; None before any)."""
+    kind: str | None = None
+    """The kind of the action it refers to (``pick``, ``move``, ...; None before the first)."""
+    object: str | None = None
+    """The object of the action it refers to (None before the first)."""
+
+    @property
+    def holds_after_gripper(self) -> str | None:
+        """What the hand will hold once a grasp under way ends: the controller finishes a grasp before it
+        starts a new action (docs/action-format.md), so a plan made during the grasp of a pick or a move
+        must start from the object in the hand (Tower-4 s1, closed loop: a re-plan during the grasp of
+        D sent ``move A``, which the hand holding D refused). A release under way is not anticipated:
+        the object would need a pose where it is let go, which perception cannot see yet."""
+        if self.state == State.EXECUTING and self.phase == "grasp" and self.kind in ("pick", "move"):
+            return self.object
+        return self.holds
 
     def refers_to(self, plan_id: str, seq: int) -> bool:
         """Whether this status is about action ``seq`` of plan ``plan_id``."""
@@ -70,4 +87,7 @@ def parse_controller_status(text: str, problem: Problem) -> ControllerStatus:
         seq=None if action is None else int(action["seq"]),
         holds=holds,
         reason=str(doc.get("reason", "")),
+        phase=doc.get("phase"),
+        kind=None if action is None else str(action["kind"]),
+        object=None if action is None else str(action["object"]),
     )
