@@ -68,8 +68,8 @@ bench: setup
 	$(BIN)/dlgp-perception-bench --out docs/benchmarks.md
 	$(BIN)/dlgp-control-bench --seeds 10 --ros-seconds 30 --rtf 1 0.5 --out docs/benchmarks.md
 	$(BIN)/dlgp-execute-bench --seeds 20 --jobs 2 --out docs/benchmarks.md
-	$(BIN)/dlgp-dts-bench --draws 1000 --rules spec --tag spec --jobs 2 --out docs/benchmarks.md
-	$(BIN)/dlgp-dts-bench --draws 100 --rules panda --tag panda --jobs 2 --out docs/benchmarks.md
+	$(BIN)/dlgp-dts-bench --draws 1000 --rules spec --tag spec --jobs 2 --resume --out docs/benchmarks.md
+	$(BIN)/dlgp-dts-bench --draws 100 --rules panda --tag panda --jobs 2 --resume --out docs/benchmarks.md
 	$(BIN)/dlgp-dts-bench --reference 300 --jobs 2 --out docs/benchmarks.md
 	$(BIN)/dlgp-bench --table 2 --seeds 15 --jobs 2 --out docs/benchmarks.md
 

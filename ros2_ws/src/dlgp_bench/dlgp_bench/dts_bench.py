@@ -66,6 +66,11 @@ class DrawRun:
     makespan: int
     states: int
     reason: str
+    timeout_s: float = 0.0
+    clock: str = ""
+    code: str = ""
+    """The planner's source fingerprint (:func:`~dlgp_bench.tables.baseline_runs.code_fingerprint`):
+    ``--resume`` keeps only runs of the same code, time limit and clock."""
 
 
 @dataclass
@@ -113,6 +118,7 @@ def plan_draws(
     searches: Sequence[str],
     timeout: float,
     clock: str = "cpu",
+    code: str = "",
 ) -> list[DrawRun]:
     """One draw, generated once (drawing a large layout costs more than planning it), planned by DTS
     under each of ``rules`` with each of ``searches``; time limits and times on ``clock``."""
@@ -123,7 +129,7 @@ def plan_draws(
         problem = _problem(row, seed)
     except GenerationError as exc:  # the generator found no layout of its pattern: no problem, no plan
         return [
-            DrawRun(row, seed, rule, search, "no_draw", 0.0, 0, 0, str(exc)[:160])
+            DrawRun(row, seed, rule, search, "no_draw", 0.0, 0, 0, str(exc)[:160], timeout, clock, code)
             for rule in rules
             for search in searches
         ]
@@ -142,6 +148,9 @@ def plan_draws(
                     r.makespan,
                     int(r.extra.get("states", 0)),
                     r.reason[:160],
+                    timeout,
+                    clock,
+                    code,
                 )
             )
     return out
@@ -275,14 +284,21 @@ T = TypeVar("T")
 
 
 def _run_all(
-    pool: ProcessPoolExecutor, fn: Callable[..., T], tasks: Sequence[tuple[Any, ...]], what: str
+    pool: ProcessPoolExecutor,
+    fn: Callable[..., T],
+    tasks: Sequence[tuple[Any, ...]],
+    what: str,
+    on_result: Callable[[T], None] | None = None,
 ) -> list[T]:
-    """``fn`` over ``tasks`` in the pool, results in the tasks' order, progress on stderr."""
+    """``fn`` over ``tasks`` in the pool, results in the tasks' order, progress on stderr; ``on_result``
+    is called with each result as it comes (the journal of a resumable run)."""
     futures = {pool.submit(fn, *task): i for i, task in enumerate(tasks)}
     out: list[T | None] = [None for _ in tasks]
     step = max(1, len(tasks) // 50)
     for k, future in enumerate(as_completed(futures), 1):
         out[futures[future]] = future.result()
+        if on_result is not None:
+            on_result(out[futures[future]])  # type: ignore[arg-type]
         if k % step == 0 or k == len(tasks):
             print(f"[{what}] {k}/{len(tasks)}", file=sys.stderr, flush=True)
     return [r for r in out if r is not None]
@@ -295,6 +311,39 @@ def _write(path: Path, rows: list[DrawRun] | list[ReferenceRun]) -> None:
         writer.writeheader()
         for r in rows:
             writer.writerow(asdict(r))
+
+
+def read_draws(path: Path) -> list[DrawRun]:
+    """The runs of a draws CSV (or of its journal); none if the file does not exist."""
+    from dlgp_bench.tables.planner_runs import read_dataclass_csv
+
+    return read_dataclass_csv(path, DrawRun) if path.exists() else []
+
+
+def journal_path(path: Path) -> Path:
+    """Where a draws run appends each draw as it is planned (``dts-TAG.csv`` -> ``dts-TAG.partial.csv``),
+    so that a run stopped half-way loses nothing and ``--resume`` goes on from there."""
+    return path.with_name(path.stem + ".partial.csv")
+
+
+class _Journal:
+    """Appends the runs of each finished draw to a CSV, header first if the file is new."""
+
+    def __init__(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        new = not path.exists() or path.stat().st_size == 0
+        self.file = path.open("a", newline="")
+        self.writer = csv.DictWriter(self.file, fieldnames=[fl.name for fl in fields(DrawRun)])
+        if new:
+            self.writer.writeheader()
+
+    def __call__(self, runs: list[DrawRun]) -> None:
+        for r in runs:
+            self.writer.writerow(asdict(r))
+        self.file.flush()
+
+    def close(self) -> None:
+        self.file.close()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -319,30 +368,75 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--out", default="docs/benchmarks.md")
     parser.add_argument("--csv-dir", default="docs/benchmarks")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the draws already in the CSV and its journal (same rows, rules, searches, time limit, "
+        "clock and planner code) and plan only the missing ones",
+    )
     args = parser.parse_args(argv)
     command = recorded_command("dlgp-dts-bench", sys.argv[1:] if argv is None else argv)
     where = machine()
     rules = [r for r in args.rules.split(",") if r]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         if args.draws:
+            from dlgp_bench.tables.baseline_runs import code_fingerprint
+
             started = time.perf_counter()
-            tasks = [
-                (row, seed, tuple(rules), SEARCHES, args.timeout, args.clock)
-                for row in args.rows.split(",")
-                for seed in range(args.draws)
-            ]
-            rows_of = {row: i for i, row in enumerate(args.rows.split(","))}
-            draws = sorted(
-                (run for runs in _run_all(pool, plan_draws, tasks, "draws") for run in runs),
-                key=lambda r: (rows_of[r.row], rules.index(r.rules), SEARCHES.index(r.search), r.seed),
-            )
+            code = code_fingerprint()
             suffix = f"-{args.tag}" if args.tag else ""
             path = Path(args.csv_dir) / f"dts{suffix}.csv"
+            journal = journal_path(path)
+            row_names = args.rows.split(",")
+            wanted = {(row, seed) for row in row_names for seed in range(args.draws)}
+            kept: list[DrawRun] = []
+            if args.resume:
+                runs_of: dict[tuple[str, int], list[DrawRun]] = {}
+                for run in read_draws(path) + read_draws(journal):
+                    same = (run.timeout_s, run.clock, run.code) == (args.timeout, args.clock, code)
+                    if (
+                        same
+                        and (run.row, run.seed) in wanted
+                        and run.rules in rules
+                        and run.search in SEARCHES
+                    ):
+                        runs_of.setdefault((run.row, run.seed), []).append(run)
+                for runs in runs_of.values():
+                    if len({(r.rules, r.search) for r in runs}) == len(rules) * len(SEARCHES):
+                        kept += list({(r.rules, r.search): r for r in runs}.values())
+                print(f"[draws] {len(kept)} runs kept from {path} and its journal", file=sys.stderr)
+            elif journal.exists():
+                journal.unlink()  # a fresh run: an old journal is not this run's
+            done = {(r.row, r.seed) for r in kept}
+            tasks = [
+                (row, seed, tuple(rules), SEARCHES, args.timeout, args.clock, code)
+                for row in row_names
+                for seed in range(args.draws)
+                if (row, seed) not in done
+            ]
+            rows_of = {row: i for i, row in enumerate(row_names)}
+            log = _Journal(journal)
+            try:
+                fresh = [run for runs in _run_all(pool, plan_draws, tasks, "draws", log) for run in runs]
+            finally:
+                log.close()
+            draws = sorted(
+                kept + fresh,
+                key=lambda r: (rows_of[r.row], rules.index(r.rules), SEARCHES.index(r.search), r.seed),
+            )
             _write(path, draws)
+            journal.unlink()
             link = f"{Path(args.csv_dir).name}/{path.name}"
             body = draws_markdown(
                 draws, command, where, time.perf_counter() - started, link, args.clock, args.tag
             )
+            if kept:
+                body = body.replace(
+                    " s in all.",
+                    f" s in all ({len(kept)} of the {len(draws)} runs kept from earlier calls "
+                    "of the same command with `--resume`: the seconds are this call's).",
+                    1,
+                )
             begin, end = (m.replace("dts-bench", f"dts-bench{suffix}") for m in (DRAWS_BEGIN, DRAWS_END))
             replace_marked_section(args.out, begin, end, body)
             print(body)
