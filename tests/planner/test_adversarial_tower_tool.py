@@ -10,14 +10,19 @@ plan for them either. A handful of each here."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
-from dlgp_interfaces.actions import TableTarget
+from dlgp_interfaces.actions import BlockTarget, TableTarget
 from dlgp_interfaces.hook import resting_footprint
+from dlgp_interfaces.problem import Problem, TowerGoal
 from dlgp_planner import geometry as geo
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.generators import generate_adversarial
+from dlgp_planner.grasps import hand_violations
 from dlgp_planner.polygons import outward_halfplanes
+from dlgp_planner.state import WorldState
 from dlgp_planner.validate import validate_plan
 
 SOLVED = {
@@ -76,3 +81,43 @@ def test_the_spec_rules_allow_a_pull_onto_the_resting_hook_the_pandas_do_not() -
     for a in panda.actions:
         if isinstance(a.to, TableTarget):
             assert not _inside(rect, a.to.pose), a
+
+
+def test_a_block_with_no_place_on_the_table_is_parked_on_another_column() -> None:
+    """Seed 16 under the Panda's rules: the tower base lies in the hand's sweep of the pull of A, and no
+    table spot for B is clear of that pull's corridor and stops. The reference plans it in 8 actions,
+    B parked on D; before column parking and the pull-first order DTS ended ``exhausted`` after 2000
+    states (58 s). Now the pull goes first and B is parked on D."""
+    p = generate_adversarial("tower_tool", 4, 16)
+    r = dynamic_tree_search(p, rules="panda", timeout=math.inf, max_states=400)
+    assert r.solved, (r.status, r.reason)
+    assert validate_plan(p, r.actions).ok
+    assert hand_violations(WorldState.initial(p), r.actions) == []
+    assert len(r.actions) <= 8  # the reference's length
+    parked = [
+        a for a in r.actions if isinstance(a.to, BlockTarget) and not _goal_stack(p, a.object, a.to.block)
+    ]
+    assert parked, [str(a) for a in r.actions]
+    kinds = [a.kind for a in r.actions]
+    assert kinds.index("pull") < next(i for i, a in enumerate(r.actions) if a.object == p.goal.order[0])
+
+
+def _goal_stack(p: Problem, block: str, support: str) -> bool:
+    assert isinstance(p.goal, TowerGoal)
+    order = list(p.goal.order)
+    return block in order and order.index(block) > 0 and order[order.index(block) - 1] == support
+
+
+def test_the_tree_search_makes_the_greedy_plan_where_the_greedy_chain_solves() -> None:
+    """Pass 0 of the limited discrepancy search is the greedy chain: where it solves, the plans agree."""
+    agreed = 0
+    for seed in range(12):
+        p = generate_adversarial("tower_tool", 4, seed)
+        greedy = dynamic_tree_search(p, rules="panda", search="greedy", timeout=math.inf)
+        if not greedy.solved:
+            continue
+        tree = dynamic_tree_search(p, rules="panda", timeout=math.inf, max_states=400)
+        assert [str(a) for a in tree.actions] == [str(a) for a in greedy.actions], p.name
+        assert tree.extra["backtracks"] == 0
+        agreed += 1
+    assert agreed >= 3

@@ -288,8 +288,9 @@ def plans_made(problem: Problem, replay: LockstepReplay) -> list[MadePlan]:
     published before each cycle: :func:`~dlgp_planner.perceived_state.perceive_state` on the newest pose
     of each object, the hand's contents and TCP of the latest status; and "done, not yet seen": when the
     status says the plan's current action is done and its object (not in the hand) has not been seen
-    since, the object is believed where the plan puts it (stamped with the status's time) until a pose
-    at least as new arrives."""
+    since, the object is believed where the plan puts it (stamped with the status's time; a newer
+    belief replaces an older one) until a pose at least as new arrives; during the grasp of a pick or a
+    move the hand is taken to hold the grasped object."""
     made: list[MadePlan] = []
     beliefs: dict[str, BlockPose] = {}
     plan: tuple[dict[str, Any], list[WorldState]] | None = None  # the node's plan before the cycle
@@ -297,16 +298,25 @@ def plans_made(problem: Problem, replay: LockstepReplay) -> list[MadePlan]:
         poses, status = replay.seen_poses[k], replay.seen_status[k]
         action = None if status is None else status["action"]
         holds = None if status is None else status["hand"]["holds"]
+        if (
+            status is not None
+            and action is not None
+            and status["state"] == "executing"
+            and status.get("phase") == "grasp"
+            and action["kind"] in ("pick", "move")
+        ):
+            holds = action["object"]  # a grasp under way ends with the object in the hand
         if plan is not None and action is not None and status is not None and status["state"] == "done":
             current, states = plan
             seq = current["seq"]
             if (action["plan_id"], action["seq"]) == (current["plan_id"], seq) and seq < len(states) - 1:
                 obj = current["actions"][seq]["object"]
                 seen = poses.get(obj)
-                if holds != obj and (seen is None or seen.stamp < status["stamp"]) and obj not in beliefs:
+                if holds != obj and (seen is None or seen.stamp < status["stamp"]):
                     expected = poses_of_state(states[seq + 1], status["stamp"]).get(obj)
-                    if expected is not None:
-                        beliefs[obj] = expected
+                    older = beliefs.get(obj)
+                    if expected is not None and (older is None or older.stamp < expected.stamp):
+                        beliefs[obj] = expected  # a newer belief replaces an older one
         for name, belief in list(beliefs.items()):
             if name in poses and poses[name].stamp >= belief.stamp:
                 del beliefs[name]

@@ -3,11 +3,13 @@
 A search node is a world state. Expanding it asks the TaskGraph (Algorithm 1) for the skeletons from
 the state's goal action down to a feasible first action (:meth:`TaskGraph.chains`): the paper's chain
 first (first sub-goal, optimal placement at every choice), then the alternatives at its choice points
-(which column in the way goes first, which grasp option to clear, the next-best placements). Each
-skeleton's feasible action leads to a child state; the search goes depth first, the paper's chain
-first, so on a problem the greedy chain solves it makes exactly the greedy plan, at its cost. When a
-child leads nowhere (a dead end below it, or a state met before: the search would loop) it backtracks
-to the next alternative, within the time budget. A solved plan's consecutive moves of one block are
+(which column in the way goes first, which grasp option to clear, the next-best placements, a column
+to park on). Each skeleton's feasible action leads to a child state. The tree is searched by limited
+discrepancy search: taking a state's k-th skeleton costs k, and pass d allows plans whose costs add up
+to at most d (d = 0, 1, 2, 4, ...). Pass 0 is the greedy chain, so on a problem the greedy chain solves
+it makes exactly the greedy plan, at its cost; later passes find the plans that leave the preferred
+skeletons least, which keeps them short. A state met before in a pass with as much budget left is not
+searched again (the search would loop). A solved plan's consecutive moves of one block are
 merged into one where that move is feasible (:mod:`dlgp_planner.plan_shortcuts`). ``search="greedy"`` is the paper's DTS: the first
 skeleton only, never reconsidered.
 
@@ -25,7 +27,7 @@ runs at 10 Hz on perceived states.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 from dlgp_interfaces.actions import Action
 from dlgp_interfaces.plan import PlanResult
@@ -39,7 +41,7 @@ from dlgp_planner.plan_shortcuts import merge_repeated_moves
 from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.spec_relaxation import spec_relaxation_proof
 from dlgp_planner.state import WorldState
-from dlgp_planner.task_graph import Expansion, TaskGraph
+from dlgp_planner.task_graph import Expansion, Step, TaskGraph
 
 
 def placement_solver(
@@ -66,6 +68,31 @@ def _state_key(state: WorldState) -> tuple[object, ...]:
 
 
 SEARCHES = ("tree", "greedy")
+
+
+class _Skeletons:
+    """The first actions of a state's skeletons (:meth:`TaskGraph.chains`), preferred first, drawn from
+    the lazy walk only as far as the search asks (at most ``limit``)."""
+
+    def __init__(
+        self, chains: Iterator[list[Step]], exp: Expansion, limit: int, counts: dict[str, int]
+    ) -> None:
+        self.chains, self.exp, self.limit, self.counts = chains, exp, limit, counts
+        self.actions: list[Action] = []
+        self.done = False
+
+    def action(self, k: int) -> Action | None:
+        """The k-th skeleton's feasible (last) action, or None when there are no more."""
+        while len(self.actions) <= k and not self.done:
+            nodes, placements = self.exp.nodes, len(self.exp.placements)
+            chain = next(self.chains, None)
+            self.counts["nodes"] += self.exp.nodes - nodes
+            self.counts["placements"] += len(self.exp.placements) - placements
+            if chain is None or len(self.actions) >= self.limit:
+                self.done = True
+            else:
+                self.actions.append(chain[-1].action())
+        return self.actions[k] if k < len(self.actions) else None
 
 
 class _TimeoutError(Exception):
@@ -116,9 +143,9 @@ def dynamic_tree_search(
     if rules == "spec":
         planner += "-spec"
     counts = {"nodes": 0, "placements": 0, "states": 0, "backtracks": 0, "merged": 0}
-    visited: set[tuple[object, ...]] = set()
     proof = ""
     last_reason = ""
+    cut = False
 
     def result(status: str, actions: list[Action], reason: str = "") -> PlanResult:
         disp = ee_displacement(first, actions) if status == "solved" else None
@@ -138,52 +165,79 @@ def dynamic_tree_search(
             },
         )
 
-    def plan_from(state: WorldState, depth: int) -> list[Action] | None:
-        nonlocal proof, last_reason
+    # the skeletons from each state met, computed lazily and kept across the passes of the search
+    expansions: dict[tuple[object, ...], _Skeletons] = {}
+
+    def skeletons(state: WorldState, key: tuple[object, ...]) -> _Skeletons:
+        nonlocal proof
+        known = expansions.get(key)
+        if known is None:
+            if len(expansions) >= max_states:
+                raise _BoundError
+            counts["states"] += 1
+            exp = Expansion()
+            chains = graph.chains(
+                state,
+                exp,
+                branching=1 if search == "greedy" else branching,
+                placements=1 if search == "greedy" else placements,
+            )
+            known = expansions[key] = _Skeletons(chains, exp, max_chains, counts)
+        return known
+
+    def plan_from(
+        state: WorldState, depth: int, budget: int, best: dict[tuple[object, ...], int]
+    ) -> list[Action] | None:
+        """A plan from ``state`` that leaves the preferred skeleton at most ``budget`` times."""
+        nonlocal proof, last_reason, cut
         if not goal_conflicts(state):
             return []
         key = _state_key(state)
-        if key in visited:
+        if best.get(key, -1) >= budget:
+            # met before in this pass with as much budget left (on the path: the search would loop)
             last_reason = last_reason or f"the search comes back to a state after {depth} actions"
             return None
         if depth >= limit:
             last_reason = f"plan longer than {limit} actions"
             return None
-        visited.add(key)
-        counts["states"] += 1
-        if counts["states"] > max_states:
-            raise _BoundError
-        exp = Expansion()
-        chains = graph.chains(
-            state,
-            exp,
-            branching=1 if search == "greedy" else branching,
-            placements=1 if search == "greedy" else placements,
-        )
-        tried = 0
-        try:
-            for chain in chains:
-                if clock() - start > timeout:
-                    raise _TimeoutError
-                action = chain[-1].action()
-                tried += 1
-                if tried > max_chains:
-                    break
-                if tried > 1:
-                    counts["backtracks"] += 1
-                rest = plan_from(state.apply(action), depth + 1)
-                if rest is not None:
-                    return [action, *rest]
-                if proof or search == "greedy":
-                    return None
-        finally:
-            counts["nodes"] += exp.nodes
-            counts["placements"] += len(exp.placements)
-        if exp.proved_infeasible:
-            proof = exp.reason
-        elif exp.reason:
-            last_reason = exp.reason
+        best[key] = budget
+        known = skeletons(state, key)
+        k = 0
+        while True:
+            if clock() - start > timeout:
+                raise _TimeoutError
+            if k > budget:
+                cut = True
+                break
+            action = known.action(k)
+            if action is None:
+                break
+            if k > 0:
+                counts["backtracks"] += 1
+            rest = plan_from(state.apply(action), depth + 1, budget - k, best)
+            if rest is not None:
+                return [action, *rest]
+            if proof:
+                return None
+            k += 1
+        if known.exp.proved_infeasible:
+            proof = known.exp.reason
+        elif known.exp.reason:
+            last_reason = known.exp.reason
         return None
+
+    def search_all() -> list[Action] | None:
+        """Limited discrepancy search: pass d allows plans that leave the preferred skeleton (taking its
+        k-th alternative costs k) by at most d in all; d = 0 (the greedy chain), 1, 2, 4, 8, ... The passes stop
+        at a plan, at a proof, or when a pass cut no branch for want of budget (every alternative tried)."""
+        nonlocal cut
+        budget = 0
+        while True:
+            cut = False
+            actions = plan_from(first, 0, budget, {})
+            if actions is not None or proof or not cut or search == "greedy":
+                return actions
+            budget = max(1, 2 * budget)
 
     hand_proof = relaxation_proof(first) if rules == "panda" else None
     if hand_proof is not None:
@@ -203,7 +257,7 @@ def dynamic_tree_search(
     if spec_proof is not None:
         return result("infeasible", [], spec_proof)
     try:
-        actions = plan_from(first, 0)
+        actions = search_all()
     except _TimeoutError:
         return no_plan("timeout", f"time limit {timeout} s reached ({counts['states']} states searched)")
     except _BoundError:

@@ -172,6 +172,7 @@ class TaskGraph:
         if step.to is not None or step.kind == "pick":
             yield step, self.conflicts(state, step.action())
             return
+        reserved: list[ForbiddenRegion] = []
         if step.kind == "pull":
             pre = [c for c in pull_conflicts(state, step.object, None) if c.kind != "pull_needs_table_target"]
             if state.support[step.object] == TABLE:
@@ -205,7 +206,7 @@ class TaskGraph:
             anchors = [state.xy(step.object)]
             if step.next_xy is not None:
                 anchors.append(step.next_xy)
-            reserved = self._reserved(state, step.object)
+            reserved += self._reserved(state, step.object)
             if step.keep_free is not None and state.is_block(step.object):
                 a = geo.keepout_half_side(state.problem.size, state.problem.clearance) + geo.PLANNER_MARGIN
                 reserved.append(
@@ -235,9 +236,12 @@ class TaskGraph:
             if result.ok:
                 found.append((result.cost, prob, result))
         found.sort(key=lambda item: item[0])
+        park = limit > 1 and step.kind != "pull"  # other columns too, after the table (lazily)
         if not found:
             label = problems[0][1].label if problems else step.object
             yield step, [Conflict("no_placement", step.object, detail=f"{label}: {status}")]
+            for variant in self._column_variants(state, step, reserved) if park else []:
+                yield variant, self.conflicts(state, variant.action())
             return
         for k in range(max(1, limit)):
             if k == len(found):
@@ -254,12 +258,53 @@ class TaskGraph:
                 result = self.solve_placement(prob)
                 exp.placements.append(result)
                 if not result.ok:
-                    return
+                    break
                 found.append((result.cost, prob, result))
             u = found[k][2].u
             assert u is not None
             variant = replace(step, to=TableTarget((float(u[0]), float(u[1]), state.yaw(step.object))))
             yield variant, self.conflicts(state, variant.action())
+        for variant in self._column_variants(state, step, reserved) if park else []:
+            yield variant, self.conflicts(state, variant.action())
+
+    def _column_variants(self, state: WorldState, step: Step, reserved: list[ForbiddenRegion]) -> list[Step]:
+        """``step`` (a block to put somewhere not fixed by the goal) parked on another column instead of
+        the table, the last alternatives: on each clear top that is neither part of the tower the goal
+        has already built nor inside a region this step must keep free (``reserved``: pull corridors,
+        the target to clear, the grasps to keep), nearest to the block first."""
+        obj = step.object
+        if not state.is_block(obj) or step.fixed_by_goal:
+            return []
+        goal = state.problem.goal
+        built: set[str] = set()
+        if isinstance(goal, TowerGoal):
+            for i, b in enumerate(goal.order):
+                ok = (
+                    state.support[b] == TABLE
+                    and float(np.linalg.norm(state.xy(b) - np.asarray(goal.base))) <= geo.BASE_TOL
+                    if i == 0
+                    else state.support[b] == goal.order[i - 1]
+                )
+                if not ok:
+                    break
+                built.add(b)
+        here = state.xy(obj)
+        tops = [
+            t
+            for t in state.problem.block_names
+            if t != obj
+            and t not in built
+            and state.is_clear(t)
+            and state.support.get(t) != obj
+            and state.held != t
+        ]
+        out = []
+        for t in sorted(tops, key=lambda t: float(np.linalg.norm(state.xy(t) - here))):
+            point = state.xy(t).reshape(1, 2)
+            if reserved and any(float(r.depth(point)[0]) < 0.0 for r in reserved):
+                continue
+            out.append(replace(step, to=BlockTarget(t)))
+        return out
 
     def conflicts(self, state: WorldState, action: Action) -> list[Conflict]:
         """The spec's conflicts of ``action``, then (when it has none, under the panda rules) the hand's
@@ -497,12 +542,41 @@ class TaskGraph:
             exp.feasible = True
             yield []
             return
+        pending = self._pending_pulls(state) if branching > 1 else []
+        # which block to pull when: a pull whose way the goal's fixed target lies in (the tower base
+        # in the corridor of the pull, or in what the hand and the hook sweep) goes before the goal's
+        # action, since the tower would then stand in the pull's way; the others after it
+        first = [b for b in pending if self._target_in_pull_way(state, step, b)]
+        for b in first:
+            yield from self._pull_first(state, b, exp, branching, placements)
+            if exp.proved_infeasible:
+                return
         yield from self._walk(state, [step], {_chain_key(step)}, exp, branching, placements)
-        if branching > 1 and not exp.proved_infeasible:
-            # which block to pull when: the pulls the goal needs, now, before the goal's next action
-            for b in self._pending_pulls(state):
-                pull = Step("pull", b, None, f"{b} into reach first")
-                yield from self._walk(state, [pull], {_chain_key(pull)}, exp, branching, placements)
+        for b in pending:
+            if exp.proved_infeasible:
+                return
+            if b not in first:
+                yield from self._pull_first(state, b, exp, branching, placements)
+
+    def _pull_first(
+        self, state: WorldState, block: str, exp: Expansion, branching: int, placements: int
+    ) -> Iterator[list[Step]]:
+        pull = Step("pull", block, None, f"{block} into reach first")
+        yield from self._walk(state, [pull], {_chain_key(pull)}, exp, branching, placements)
+
+    def _target_in_pull_way(self, state: WorldState, step: Step, block: str) -> bool:
+        """Whether ``step`` (a goal action with a fixed table target) puts its block where a future
+        pull of ``block`` sweeps (the regions :meth:`_reserved` keeps for that pull)."""
+        if not (step.fixed_by_goal and isinstance(step.to, TableTarget) and state.is_block(step.object)):
+            return False
+        point = np.asarray(step.to.pose[:2], dtype=float).reshape(1, 2)
+        regions = [pull_corridor(state, block)]
+        if self.hand:
+            height = state.problem.block(step.object).height
+            regions += [
+                ForbiddenRegion.from_polygon("", poly) for poly in sweep_regions(state, block, height)
+            ]
+        return any(float(r.depth(point)[0]) < 0.0 for r in regions)
 
     def _walk(
         self,
