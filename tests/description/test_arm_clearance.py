@@ -116,3 +116,16 @@ def test_the_wrist_and_forearm_come_down_toward_the_base() -> None:
         if f is not None and last is not None:
             assert f.rho_lo <= last.rho_lo and f.rho_hi >= last.rho_hi and f.half_width >= last.half_width
         last = f or last
+
+
+def test_the_memoised_footprint_is_the_computed_one() -> None:
+    """The memo returns what the table computes, for inputs met before and new ones alike."""
+    table = arm_clearance_table()
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        z = float(rng.uniform(min(table.tcp_heights), max(table.tcp_heights)))
+        r = float(rng.uniform(min(table.radii), max(table.radii)))
+        above = float(rng.uniform(0.0, max(table.above)))
+        direct = table._footprint(z, r, above)
+        assert table.footprint(z, r, above) == direct
+        assert table.footprint(z, r, above) == direct  # the memo's answer

@@ -110,3 +110,17 @@ def test_the_annulus_is_the_intersection_of_the_windows_intervals_to_the_bit() -
                 intervals = [table.interval(z, centre + k * step) for k in range(-count, count + 1)]
                 expected = (max(lo for lo, _ in intervals), min(hi for _, hi in intervals))
                 assert table.annulus(z, max_rel, centre) == expected, (z, max_rel, centre)
+
+
+def test_the_memoised_annulus_is_the_computed_one() -> None:
+    """The memo returns what the table computes, for inputs met before and new ones alike."""
+    from dlgp_description.reach import reach_table
+
+    table = reach_table()
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        z = float(rng.choice(table.heights)) if rng.random() < 0.5 else float(rng.uniform(0.0, 0.5))
+        max_rel, centre = float(rng.uniform(0.0, 1.5)), float(rng.uniform(-1.0, 1.0))
+        direct = table._annulus(z, max_rel, centre)
+        assert table.annulus(z, max_rel, centre) == direct
+        assert table.annulus(z, max_rel, centre) == direct  # the memo's answer
