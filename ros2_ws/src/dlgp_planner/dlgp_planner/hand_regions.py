@@ -28,6 +28,7 @@ solving one placement per option and keeping the best (:func:`placement_options`
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import replace
@@ -40,6 +41,7 @@ from dlgp_interfaces.hand import (
     PLAN_SLACK,
     REL_MIN,
     GraspSite,
+    Neighbour,
     arm_shadow,
     grasp_depth,
     grasp_opening,
@@ -90,17 +92,25 @@ def release_regions(state: WorldState, obj: str, option: int) -> list[ForbiddenR
         grasp_opening(spec.size),
         PLAN_SLACK,
     )
-    out = []
+    out: list[ForbiddenRegion] = []
     for base, n in column_neighbours(scene, (obj,)):
-        shadow = arm_shadow(n, origin.tcp_z, PLAN_SLACK)
-        if shadow is not None:
-            out.append(ForbiddenRegion.from_polygon(f"arm({base})", shadow))
-        rect = origin.hand_reach_of(n.top)
-        if rect is None:
-            continue
+        out += _release_regions_of(base, n, origin)
+    return out
+
+
+@functools.lru_cache(maxsize=65536)
+def _release_regions_of(base: str, n: Neighbour, origin: GraspSite) -> tuple[ForbiddenRegion, ...]:
+    """:func:`release_regions` of one column (memoised: a column that did not move, met again in
+    another state of the search, has the same regions; the regions are never modified)."""
+    out = []
+    shadow = arm_shadow(n, origin.tcp_z, PLAN_SLACK)
+    if shadow is not None:
+        out.append(ForbiddenRegion.from_polygon(f"arm({base})", shadow))
+    rect = origin.hand_reach_of(n.top)
+    if rect is not None:
         square = rectangle(n.x, n.y, n.yaw, n.size / 2.0, n.size / 2.0)
         out.append(ForbiddenRegion.from_polygon(f"hand({base})", minkowski_sum(square, rect)))
-    return out
+    return tuple(out)
 
 
 def wedge_region(hand_yaw_: float, max_rel: float = PLACE_REL_MAX) -> ForbiddenRegion:
