@@ -215,8 +215,9 @@ def draws_markdown(
         "",
         f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine}; {elapsed:.0f} s in all. "
         "Seeds 0..N-1 of each row, drawn without asking any planner (`dlgp-gen`, `--adversarial` for the "
-        "`adv:` rows); every draw planned by DTS with `--search tree` (backtracking over the TaskGraph's "
-        "alternatives) and `--search greedy` (the paper's chain), under the spec's rules and under the "
+        "`adv:` rows); every draw planned by DTS with `--search tree` (a limited discrepancy search "
+        "over the TaskGraph's alternatives) and `--search greedy` (the paper's chain), under the spec's "
+        "rules and under the "
         "Panda's (`--rules spec|panda`). `infeasible` is proved (the reason is the proof); `exhausted` "
         "means every alternative (or the search's bound of 2000 states) was tried without a plan and "
         "without a proof; `no layout drawn`: the adversarial generator found no layout of its pattern "
