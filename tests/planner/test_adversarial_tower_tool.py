@@ -109,7 +109,8 @@ def _goal_stack(p: Problem, block: str, support: str) -> bool:
 
 
 def test_the_tree_search_makes_the_greedy_plan_where_the_greedy_chain_solves() -> None:
-    """Pass 0 of the limited discrepancy search is the greedy chain: where it solves, the plans agree."""
+    """Pass 0 of the limited discrepancy search is the greedy chain but for the pull-first order: on
+    these seeds, wherever the greedy chain solves, the plans agree."""
     agreed = 0
     for seed in range(12):
         p = generate_adversarial("tower_tool", 4, seed)

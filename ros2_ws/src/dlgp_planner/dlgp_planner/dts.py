@@ -6,9 +6,9 @@ first (first sub-goal, optimal placement at every choice), then the alternatives
 (which column in the way goes first, which grasp option to clear, the next-best placements, a column
 to park on). Each skeleton's feasible action leads to a child state. The tree is searched by limited
 discrepancy search: taking a state's k-th skeleton costs k, and pass d allows plans whose costs add up
-to at most d (d = 0, 1, 2, 4, ...). Pass 0 is the greedy chain, so on a problem the greedy chain solves
-it makes exactly the greedy plan, at its cost; later passes find the plans that leave the preferred
-skeletons least, which keeps them short. A state met before in a pass with as much budget left is not
+to at most d (d = 0, 1, 2, 4, ...). Pass 0 follows the first skeleton everywhere: the greedy chain, but
+that a pull whose way holds the tower base comes before the base's block (``TaskGraph.chains``); later
+passes find the plans that leave the preferred skeletons least, which keeps them short. A state met before in a pass with as much budget left is not
 searched again (the search would loop). A solved plan's consecutive moves of one block are
 merged into one where that move is feasible (:mod:`dlgp_planner.plan_shortcuts`). ``search="greedy"`` is the paper's DTS: the first
 skeleton only, never reconsidered.
