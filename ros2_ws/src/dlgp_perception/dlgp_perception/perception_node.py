@@ -60,6 +60,7 @@ from dlgp_interfaces.ros.parameters import (
 )
 from dlgp_interfaces.ros.shutdown import stopping_on_shutdown
 from dlgp_interfaces.ros.sim_clock import guard_clock
+from dlgp_interfaces.ros.spinning import spin_events
 from dlgp_interfaces.ros.throttled_log import ThrottledLog
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -376,7 +377,7 @@ def main(args: list[str] | None = None) -> None:
     try:
         # rclpy may fail to take or publish a message while SIGINT shuts the context down
         with stopping_on_shutdown():
-            rclpy.spin(node)
+            spin_events(node)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -73,6 +73,7 @@ from dlgp_interfaces.ros.parameters import (
 )
 from dlgp_interfaces.ros.shutdown import stopping_on_shutdown
 from dlgp_interfaces.ros.sim_clock import guard_clock
+from dlgp_interfaces.ros.spinning import spin_events
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -386,7 +387,7 @@ def main(args: list[str] | None = None) -> None:
     try:
         # a timer that publishes while SIGINT shuts the context down: the node is stopping anyway
         with stopping_on_shutdown():
-            rclpy.spin(node)
+            spin_events(node)
     finally:
         node.loop.close()
         node.destroy_node()
