@@ -122,9 +122,9 @@ def dynamic_tree_search(
 
     ``rules`` (:data:`~dlgp_planner.task_graph.RULES`): ``panda`` for plans the robot carries out
     (the hand's and the arm's rules too), ``spec`` for the spec's abstract domain (the paper's tables).
-    ``search`` is ``tree`` (backtracking over the TaskGraph's alternatives, up to ``branching``
-    sub-goals and ``placements`` placements per choice) or ``greedy`` (the paper's: the first chain
-    only). ``timeout`` (s) and the reported ``time_s`` are read from ``clock``: wall time by default;
+    ``search`` is ``tree`` (a limited discrepancy search over the TaskGraph's alternatives, up to
+    ``branching`` sub-goals and ``placements`` placements per choice) or ``greedy`` (the paper's: the
+    first chain only). ``timeout`` (s) and the reported ``time_s`` are read from ``clock``: wall time by default;
     ``time.process_time`` makes both this process's CPU time (benchmarks on a shared machine).
     ``max_steps`` bounds the plan's length (default 6 per block + 20), ``max_chains`` the skeletons
     tried from one state, ``max_states`` the states expanded in all (then the search ends ``exhausted``,

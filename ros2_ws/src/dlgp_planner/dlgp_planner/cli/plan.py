@@ -42,7 +42,7 @@ def _main() -> int:
         "--search",
         choices=("tree", "greedy"),
         default="tree",
-        help="DTS's search: backtracking over the TaskGraph's alternatives (default) or the paper's greedy chain",
+        help="DTS's search: a limited discrepancy search over the TaskGraph's alternatives (default) or the paper's greedy chain",
     )
     parser.add_argument(
         "--rules",
