@@ -8,10 +8,11 @@ to park on). Each skeleton's feasible action leads to a child state. The tree is
 discrepancy search: taking a state's k-th skeleton costs k, and pass d allows plans whose costs add up
 to at most d (d = 0, 1, 2, 4, ...). Pass 0 follows the first skeleton everywhere: the greedy chain, but
 that a pull whose way holds the tower base comes before the base's block (``TaskGraph.chains``); later
-passes find the plans that leave the preferred skeletons least, which keeps them short. A state met before in a pass with as much budget left is not
-searched again (the search would loop). A solved plan's consecutive moves of one block are
-merged into one where that move is feasible (:mod:`dlgp_planner.plan_shortcuts`). ``search="greedy"`` is the paper's DTS: the first
-skeleton only, never reconsidered.
+passes find the plans that leave the preferred skeletons least, which keeps them short. A state met
+before in a pass with as much budget left is not searched again (the search would loop). A solved
+plan's consecutive moves of one block are merged into one where that move is feasible
+(:mod:`dlgp_planner.plan_shortcuts`). ``search="greedy"`` is the paper's DTS: the first skeleton only,
+never reconsidered.
 
 Outcomes: ``solved``; ``infeasible`` only with a proof (a fact no action can change: a block beyond
 every reach, the tower base outside the workspace, or a block the goal needs that can never be taken:
@@ -124,8 +125,8 @@ def dynamic_tree_search(
     (the hand's and the arm's rules too), ``spec`` for the spec's abstract domain (the paper's tables).
     ``search`` is ``tree`` (a limited discrepancy search over the TaskGraph's alternatives, up to
     ``branching`` sub-goals and ``placements`` placements per choice) or ``greedy`` (the paper's: the
-    first chain only). ``timeout`` (s) and the reported ``time_s`` are read from ``clock``: wall time by default;
-    ``time.process_time`` makes both this process's CPU time (benchmarks on a shared machine).
+    first chain only). ``timeout`` (s) and the reported ``time_s`` are read from ``clock``: wall time by
+    default; ``time.process_time`` makes both this process's CPU time (benchmarks on a shared machine).
     ``max_steps`` bounds the plan's length (default 6 per block + 20), ``max_chains`` the skeletons
     tried from one state, ``max_states`` the states expanded in all (then the search ends ``exhausted``,
     saying so: a bound, not a proof).
@@ -169,7 +170,6 @@ def dynamic_tree_search(
     expansions: dict[tuple[object, ...], _Skeletons] = {}
 
     def skeletons(state: WorldState, key: tuple[object, ...]) -> _Skeletons:
-        nonlocal proof
         known = expansions.get(key)
         if known is None:
             if len(expansions) >= max_states:
@@ -228,8 +228,9 @@ def dynamic_tree_search(
 
     def search_all() -> list[Action] | None:
         """Limited discrepancy search: pass d allows plans that leave the preferred skeleton (taking its
-        k-th alternative costs k) by at most d in all; d = 0 (the greedy chain), 1, 2, 4, 8, ... The passes stop
-        at a plan, at a proof, or when a pass cut no branch for want of budget (every alternative tried)."""
+        k-th alternative costs k) by at most d in all; d = 0 (the greedy chain), 1, 2, 4, 8, ... The
+        passes stop at a plan, at a proof, or when a pass cut no branch for want of budget (every
+        alternative tried)."""
         nonlocal cut
         budget = 0
         while True:

@@ -66,7 +66,7 @@ from dlgp_planner.grasps import (
     tool_site,
 )
 from dlgp_planner.placement import N_RMIN, ForbiddenRegion, PlacementProblem
-from dlgp_planner.state import HAND, TABLE, WorldState
+from dlgp_planner.state import HAND, WorldState
 
 WEDGE_RADIUS = 5.0
 """Radius (m) of the cone polygon of :func:`wedge_region`: beyond any workspace."""
@@ -162,17 +162,7 @@ def _needed_sites(scene: WorldState, obj: str) -> list[tuple[str, list[GraspSite
         add_pick(scene.top_of(base))
     if isinstance(p.goal, TowerGoal):
         order = p.goal.order
-        settled = 0
-        for i, name in enumerate(order):
-            if i == 0:
-                placed = scene.support.get(name) == TABLE and (
-                    float(np.linalg.norm(scene.xy(name) - np.asarray(p.goal.base))) <= geo.BASE_TOL
-                )
-            else:
-                placed = scene.support.get(name) == order[i - 1]
-            if not placed:
-                break
-            settled = i + 1
+        settled = scene.settled_tower()
         for name in order[settled:]:
             add_pick(name)
         if settled < len(order):

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from dlgp_interfaces.actions import Action
 from dlgp_interfaces.hand import PICK_REL_MAX, PLACE_REL_MAX, grasp_depth, grasp_reachable, reach_annulus
 from dlgp_interfaces.problem import HoldingGoal, TowerGoal
@@ -126,19 +125,7 @@ def needed_blocks(state: WorldState) -> list[str]:
     if isinstance(p.goal, HoldingGoal):
         return [] if state.held == p.goal.block else [p.goal.block]
     assert isinstance(p.goal, TowerGoal)
-    order = p.goal.order
-    settled = 0
-    for i, name in enumerate(order):
-        if i == 0:
-            ok = state.support.get(name) == TABLE and (
-                float(np.linalg.norm(state.xy(name) - np.asarray(p.goal.base))) <= geo.BASE_TOL
-            )
-        else:
-            ok = state.support.get(name) == order[i - 1]
-        if not ok:
-            break
-        settled = i + 1
-    return [b for b in order[settled:] if state.held != b]
+    return [b for b in p.goal.order[state.settled_tower() :] if state.held != b]
 
 
 def tower_reach_proof(state: WorldState) -> str | None:

@@ -144,19 +144,7 @@ def _remaining(state: WorldState) -> int:
     p = state.problem
     if isinstance(p.goal, HoldingGoal):
         return 0 if state.held == p.goal.block else 1
-    order = p.goal.order
-    settled = 0
-    for i, name in enumerate(order):
-        ok = (
-            state.support[name] == "table"
-            and float(np.linalg.norm(state.xy(name) - np.asarray(p.goal.base))) <= geo.BASE_TOL
-            if i == 0
-            else state.support[name] == order[i - 1]
-        )
-        if not ok:
-            break
-        settled += 1
-    return len(order) - settled
+    return len(p.goal.order) - state.settled_tower()
 
 
 def reference_search(

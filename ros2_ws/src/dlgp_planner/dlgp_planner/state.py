@@ -13,8 +13,10 @@ from typing import Any
 
 import numpy as np
 from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarget, Target
-from dlgp_interfaces.problem import Problem
+from dlgp_interfaces.problem import Problem, TowerGoal
 from dlgp_interfaces.transforms import nearest_equivalent
+
+from dlgp_planner.geometry import BASE_TOL
 
 TABLE = "table"
 HAND = "hand"
@@ -113,6 +115,25 @@ class WorldState:
     def is_clear(self, block: str) -> bool:
         """Nothing is stacked on ``block``."""
         return block not in self.above
+
+    def settled_tower(self) -> int:
+        """How many blocks of the goal's tower stand where the goal wants them, from the bottom up: the
+        first within ``BASE_TOL`` of the base on the table, each next on the one before (0 for a
+        holding goal)."""
+        goal = self.problem.goal
+        if not isinstance(goal, TowerGoal):
+            return 0
+        order = goal.order
+        for i, name in enumerate(order):
+            if i == 0:
+                ok = self.support.get(name) == TABLE and (
+                    float(np.linalg.norm(self.xy(name) - np.asarray(goal.base))) <= BASE_TOL
+                )
+            else:
+                ok = self.support.get(name) == order[i - 1]
+            if not ok:
+                return i
+        return len(order)
 
     def top_height(self, block: str) -> float:
         """Height (m) of the top surface of ``block`` above the table."""

@@ -276,27 +276,12 @@ class TaskGraph:
         if not state.is_block(obj) or step.fixed_by_goal:
             return []
         goal = state.problem.goal
-        built: set[str] = set()
-        if isinstance(goal, TowerGoal):
-            for i, b in enumerate(goal.order):
-                ok = (
-                    state.support[b] == TABLE
-                    and float(np.linalg.norm(state.xy(b) - np.asarray(goal.base))) <= geo.BASE_TOL
-                    if i == 0
-                    else state.support[b] == goal.order[i - 1]
-                )
-                if not ok:
-                    break
-                built.add(b)
+        built = set(goal.order[: state.settled_tower()]) if isinstance(goal, TowerGoal) else set()
         here = state.xy(obj)
         tops = [
             t
             for t in state.problem.block_names
-            if t != obj
-            and t not in built
-            and state.is_clear(t)
-            and state.support.get(t) != obj
-            and state.held != t
+            if t != obj and t not in built and state.is_clear(t) and state.held != t
         ]
         out = []
         for t in sorted(tops, key=lambda t: float(np.linalg.norm(state.xy(t) - here))):
@@ -367,10 +352,7 @@ class TaskGraph:
         if self.hand and state.is_block(obj):
             height = p.block(obj).height
             for b in pending:
-                out += [
-                    ForbiddenRegion.from_polygon(f"sweep({b})", poly)
-                    for poly in sweep_regions(state, b, height)
-                ]
+                out += _sweep_regions(state, b, height)
         return out
 
     # --- sub-goal reasoning ---------------------------------------------------------------------
@@ -572,10 +554,7 @@ class TaskGraph:
         point = np.asarray(step.to.pose[:2], dtype=float).reshape(1, 2)
         regions = [pull_corridor(state, block)]
         if self.hand:
-            height = state.problem.block(step.object).height
-            regions += [
-                ForbiddenRegion.from_polygon("", poly) for poly in sweep_regions(state, block, height)
-            ]
+            regions += _sweep_regions(state, block, state.problem.block(step.object).height)
         return any(float(r.depth(point)[0]) < 0.0 for r in regions)
 
     def _walk(
@@ -609,6 +588,14 @@ class TaskGraph:
                 yield from self._walk(state, [*here, replace(sub)], seen | {key}, exp, branching, placements)
                 if exp.proved_infeasible:
                     return
+
+
+def _sweep_regions(state: WorldState, block: str, height: float) -> list[ForbiddenRegion]:
+    """What a future pull of ``block`` sweeps with the hand and the hook, for a block ``height`` tall
+    put down now (:func:`~dlgp_planner.pull_reach.sweep_regions`), as regions to keep out of."""
+    return [
+        ForbiddenRegion.from_polygon(f"sweep({block})", poly) for poly in sweep_regions(state, block, height)
+    ]
 
 
 def _chain_key(step: Step) -> tuple[str, str, str]:
