@@ -3,11 +3,10 @@ plans only the draws missing for the same code, limit and clock."""
 
 from __future__ import annotations
 
-import csv
-from dataclasses import asdict, fields, replace
+from dataclasses import replace
 from pathlib import Path
 
-from dlgp_bench.dts_bench import DrawRun, journal_path, main, read_draws
+from dlgp_bench.dts_bench import DrawRun, _write, journal_path, main, read_draws
 from dlgp_bench.tables.baseline_runs import code_fingerprint
 
 
@@ -16,14 +15,6 @@ def _args(tmp_path: Path, draws: int, *extra: str) -> list[str]:
         "--draws", str(draws), "--rows", "tower-2", "--rules", "spec", "--timeout", "5",
         "--csv-dir", str(tmp_path), "--out", str(tmp_path / "bench.md"), *extra,
     ]  # fmt: skip
-
-
-def _write_journal(path: Path, runs: list[DrawRun]) -> None:
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=[fl.name for fl in fields(DrawRun)])
-        writer.writeheader()
-        for r in runs:
-            writer.writerow(asdict(r))
 
 
 def test_resume_keeps_the_journal_of_a_stopped_run_and_plans_the_rest(tmp_path: Path) -> None:
@@ -37,7 +28,7 @@ def test_resume_keeps_the_journal_of_a_stopped_run_and_plans_the_rest(tmp_path: 
     # seed 2's runs come from other code: planned again
     marked = [replace(r, seed=1, time_s=123.0) for r in first]
     other = [replace(r, seed=2, time_s=456.0, code="0" * 12) for r in first]
-    _write_journal(journal_path(path), marked + other)
+    _write(journal_path(path), marked + other)
     assert main(_args(tmp_path, 3, "--resume")) == 0
     runs = read_draws(path)
     assert sorted((r.seed, r.search) for r in runs) == sorted(
@@ -52,6 +43,6 @@ def test_resume_keeps_the_journal_of_a_stopped_run_and_plans_the_rest(tmp_path: 
 def test_a_fresh_run_does_not_take_an_old_journal(tmp_path: Path) -> None:
     path = tmp_path / "dts.csv"
     stale = DrawRun("tower-2", 0, "spec", "tree", "solved", 99.0, 1, 1, "", 5.0, "cpu", code_fingerprint())
-    _write_journal(journal_path(path), [stale, replace(stale, search="greedy")])
+    _write(journal_path(path), [stale, replace(stale, search="greedy")])
     assert main(_args(tmp_path, 1)) == 0
     assert all(r.time_s != 99.0 for r in read_draws(path))

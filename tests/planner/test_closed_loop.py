@@ -12,7 +12,7 @@ from dlgp_bench.planner.scripted_world import DT, ScriptedWorld, plan_ids, run
 from dlgp_interfaces.action_status import State
 from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.documents import check_schema
-from dlgp_planner.closed_loop import ClosedLoopPlanner
+from dlgp_planner.closed_loop import ClosedLoopPlanner, CycleOutput
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.feasibility import goal_conflicts
 from dlgp_planner.perceived_state import perceive_state, poses_of_state
@@ -270,6 +270,26 @@ def test_the_cycle_time_is_measured_and_published() -> None:
     )  # the first one searched
 
 
+def _carry_out_unseen(
+    loop: ClosedLoopPlanner, world: ScriptedWorld, obj: str, frozen: dict[str, BlockPose]
+) -> CycleOutput:
+    """Three cycles in which the plan's first action runs and is done with the hand hovering over
+    where it puts ``obj`` (0.2 m up), the camera seeing ``obj`` only as in ``frozen``; the last output."""
+    plan = loop.monitor.plan
+    assert plan is not None
+    for i in range(1, 4):
+        now = 1.0 + i * DT
+        poses = world.poses(now)
+        poses[obj] = frozen[obj]
+        loop.update_poses(poses.values())
+        x, y, _ = plan.states[1].pose[obj]
+        loop.update_status(replace(world.status(now), ee=(x, y, 0.2)))
+        out = loop.cycle(now)
+        world.receive(out.action)
+        world.step()
+    return out
+
+
 def test_a_placed_block_hidden_under_the_hand_is_believed_where_the_plan_put_it() -> None:
     """A camera above cannot see the block the hand hovers over after placing it: done, not seen since,
     it is where the plan put it until a newer pose says otherwise."""
@@ -281,17 +301,7 @@ def test_a_placed_block_hidden_under_the_hand_is_believed_where_the_plan_put_it(
     assert plan is not None and plan.current is not None
     obj = plan.current.object
     frozen = world.poses(1.0)  # what perception saw before the action
-    for i in range(1, 4):  # the action runs and is done; the camera never sees obj again
-        now = 1.0 + i * DT
-        poses = world.poses(now)
-        poses[obj] = frozen[obj]
-        loop.update_poses(poses.values())
-        status = world.status(now)
-        x, y, _ = plan.states[1].pose[obj]
-        loop.update_status(replace(status, ee=(x, y, 0.2)))
-        out = loop.cycle(now)
-        world.receive(out.action)
-        world.step()
+    out = _carry_out_unseen(loop, world, obj, frozen)
     assert plan.seq == 1 and out.verdict == "advance", out.reason
     assert obj in loop.beliefs
     # a real pose, newer than the belief, elsewhere: the belief goes, and the plan is judged on it
@@ -322,16 +332,7 @@ def test_a_block_moved_again_before_it_is_seen_is_believed_where_the_last_move_p
     # the belief an earlier place left: on the table elsewhere, newer than the last sighting
     on_table = (0.35, -0.3, problem.block(obj).height / 2.0)
     loop.beliefs[obj] = replace(before, position=on_table, stamp=1.001)
-    for i in range(1, 4):
-        now = 1.0 + i * DT
-        poses = world.poses(now)
-        poses[obj] = frozen[obj]
-        loop.update_poses(poses.values())
-        x, y, _ = plan.states[1].pose[obj]
-        loop.update_status(replace(world.status(now), ee=(x, y, 0.2)))
-        out = loop.cycle(now)
-        world.receive(out.action)
-        world.step()
+    out = _carry_out_unseen(loop, world, obj, frozen)
     assert plan.seq == 1 and out.verdict == "advance", out.reason
     belief = loop.beliefs[obj]
     assert belief.position[:2] == pytest.approx(plan.states[1].pose[obj][:2])
