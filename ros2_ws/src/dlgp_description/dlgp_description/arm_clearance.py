@@ -31,6 +31,8 @@ from importlib import resources
 
 import numpy as np
 
+from dlgp_description.memo import memoised
+
 
 @dataclass(frozen=True)
 class ArmFootprint:
@@ -41,10 +43,6 @@ class ArmFootprint:
     rho_lo: float
     rho_hi: float
     half_width: float
-
-
-MEMO_SIZE = 100_000
-"""Entries kept by a table's memo before it is emptied (a bound on memory)."""
 
 
 @dataclass(frozen=True)
@@ -68,18 +66,14 @@ class ArmClearanceTable:
         default_factory=dict, compare=False, repr=False
     )
     """:meth:`footprint` per (tcp_z, radius, above): a planner asks again for the blocks that did not
-    move (44 % of the calls on Tower-8, Tower-Tool-4 and OP-6 draws); kept up to :data:`MEMO_SIZE`."""
+    move (44 % of the calls on Tower-8, Tower-Tool-4 and OP-6 draws); bounded by
+    :data:`~dlgp_description.memo.MEMO_SIZE`."""
 
     def footprint(self, tcp_z: float, radius: float, above: float) -> ArmFootprint | None:
         """:meth:`_footprint`, memoised (the same floats in, the same footprint out)."""
-        key = (tcp_z, radius, above)
-        if key in self._footprints:
-            return self._footprints[key]
-        found = self._footprint(tcp_z, radius, above)
-        if len(self._footprints) >= MEMO_SIZE:
-            self._footprints.clear()
-        self._footprints[key] = found
-        return found
+        return memoised(
+            self._footprints, (tcp_z, radius, above), lambda: self._footprint(tcp_z, radius, above)
+        )
 
     def _footprint(self, tcp_z: float, radius: float, above: float) -> ArmFootprint | None:
         """The footprint (m) of the links' parts below ``tcp_z + above`` for a TCP at height ``tcp_z``

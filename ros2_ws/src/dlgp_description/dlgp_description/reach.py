@@ -23,8 +23,7 @@ from importlib import resources
 
 import numpy as np
 
-MEMO_SIZE = 100_000
-"""Entries kept by a table's memo before it is emptied (a bound on memory, ~20 MB)."""
+from dlgp_description.memo import memoised
 
 
 @dataclass(frozen=True)
@@ -43,7 +42,8 @@ class ReachTable:
         default_factory=dict, compare=False, repr=False
     )
     """:meth:`annulus` per (z, max_rel, centre): a planner asks again for the blocks that did not move
-    (80 % of the calls on Tower-8, Tower-Tool-4 and OP-6 draws); kept up to :data:`MEMO_SIZE`."""
+    (80 % of the calls on Tower-8, Tower-Tool-4 and OP-6 draws); bounded by
+    :data:`~dlgp_description.memo.MEMO_SIZE`."""
 
     def interval(self, z: float, rel_yaw: float) -> tuple[float, float]:
         """The reachable radii (m) at height ``z`` (m) and relative yaw ``rel_yaw`` (rad): linear in z
@@ -83,14 +83,7 @@ class ReachTable:
         """The radii (m) reachable at height ``z`` (m) for every relative yaw within ``centre ± max_rel``
         (rad): the intersection of the intervals of the table's yaws within that range (and of their
         neighbours), conservative as :meth:`interval`. Memoised: the same floats in, the same out."""
-        key = (z, max_rel, centre)
-        known = self._annuli.get(key)
-        if known is None:
-            known = self._annulus(z, max_rel, centre)
-            if len(self._annuli) >= MEMO_SIZE:
-                self._annuli.clear()
-            self._annuli[key] = known
-        return known
+        return memoised(self._annuli, (z, max_rel, centre), lambda: self._annulus(z, max_rel, centre))
 
     def _annulus(self, z: float, max_rel: float, centre: float) -> tuple[float, float]:
         rows_weights = self._rows(z)
