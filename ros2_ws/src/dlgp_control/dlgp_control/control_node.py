@@ -55,10 +55,10 @@ from dlgp_interfaces.ros.parameters import (
 )
 from dlgp_interfaces.ros.shutdown import stopping_on_shutdown
 from dlgp_interfaces.ros.sim_clock import guard_clock
+from dlgp_interfaces.ros.spinning import spin_events
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
@@ -384,15 +384,13 @@ def main(args: list[str] | None = None) -> None:
     os.environ.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "ASYNCHRONOUS")
     rclpy.init(args=args)
     node = construct_node_or_exit(ControlNode, "control_node")
-    # rclpy's C++ events executor: 0.17 instead of 0.42 ms of CPU per message (measured, docs/control.md).
-    executor = EventsExecutor()
-    executor.add_node(node)
     try:
         # an error of SIGINT's shutdown (a callback that published into the context, the interrupt
         # inside the events executor's call of a callback): the node is stopping anyway
         with stopping_on_shutdown():
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
+            # rclpy's C++ events executor: 0.17 instead of 0.42 ms of CPU per message (measured,
+            # docs/control.md)
+            spin_events(node)
     finally:
         node.close()
         node.destroy_node()
