@@ -11,6 +11,7 @@ control_node:
     max_linear_speed: 0.4        # TCP speed limit of the OSC (m/s), >= 0
     pose_timeout: 0.5            # block poses older than this are stale: the arm holds still (s of sim time), >= 0
     action_timeout: 1.0          # an action not republished for this long is stale (s of sim time); 0.0 = never
+    park: true                   # after an action, with no action for action_timeout: park at the ready pose (out of the camera's view)
     joint_state_timeout: 0.2     # wall time without /joint_states before the status says so (s), >= 0
     status_rate: 10.0            # /dlgp/action_status rate besides every change (Hz of sim time), 0.1 .. 10000
     ee_pose_rate: 100.0          # /dlgp/ee_pose rate (Hz of sim time), 0.1 .. 10000

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from dlgp_description.panda import HOME_Q
 from dlgp_interfaces.action_command import ActionCommand
 from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.problem import Problem
@@ -56,13 +57,17 @@ class ArmController:
         gains: OscGains | None = None,
         config: ExecutorConfig | None = None,
         model: PandaModel | None = None,
+        park: bool = True,
     ) -> None:
+        """``park``: after an action, with no action document for the node's ``action_timeout``, the
+        arm parks at the TCP pose of the ready configuration ``HOME_Q`` (out of the camera's view:
+        :mod:`dlgp_control.skills.park`); False: it holds still where the action left it."""
         self.model = model or PandaModel()
         self.osc = OperationalSpaceController(gains)
         self.limiter = TorqueLimiter()
         self.target_velocity = TargetVelocity()
         """Velocity of a setpoint that follows a moving object, fed forward into the OSC."""
-        self.executor = ActionExecutor(problem, config)
+        self.executor = ActionExecutor(problem, config, park=self.ready_tcp() if park else None)
         self.poses: dict[str, Pose] = {}
         self.seen: dict[str, float] = {}
         """Sim time (s) each object was last seen (the records' stamps)."""
@@ -71,6 +76,11 @@ class ArmController:
         self._last_t: float | None = None
         self._held: str | None = None
         self.last_observation: Observation | None = None
+
+    def ready_tcp(self) -> Pose:
+        """The TCP pose (world) at the Panda's ready configuration ``HOME_Q``."""
+        position, rotation = self.model.tcp_pose(np.array(HOME_Q))
+        return Pose(np.array(position), np.array(rotation))
 
     # -- inputs --------------------------------------------------------------------------------------
     def update_poses(self, records: Iterable[BlockPose], now: float) -> None:

@@ -107,6 +107,12 @@ PARAMETERS = (
         (0.0, math.inf),
     ),
     ParameterSpec(
+        "park",
+        True,
+        "after an action, with no action for action_timeout, the arm parks at the ready pose (out of the "
+        "camera's view); false: it holds still where the action left it",
+    ),
+    ParameterSpec(
         "joint_state_timeout",
         0.2,
         "wall time without /joint_states after which the status says the arm is not commanded (s)",
@@ -148,7 +154,7 @@ class ControlNode(Node):
             max_linear_speed=params.get_float("max_linear_speed"),
         )
         config = ExecutorConfig(pose_timeout=params.get_float("pose_timeout"))
-        self.controller = ArmController(self.problem, gains, config)
+        self.controller = ArmController(self.problem, gains, config, park=params.get_bool("park"))
         self.action_timeout = params.get_float("action_timeout")
         self.joint_state_timeout = params.get_float("joint_state_timeout")
         self.status_period = 1.0 / params.get_float("status_rate")

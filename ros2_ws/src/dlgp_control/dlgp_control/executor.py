@@ -14,6 +14,11 @@ done, failed. What an action does is up to the skills (:mod:`dlgp_control.skills
   does not count toward phase limits.
 - A phase's failure (a missed grasp, a dropped object, a goal missed, a time limit) fails the action;
   the arm then holds still where it is.
+- With a ``park`` pose: once an action is over (done or failed) and no action document has come for
+  the node's ``action_timeout``, the arm parks (:mod:`dlgp_control.skills.park`: out of the camera's
+  way, with what the hand holds) and holds still there; the state stays done or failed, the phase is
+  ``park`` on the way. A new action starts from wherever the arm is; a park that stalls or times out
+  ends where the arm stopped (:attr:`ActionExecutor.park_outcome` says why).
 
 Lengths in m, angles in rad, times in s of sim time, poses in the world frame (x forward, y left, z up).
 """
@@ -32,6 +37,7 @@ from dlgp_interfaces.transforms import Pose
 from dlgp_control.executor_config import ExecutorConfig
 from dlgp_control.phases import Observation, Phase, PhaseName, Setpoint
 from dlgp_control.skills.grip import Grip
+from dlgp_control.skills.park import park_phases
 from dlgp_control.skills.scene import Scene, UnknownFrameError
 from dlgp_control.skills.sequence import ActionRefusedError, action_phases
 
@@ -55,7 +61,11 @@ class ActionExecutor:
     """Runs one action at a time and reports its status; call :meth:`step` every control cycle."""
 
     def __init__(
-        self, problem: Problem, config: ExecutorConfig | None = None, hook: HookGeometry | None = None
+        self,
+        problem: Problem,
+        config: ExecutorConfig | None = None,
+        hook: HookGeometry | None = None,
+        park: Pose | None = None,
     ) -> None:
         self.config = config or ExecutorConfig()
         self.scene = Scene(problem, self.config, hook or HookGeometry())
@@ -73,6 +83,14 @@ class ActionExecutor:
         self._before_pause: tuple[State, str | None] = (State.IDLE, None)
         self._last_setpoint: Setpoint | None = None
         """The last setpoint a running phase gave (its gripper opening is kept while paused)."""
+        self.park = park
+        """TCP pose (world) the arm parks at while no action runs and none comes; None: it holds still
+        where the last action left it."""
+        self._park_wanted = False
+        self._park_phases: list[Phase] | None = None
+        self._park_index = 0
+        self.park_outcome: str | None = None
+        """How the last park ended: ``parked``, or why it stopped short (None: none since the last action)."""
 
     # ----------------------------------------------------------------------------- inputs
     def submit(self, command: ActionCommand) -> None:
@@ -92,11 +110,14 @@ class ActionExecutor:
 
     def set_stale_action(self, age: float) -> None:
         """No valid action document for ``age`` s (more than the node's ``action_timeout``): while an
-        action runs (or is paused), hold still until one comes; otherwise nothing waits on it."""
-        if self._state in (State.EXECUTING, State.PAUSED):
+        action runs (or is paused), hold still until one comes; after an action, park (if a ``park``
+        pose is set and the arm has not parked since)."""
+        if self._running():
             self._input_fault = _InputFault("stale", f"/dlgp/action stale ({age:.1f} s old)")
         else:
             self.clear_stale_action()
+            if self.park is not None and self._command is not None and self.park_outcome is None:
+                self._park_wanted = True
 
     def clear_stale_action(self) -> None:
         """Action documents arrive in time again (a rejected document still pauses)."""
@@ -104,6 +125,17 @@ class ActionExecutor:
             self._input_fault = None
 
     # ----------------------------------------------------------------------------- queries
+    def _running(self) -> bool:
+        """Whether an action runs (executing, or paused while executing)."""
+        if self._state == State.PAUSED:
+            return self._before_pause[0] == State.EXECUTING
+        return self._state == State.EXECUTING
+
+    @property
+    def parking(self) -> bool:
+        """Whether the arm is on its way to the park pose."""
+        return self._park_wanted and self._state != State.PAUSED
+
     @property
     def state(self) -> State:
         return self._state
@@ -137,6 +169,8 @@ class ActionExecutor:
         """The running phase; ``hold`` when none runs after an action; None before any."""
         if self._state in (State.EXECUTING, State.PAUSED) and self._index < len(self._phases):
             return self._phases[self._index].name
+        if self.parking and self._park_phases is not None:
+            return self._park_phases[self._park_index].name
         return HOLD if self._command is not None else None
 
     def status_key(self, obs: Observation) -> StatusKey:
@@ -184,7 +218,7 @@ class ActionExecutor:
             command, self._pending = self._pending, None
             self._begin(command, obs)
         if self._state != State.EXECUTING:
-            return self._hold(obs)
+            return self._park(obs) if self._park_wanted else self._hold(obs)
         try:
             return self._run(obs)
         except UnknownFrameError as exc:
@@ -223,6 +257,32 @@ class ActionExecutor:
         self._last_setpoint = setpoint
         return setpoint
 
+    def _park(self, obs: Observation) -> Setpoint:
+        """This cycle's setpoint on the way to the park pose; holds where the arm is if the way fails."""
+        assert self.park is not None
+        if self._park_phases is None:
+            self._park_phases, self._park_index = park_phases(self.scene, self.grip, self.park, obs), 0
+            self._park_phases[0].start(obs)
+        phase = self._park_phases[self._park_index]
+        setpoint = phase.setpoint(obs)
+        reason = phase.failure(obs)
+        if reason is None and phase.elapsed(obs.t) > phase.timeout:
+            reason = f"park did not finish within {phase.timeout:.1f} s"
+        if reason is not None:
+            self._end_park(obs.tcp, reason)
+            return self._hold(obs)
+        if phase.finished(obs, setpoint):
+            self._park_index += 1
+            if self._park_index >= len(self._park_phases):
+                self._end_park(setpoint.tcp, "parked")
+            else:
+                self._park_phases[self._park_index].start(obs)
+        return setpoint
+
+    def _end_park(self, hold: Pose, outcome: str) -> None:
+        self._hold_pose, self.park_outcome = hold, outcome
+        self._park_wanted, self._park_phases = False, None
+
     def _hold(self, obs: Observation) -> Setpoint:
         assert self._hold_pose is not None
         opening = 0.0 if self.holds(obs.finger_width) is not None else self.scene.empty_opening
@@ -244,7 +304,7 @@ class ActionExecutor:
 
     def _resume(self, obs: Observation) -> None:
         if self._paused_since is not None:
-            for phase in self._phases:
+            for phase in [*self._phases, *(self._park_phases or [])]:
                 phase.shift(obs.t - self._paused_since)
         self._paused_since = None
         self._state, self._reason = self._before_pause
@@ -258,6 +318,7 @@ class ActionExecutor:
         """Start ``command`` now, from what the hand holds (an object the fingers lost is forgotten)."""
         self._command, self._reason, self._index = command, None, 0
         self._paused_since = None
+        self._park_wanted, self._park_phases, self.park_outcome = False, None, None
         self.grip.forget_unless_held(obs.finger_width)
         try:
             phases = action_phases(command, obs, self.scene, self.grip)
