@@ -9,6 +9,7 @@ from dlgp_control.executor import ActionExecutor
 from dlgp_control.executor_config import ExecutorConfig
 from dlgp_interfaces.action_status import State
 from dlgp_interfaces.actions import Action, TableTarget
+from dlgp_interfaces.documents import check_schema
 from dlgp_interfaces.transforms import Pose, top_down_hand
 from support.scripted_arm import Driver, ScriptedWorld, scripted_problem
 
@@ -29,11 +30,13 @@ def parking_driver(world: ScriptedWorld, park: Pose | None = PARK) -> Driver:
 
 
 def stale_for(driver: Driver, seconds: float) -> None:
-    """Run ``seconds`` with the action topic stale (as the node reports it each cycle)."""
+    """Run ``seconds`` with the action topic stale (as the node reports it each cycle); every status
+    on the way is a valid ``dlgp-action-status/1`` document."""
     end = driver.world.t + seconds
     while driver.world.t < end - 1e-9:
         driver.executor.set_stale_action(1.5)
         driver.step()
+        check_schema(driver.executor.report(driver.world.observation()), "status")
 
 
 def test_after_an_action_with_no_action_coming_the_arm_parks_and_holds_still_there() -> None:
