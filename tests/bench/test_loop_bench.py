@@ -238,6 +238,9 @@ def test_metrics_response_returns_and_unprovoked_replans_from_a_report() -> None
     assert "budget exhausted" in m.failure and "pick A: slipped" in m.failure
     assert "wait: no world state" in m.failure  # the planner's last complaint
     assert m.replan_reasons == ["replan: no plan -> solved plan p1 seq 0 of 4, 3 ms"]
+    assert m.visible_fresh is None  # the report has no pose_freshness
+    report["pose_freshness"] = {"cycles": 40, "all_fresh": 10, "all_visible_fresh": 30}
+    assert episode_metrics(report, log).visible_fresh == pytest.approx(0.75)
 
 
 def test_a_disturbance_without_a_new_plan_has_no_response() -> None:

@@ -23,7 +23,14 @@ from dlgp_bringup.disturbances import (
     resolve_teleport,
 )
 from dlgp_bringup.goal import GoalTolerance, GoalWatch, block_errors, goal_positions, goal_reached, tilt_deg
-from dlgp_bringup.run_report import CONTRACT, AppliedDisturbance, RateMeter, RunReport, topic_rates
+from dlgp_bringup.run_report import (
+    CONTRACT,
+    AppliedDisturbance,
+    PoseFreshnessCount,
+    RateMeter,
+    RunReport,
+    topic_rates,
+)
 from dlgp_bringup.schedule import ScheduleClock, load_schedule, parse_schedule
 from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.documents import DocumentError
@@ -307,6 +314,27 @@ def test_the_report_says_what_happened_in_json_and_markdown(tmp_path: Path) -> N
     assert "**goal reached**" in text and "re-plans (plan_id changes): 2" in text
     assert "| `/camera/image_raw` | 30.0 |" in text and "block poses stale: 2" in text
     assert "t = 1.00 s (at t = 1 s): teleport B" in text
+
+
+def test_pose_freshness_counts_the_planners_cycles_and_ignores_documents_without_the_field(
+    tmp_path: Path,
+) -> None:
+    count = PoseFreshnessCount()
+    for poses in (
+        {"stale": [], "unseen": []},
+        {"stale": ["B"], "unseen": []},  # B under A
+        {"stale": ["A", "B"], "unseen": ["A"]},
+        None,  # an older planner: not a cycle that says anything
+        {"stale": "A", "unseen": []},  # malformed: not counted
+    ):
+        count.add(poses)
+    assert (count.cycles, count.all_fresh, count.all_visible_fresh, count.unseen) == (3, 1, 2, {"A": 1})
+    report = RunReport("t2", "goal reached", True, 1.0, 2.0, {}, [], [], [], [], [], [], pose_freshness=count)
+    json_path, md_path = report.write(tmp_path)
+    assert json.loads(json_path.read_text())["pose_freshness"] == {
+        "cycles": 3, "all_fresh": 1, "all_visible_fresh": 2, "unseen_cycles_by_block": {"A": 1},
+    }  # fmt: skip
+    assert "every block a camera above can see 2/3 (67 %)" in md_path.read_text()
 
 
 @pytest.mark.parametrize(("given", "expected"), [(None, "LOCALHOST"), ("SUBNET", "SUBNET")])

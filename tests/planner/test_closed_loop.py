@@ -268,6 +268,20 @@ def test_the_cycle_time_is_measured_and_published() -> None:
     assert (
         outputs[0].plan["cycle"]["last_ms"] >= outputs[1].plan["cycle"]["last_ms"]
     )  # the first one searched
+    assert outputs[-1].plan["poses"] == {"stale": [], "unseen": []}  # the scripted camera sees every block
+
+
+def test_the_plan_document_names_the_blocks_whose_poses_went_stale() -> None:
+    problem = problem_of("tower")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem)
+    run(loop, world, 3)  # sim time 1.0 .. 1.2 s
+    now = 3.0
+    poses = world.poses(now)
+    name = max(poses, key=lambda b: poses[b].position[2])  # the top of a stack: the camera sees it
+    loop.update_poses([p for b, p in poses.items() if b != name])  # name not seen since 1.2 s
+    out = loop.cycle(now)
+    assert out.plan["poses"] == {"stale": [name], "unseen": [name]}
 
 
 def _carry_out_unseen(

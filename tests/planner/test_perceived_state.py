@@ -15,6 +15,7 @@ from dlgp_planner.perceived_state import (
     arm_shadow_distance,
     latest_poses,
     perceive_state,
+    pose_freshness,
     poses_of_state,
     tilt_deg,
 )
@@ -87,6 +88,28 @@ def test_a_three_block_tower_is_inferred_from_heights_and_its_hidden_blocks_may_
     poses["A"] = _restamped(poses["A"], 9.0)
     got = perceive_state(problem, poses, now=10.05)
     assert got.state is None and "'A'" in got.reason and "1.05 s old" in got.reason
+
+
+def test_pose_freshness_names_the_stale_blocks_and_those_a_camera_above_should_see() -> None:
+    problem = problem_of("fig3")
+    tower = WorldState.initial(problem)
+    tower = tower.apply(_move("B", "table", (0.53, -0.25, 0.0))).apply(_move("C", "table", (0.6, 0.0, 0.0)))
+    tower = tower.apply(_move("B", "C")).apply(_move("A", "B"))
+    poses = true_poses(tower, 10.0)
+    fresh = pose_freshness(problem, poses, 10.2, None, 0.5)
+    assert fresh.stale == () and fresh.unseen == ()
+    for b in ("B", "C"):  # under A: stale, but no camera above sees them
+        poses[b] = _restamped(poses[b], 3.0)
+    fresh = pose_freshness(problem, poses, 10.2, None, 0.5)
+    assert fresh.stale == ("B", "C") and fresh.unseen == ()
+    poses["A"] = _restamped(poses["A"], 9.0)  # the top one too: the camera should see it
+    fresh = pose_freshness(problem, poses, 10.2, None, 0.5)
+    assert fresh.stale == ("A", "B", "C") and fresh.unseen == ("A",)
+    # A in the hand: hidden itself, and B, under it a moment ago, is open to the camera now
+    assert pose_freshness(problem, poses, 10.2, "A", 0.5).unseen == ("B",)
+    del poses["C"]  # never seen: stale, and not known to be covered
+    fresh = pose_freshness(problem, poses, 10.2, "A", 0.5)
+    assert fresh.stale == ("A", "B", "C") and fresh.unseen == ("B", "C")
 
 
 def test_the_held_block_is_in_the_hand_whatever_its_last_pose_and_age() -> None:

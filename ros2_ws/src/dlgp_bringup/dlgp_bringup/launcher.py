@@ -40,7 +40,14 @@ from dlgp_interfaces.problem import Problem
 from dlgp_bringup.disturbances import BodyState, DisturbanceError
 from dlgp_bringup.goal import GoalTolerance, GoalWatch, block_errors
 from dlgp_bringup.node_process import NodeProcess, params
-from dlgp_bringup.run_report import CONTRACT, AppliedDisturbance, RateMeter, RunReport, topic_rates
+from dlgp_bringup.run_report import (
+    CONTRACT,
+    AppliedDisturbance,
+    PoseFreshnessCount,
+    RateMeter,
+    RunReport,
+    topic_rates,
+)
 from dlgp_bringup.schedule import ScheduleClock, ScheduleEntry
 
 #: Topics a ``--record`` bag holds: the contract's, plus ground truth, status, camera info, the
@@ -219,6 +226,8 @@ class _Tracker:
     """How often the controller went into ``paused``, by reason (numbers in parentheses dropped)."""
     problem: str | None = None
     """The run's problem name: action documents of another problem are not counted."""
+    freshness: PoseFreshnessCount = field(default_factory=PoseFreshnessCount)
+    """The planner's cycles and whether each had a fresh pose of every block (its plan documents)."""
     _seen: set[tuple[Any, ...]] = field(default_factory=set)
 
     def on_status(self, doc: dict[str, Any], sim_time: float) -> None:
@@ -241,6 +250,11 @@ class _Tracker:
                 self.failed.append(entry)
             else:
                 self.done.append(entry)
+
+    def on_plan(self, doc: dict[str, Any]) -> None:
+        if self.problem is not None and doc.get("problem") not in (None, self.problem):
+            return
+        self.freshness.add(doc.get("poses"))
 
     def on_action(self, doc: dict[str, Any], sim_time: float = 0.0) -> None:
         if self.problem is not None and doc.get("problem") not in (None, self.problem):
@@ -355,6 +369,8 @@ class RunObserver:
             doc = self._document(data)
             if doc is not None and topic == "/dlgp/action_status":
                 self.tracker.on_status(doc, self.sim_time)
+            elif doc is not None and topic == "/dlgp/plan":
+                self.tracker.on_plan(doc)
             elif doc is not None and topic == "/dlgp/action":
                 self.tracker.on_action(doc, self.sim_time)
                 if isinstance(doc.get("stamp"), int | float):
@@ -543,6 +559,7 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
         plan_ids=observer.tracker.plan_ids,
         action_changes=observer.tracker.action_changes,
         pauses=dict(observer.tracker.pauses),
+        pose_freshness=observer.tracker.freshness,
         disturbances=applied,
         block_errors=errors,
         goal_reached_at=watch.reached_at,

@@ -126,6 +126,51 @@ class AppliedDisturbance:
 
 
 @dataclass
+class PoseFreshnessCount:
+    """Planner cycles (``/dlgp/plan`` documents that say which poses were stale) and how many had a
+    fresh pose of every block (``all_fresh``) and of every block a camera above should see
+    (``all_visible_fresh``: not in the hand, under no other block); ``unseen``: per block, the cycles
+    in which it was stale while a camera above should have seen it."""
+
+    cycles: int = 0
+    all_fresh: int = 0
+    all_visible_fresh: int = 0
+    unseen: dict[str, int] = field(default_factory=dict)
+
+    def add(self, poses: Any) -> None:
+        """Count one plan document's ``poses`` field (``{"stale": [...], "unseen": [...]}``); a
+        document without it (an older planner) or with a malformed one is not counted."""
+        if not isinstance(poses, dict):
+            return
+        stale, unseen = poses.get("stale"), poses.get("unseen")
+        if not (isinstance(stale, list) and isinstance(unseen, list)):
+            return
+        self.cycles += 1
+        self.all_fresh += not stale
+        self.all_visible_fresh += not unseen
+        for name in unseen:
+            self.unseen[str(name)] = self.unseen.get(str(name), 0) + 1
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "cycles": self.cycles,
+            "all_fresh": self.all_fresh,
+            "all_visible_fresh": self.all_visible_fresh,
+            "unseen_cycles_by_block": dict(sorted(self.unseen.items())),
+        }
+
+    def summary(self) -> str:
+        if not self.cycles:
+            return "no planner cycle reported its poses"
+        share = lambda k: f"{k}/{self.cycles} ({100.0 * k / self.cycles:.0f} %)"  # noqa: E731
+        unseen = ", ".join(f"{n}: {k}" for n, k in sorted(self.unseen.items())) or "none"
+        return (
+            f"planner cycles with a fresh pose of every block {share(self.all_fresh)}, of every block a "
+            f"camera above can see {share(self.all_visible_fresh)}; cycles a visible block was stale: {unseen}"
+        )
+
+
+@dataclass
 class RunReport:
     """What a run did. ``outcome``: ``goal reached``, ``budget exhausted``, ``interrupted``,
     ``node died: NAME (exit status N)`` or ``timeout``; ``success`` only for the first."""
@@ -147,6 +192,7 @@ class RunReport:
     """Each change of the commanded (plan_id, seq) on /dlgp/action with the sim time (s) it arrived."""
     pauses: dict[str, int] = field(default_factory=dict)
     nodes: dict[str, Any] = field(default_factory=dict)
+    pose_freshness: PoseFreshnessCount = field(default_factory=PoseFreshnessCount)
 
     @property
     def real_time_factor(self) -> float | None:
@@ -178,6 +224,7 @@ class RunReport:
             "action_changes": self.action_changes,
             "disturbances": [d.to_dict() for d in self.disturbances],
             "controller_pauses": self.pauses,
+            "pose_freshness": self.pose_freshness.to_dict(),
             "block_errors": self.block_errors,
             "nodes": self.nodes,
         }
@@ -194,6 +241,7 @@ class RunReport:
             f"re-plans (plan_id changes): {self.replans}",
             "- controller pauses: "
             + (", ".join(f"{reason}: {n}" for reason, n in self.pauses.items()) or "none"),
+            f"- poses: {self.pose_freshness.summary()}",
             "- settings: " + ", ".join(f"{k} = {v}" for k, v in self.settings.items()),
             "",
             "## Topic rates (Hz of sim time)",

@@ -38,7 +38,10 @@ Fields added to the ``dlgp-plan/1`` document: ``plan_id`` and ``seq`` (null with
 (sim time, s), ``revision`` (improvements of later placements adopted under this plan_id),
 ``monitor`` (``{"verdict": keep | advance | replan | wait, "reason": ...}``) and ``cycle``
 (``{"last_ms", "p50_ms", "p95_ms", "count"}``: wall time of steps 1-4 of this cycle and over the last
-:data:`CYCLE_WINDOW` cycles).
+:data:`CYCLE_WINDOW` cycles) and ``poses`` (``{"stale": [...], "unseen": [...]}``: the blocks whose
+latest perceived pose is older than the perception tolerances' ``max_age`` at this cycle, and of those
+the ones a camera above should see, not in the hand and under no other block:
+:func:`~dlgp_planner.perceived_state.pose_freshness`).
 """
 
 from __future__ import annotations
@@ -59,7 +62,12 @@ from dlgp_interfaces.problem import Problem
 from dlgp_planner.controller_status import ControllerStatus
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.full_optimization import FullOptResult
-from dlgp_planner.perceived_state import PerceptionTolerances, perceive_state, poses_of_state
+from dlgp_planner.perceived_state import (
+    PerceptionTolerances,
+    perceive_state,
+    pose_freshness,
+    poses_of_state,
+)
 from dlgp_planner.plan_improvement import PlanImprover, adopt_improvement, merge_improvement
 from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, TrackedPlan, Verdict, default_plan_ids
 
@@ -330,6 +338,14 @@ class ClosedLoopPlanner:
             assert self.last_failure is not None
             doc = self.last_failure.to_dict(self.problem.name)
         times = np.array(self.cycle_times) * 1e3
+        status = self.status
+        freshness = pose_freshness(
+            self.problem,
+            self.poses,
+            now,
+            status.holds_after_gripper if status is not None else None,
+            self.config.perception.max_age,
+        )
         doc.update(
             plan_id=None if plan is None else plan.plan_id,
             seq=None if plan is None else plan.seq,
@@ -342,6 +358,7 @@ class ClosedLoopPlanner:
                 "p95_ms": round(float(np.percentile(times, 95)), 3),
                 "count": len(times),
             },
+            poses={"stale": list(freshness.stale), "unseen": list(freshness.unseen)},
         )
         return doc
 

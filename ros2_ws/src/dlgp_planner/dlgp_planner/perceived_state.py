@@ -249,6 +249,38 @@ TOOL_REST_Z = 0.01
 HELD_Z = 0.3
 
 
+@dataclass(frozen=True)
+class PoseFreshness:
+    """Which of the problem's blocks have no pose younger than ``max_age`` at a cycle: ``stale`` (all of
+    them, never seen included) and ``unseen``, those of them a camera above should see (not in the hand,
+    no other block's last pose above them: the top of a stack is visible, what is under it is not)."""
+
+    stale: tuple[str, ...]
+    unseen: tuple[str, ...]
+
+
+def pose_freshness(
+    problem: Problem, poses: Mapping[str, BlockPose], now: float, holds: str | None, max_age: float
+) -> PoseFreshness:
+    """:class:`PoseFreshness` of ``poses`` (the latest record of each block, as perception sent them)
+    at sim time ``now`` (s), the hand holding ``holds``."""
+    stale = [b for b in problem.block_names if b not in poses or now - poses[b].stamp > max_age]
+
+    def covered(b: str) -> bool:
+        p = poses[b].position
+        return any(
+            c != b
+            and c != holds
+            and poses[c].position[2] > p[2] + problem.block(b).height / 2.0
+            and math.hypot(poses[c].position[0] - p[0], poses[c].position[1] - p[1]) < problem.size
+            for c in poses
+            if c in problem.block_names
+        )
+
+    unseen = [b for b in stale if b != holds and (b not in poses or not covered(b))]
+    return PoseFreshness(tuple(stale), tuple(unseen))
+
+
 def poses_of_state(state: WorldState, stamp: float) -> dict[str, BlockPose]:
     """Ground-truth-like poses of ``state`` (the inverse of :func:`perceive_state`), all stamped
     ``stamp``: every block at its column's (x, y) and the yaw it has on the robot's table

@@ -176,6 +176,7 @@ def csv_rows(episodes: Sequence[Episode]) -> list[dict[str, object]]:
                 plan_returns=m.returns,
                 unprovoked_replans=m.unprovoked_replans,
                 flip_flops=m.flip_flops,
+                visible_fresh=_number(m.visible_fresh, 4),
                 failure=m.failure,
             )
         out.append(record)
@@ -185,7 +186,7 @@ def csv_rows(episodes: Sequence[Episode]) -> list[dict[str, object]]:
 CSV_FIELDS = [
     "row", "seed", "condition", "success", "outcome", "sim_time_s", "wall_time_s", "rtf", "replans",
     "actions_done", "response_sim_s", "response_cycles", "plan_returns", "unprovoked_replans",
-    "flip_flops", "failure", "note",
+    "flip_flops", "visible_fresh", "failure", "note",
 ]  # fmt: skip
 
 
@@ -201,9 +202,9 @@ def table(episodes: Sequence[Episode]) -> str:
     """The Markdown table: one line per row x condition, over the seeds run."""
     lines = [
         "| row | condition | seeds run | success | sim s to goal (mean) | wall s (mean) | rtf (mean) | "
-        "re-plans (mean) | disturbance -> new plan: sim s (cycles) | flip-flops | infeasible from the start | "
-        "n/a | not run (machine time) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "re-plans (mean) | disturbance -> new plan: sim s (cycles) | flip-flops | "
+        "cycles with every visible pose fresh (mean) | infeasible from the start | n/a | not run (machine time) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     keys = list(dict.fromkeys((e.row, e.condition) for e in episodes))
     for row, condition in keys:
@@ -226,10 +227,19 @@ def table(episodes: Sequence[Episode]) -> str:
             f"{mean([m.sim_time for m in won])} | {mean([m.wall_time for m in ms])} | "
             f"{'-' if not ms else f'{sum(m.rtf or 0.0 for m in ms) / len(ms):.3f}'} | "
             f"{mean([float(m.replans) for m in ms])} | {responses or '-'} | "
-            f"{sum(m.flip_flops for m in ms)} | {', '.join(f's{e.seed}' for e in proved) or '-'} | "
+            f"{sum(m.flip_flops for m in ms)} | {_share([m.visible_fresh for m in ms])} | "
+            f"{', '.join(f's{e.seed}' for e in proved) or '-'} | "
             f"{', '.join(f's{e.seed}' for e in na) or '-'} | {', '.join(f's{e.seed}' for e in skipped) or '-'} |"
         )
     return "\n".join(lines)
+
+
+def _share(values: list[float | None]) -> str:
+    """The mean of the known shares, in %, with how many episodes had one."""
+    known = [v for v in values if v is not None]
+    if not known:
+        return "-"
+    return f"{100.0 * sum(known) / len(known):.0f} % ({len(known)} of {len(values)})"
 
 
 def section(episodes: Sequence[Episode], command: str, minutes: float) -> str:

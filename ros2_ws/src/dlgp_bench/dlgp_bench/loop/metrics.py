@@ -11,6 +11,9 @@ Definitions (docs/closed-loop-bench.md):
   previous new plan id: the world changed only by the robot's own actions, which the plan foresaw
   (an action refused or failed changes nothing by itself, so the re-plans of a refuse-and-re-plan
   loop count here; the planner's reasons are kept in ``replan_reasons``). Their sum is the count.
+- **visible poses fresh**: the share of the planner's cycles in which every block that a camera above
+  can see (not in the hand, under no other block) had a pose younger than the planner's ``max_age``
+  (the report's ``pose_freshness``, from the ``poses`` field of the planner's plan documents).
 - **failure cause**: the report's outcome, the last failed action's reason, and the planner log's last
   verdict line other than ``advance`` (a wait, a re-plan and its reason, an infeasible proof).
 """
@@ -62,6 +65,9 @@ class EpisodeMetrics:
     unprovoked_replans: int
     failure: str = ""
     replan_reasons: list[str] = field(default_factory=list)
+    visible_fresh: float | None = None
+    """Share of the planner's cycles with a fresh pose of every block a camera above can see (the
+    report's ``pose_freshness``); None: the report has no such count (an older planner)."""
 
     @property
     def flip_flops(self) -> int:
@@ -163,7 +169,15 @@ def episode_metrics(report: dict[str, Any], planner_log: str = "") -> EpisodeMet
         unprovoked_replans=unprovoked_replans(changes, [float(d["sim_time"]) for d in disturbances]),
         failure=failure_cause(report, verdicts),
         replan_reasons=[v for v in verdicts if v.startswith("replan:")],
+        visible_fresh=_visible_fresh(report.get("pose_freshness")),
     )
+
+
+def _visible_fresh(counts: Any) -> float | None:
+    """``all_visible_fresh / cycles`` of a report's ``pose_freshness`` (None without cycles)."""
+    if not isinstance(counts, dict) or not counts.get("cycles"):
+        return None
+    return float(counts.get("all_visible_fresh", 0)) / float(counts["cycles"])
 
 
 def read_episode(folder: Path) -> EpisodeMetrics:
