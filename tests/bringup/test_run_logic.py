@@ -23,6 +23,7 @@ from dlgp_bringup.disturbances import (
     resolve_teleport,
 )
 from dlgp_bringup.goal import GoalTolerance, GoalWatch, block_errors, goal_positions, goal_reached, tilt_deg
+from dlgp_bringup.launcher import _Tracker
 from dlgp_bringup.run_report import (
     CONTRACT,
     AppliedDisturbance,
@@ -301,6 +302,7 @@ def test_the_report_says_what_happened_in_json_and_markdown(tmp_path: Path) -> N
         block_errors=[e.to_dict() for e in block_errors(tower_problem(), {"A": pose("A", 0.6, 0.0, 0.03)})],  # type: ignore[arg-type]
         goal_reached_at=11.0,
         pauses={"block poses stale": 2},
+        parks=[7.5],
     )
     json_path, md_path = report.write(tmp_path)
     doc = json.loads(json_path.read_text())
@@ -314,6 +316,17 @@ def test_the_report_says_what_happened_in_json_and_markdown(tmp_path: Path) -> N
     assert "**goal reached**" in text and "re-plans (plan_id changes): 2" in text
     assert "| `/camera/image_raw` | 30.0 |" in text and "block poses stale: 2" in text
     assert "t = 1.00 s (at t = 1 s): teleport B" in text
+    assert (
+        doc["controller_parks"] == [7.5] and "controller parks (after an action, with none coming): 1" in text
+    )
+
+
+def test_the_tracker_counts_each_park_once_from_the_status_documents() -> None:
+    tracker = _Tracker()
+    for t, state, phase in [(1.0, "executing", "retreat"), (2.0, "done", "hold"), (3.1, "done", "park"),
+                            (3.2, "done", "park"), (4.0, "done", "hold"), (5.0, "failed", "park")]:  # fmt: skip
+        tracker.on_status({"state": state, "phase": phase, "action": None}, t)
+    assert tracker.parks == [3.1, 5.0]
 
 
 def test_pose_freshness_counts_the_planners_cycles_and_ignores_documents_without_the_field(

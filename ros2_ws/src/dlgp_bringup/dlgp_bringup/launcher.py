@@ -224,6 +224,8 @@ class _Tracker:
     current: str = "-"
     pauses: dict[str, int] = field(default_factory=dict)
     """How often the controller went into ``paused``, by reason (numbers in parentheses dropped)."""
+    parks: list[float] = field(default_factory=list)
+    """Sim times (s) at which the controller began to park the arm (phase ``park``)."""
     problem: str | None = None
     """The run's problem name: action documents of another problem are not counted."""
     freshness: PoseFreshnessCount = field(default_factory=PoseFreshnessCount)
@@ -236,6 +238,8 @@ class _Tracker:
         if state == "paused" and self.state != "paused":
             reason = str(doc.get("reason", "")).split(" (")[0]
             self.pauses[reason] = self.pauses.get(reason, 0) + 1
+        if doc.get("phase") == "park" and self.phase != "park":
+            self.parks.append(round(sim_time, 4))
         self.state, self.phase = state, doc.get("phase")
         action = doc.get("action")
         if action is None:
@@ -559,6 +563,7 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
         plan_ids=observer.tracker.plan_ids,
         action_changes=observer.tracker.action_changes,
         pauses=dict(observer.tracker.pauses),
+        parks=list(observer.tracker.parks),
         pose_freshness=observer.tracker.freshness,
         disturbances=applied,
         block_errors=errors,

@@ -191,6 +191,8 @@ class RunReport:
     action_changes: list[dict[str, Any]] = field(default_factory=list)
     """Each change of the commanded (plan_id, seq) on /dlgp/action with the sim time (s) it arrived."""
     pauses: dict[str, int] = field(default_factory=dict)
+    parks: list[float] = field(default_factory=list)
+    """Sim times (s) at which the controller began to park the arm out of the camera's way."""
     nodes: dict[str, Any] = field(default_factory=dict)
     pose_freshness: PoseFreshnessCount = field(default_factory=PoseFreshnessCount)
 
@@ -224,6 +226,7 @@ class RunReport:
             "action_changes": self.action_changes,
             "disturbances": [d.to_dict() for d in self.disturbances],
             "controller_pauses": self.pauses,
+            "controller_parks": self.parks,
             "pose_freshness": self.pose_freshness.to_dict(),
             "block_errors": self.block_errors,
             "nodes": self.nodes,
@@ -241,6 +244,8 @@ class RunReport:
             f"re-plans (plan_id changes): {self.replans}",
             "- controller pauses: "
             + (", ".join(f"{reason}: {n}" for reason, n in self.pauses.items()) or "none"),
+            f"- controller parks (after an action, with none coming): {len(self.parks)}"
+            + (f" (at t = {', '.join(f'{t:.2f}' for t in self.parks)} s)" if self.parks else ""),
             f"- poses: {self.pose_freshness.summary()}",
             "- settings: " + ", ".join(f"{k} = {v}" for k, v in self.settings.items()),
             "",
