@@ -3,9 +3,15 @@
 Relax the problem: a block that can be taken (picked with a usable grasp option, :mod:`dlgp_planner.grasps`,
 and not obstructed under the spec's rule) or pulled (a clear table-level block the hand holding the
 hook reaches, far enough out for a pull to end where the hand follows, :mod:`dlgp_planner.pull_reach`,
-while the hook can be taken) vanishes from the table for good. Vanishing is more than any
+while the hook can be taken, with a stop left along its ray by the columns still standing,
+:func:`~dlgp_planner.pull_stops.stops_left`, and a sweep of the hand and the hook that meets none of
+them before the block is in reach, :func:`~dlgp_planner.pull_reach.pull_hand_conflicts`) vanishes
+from the table for good. Vanishing is more than any
 plan can do: a plan puts every block it takes somewhere, where it can only get in the way. And the hand's
 rules are monotone: removing a column never blocks a grasp (it only frees sites and lowers columns).
+The pull's two conditions are monotone too: a column takes stops away and meets the sweep wherever
+it stands, taller or not, and in any plan's state the columns that the relaxation leaves standing
+stand where they stood, at least as tall (the argument of :mod:`dlgp_planner.spec_relaxation`).
 So the set of blocks that the relaxation removes, by repeating this until nothing changes, contains
 every block that any plan can ever take or pull. If a block that the goal must take is not in it, no
 plan exists: :func:`relaxation_proof` says which block and what holds it.
@@ -30,7 +36,8 @@ from dlgp_planner.grasps import (
     pick_options,
     tool_site,
 )
-from dlgp_planner.pull_reach import pull_reach
+from dlgp_planner.pull_reach import pull_hand_conflicts, pull_reach
+from dlgp_planner.pull_stops import pull_stop_conflicts, stops_left
 from dlgp_planner.state import HAND, TABLE, WorldState
 
 
@@ -40,9 +47,37 @@ class Relaxation:
 
     removed: tuple[str, ...]
     stuck: WorldState
+    tool_in_hand: bool = False
+    """Whether the hook was in the hand (it stays there for every pull)."""
 
     def why(self, block: str) -> str:
-        """Why ``block`` cannot be taken in the relaxation's final scene."""
+        """Why ``block`` can be neither taken nor pulled in the relaxation's final scene."""
+        taken = self._why_not_taken(block)
+        pulled = self._why_not_pulled(block)
+        return taken if pulled is None else f"{taken}; no pull: {pulled}"
+
+    def _why_not_pulled(self, block: str) -> str | None:
+        """Why a pull of ``block`` is not possible (None: the problem has no hook, or the block is not a
+        clear table-level block, which :meth:`_why_not_taken` says)."""
+        scene = self.stuck
+        p = scene.problem
+        if p.tool is None or scene.support.get(block) != TABLE or not scene.is_clear(block):
+            return None
+        if not _tool_available(scene, self.tool_in_hand):
+            return "the hook cannot be taken"
+        if not _pull_in_range(scene, block):
+            return f"at r = {geo.radius(scene.xy(block)):.3f} m it is no block a pull can bring into reach"
+        if stops_left(scene, block) <= 0.0:
+            takers = [c.blocker for c in pull_stop_conflicts(scene, block) if c.blocker]
+            return f"{', '.join(takers) or 'the window'} leave{'s' if len(takers) < 2 else ''} no stop on its ray"
+        hand = pull_hand_conflicts(scene, block)
+        if hand:
+            return "; ".join(
+                c.detail if not c.blocker else f"the hand or the hook would meet {c.blocker}" for c in hand
+            )
+        return None
+
+    def _why_not_taken(self, block: str) -> str:
         scene = self.stuck
         if block not in scene.support or scene.support[block] == HAND:
             return f"{block} is not on the table"
@@ -75,23 +110,30 @@ def _takeable(scene: WorldState, block: str) -> bool:
     return any(c.usable for c in option_checks(scene, block, None, pick_options(scene, block)))
 
 
-def _pullable(scene: WorldState, block: str, tool_in_hand: bool) -> bool:
-    if (
-        scene.support.get(block) != TABLE
-        or not scene.is_clear(block)
-        or not _tool_available(scene, tool_in_hand)
-    ):
-        return False
+def _pull_in_range(scene: WorldState, block: str) -> bool:
+    """A pull moves the block toward the base and must end where the hand still follows."""
     p = scene.problem
     assert p.tool is not None
     r = geo.radius(scene.xy(block))
     limits = pull_reach(p)
-    # a pull moves the block toward the base and must end where the hand still follows
     return (
         limits.r_to_min - geo.CHECK_TOL
         <= r
         <= min(p.r_max + p.tool.hook_reach, limits.r_start_max) + geo.CHECK_TOL
     )
+
+
+def _pullable(scene: WorldState, block: str, tool_in_hand: bool) -> bool:
+    if (
+        scene.support.get(block) != TABLE
+        or not scene.is_clear(block)
+        or not _tool_available(scene, tool_in_hand)
+        or not _pull_in_range(scene, block)
+    ):
+        return False
+    # with the columns still standing: a stop left along the ray, and a sweep of the hand and the hook
+    # that meets none of them before the block is in reach (both only get easier as columns go)
+    return stops_left(scene, block) > 0.0 and not pull_hand_conflicts(scene, block)
 
 
 def relax(state: WorldState) -> Relaxation:
@@ -116,7 +158,7 @@ def relax(state: WorldState) -> Relaxation:
                 scene.support.pop(top, None)
                 scene.held = None
                 changed = True
-    return Relaxation(tuple(removed), scene)
+    return Relaxation(tuple(removed), scene, tool_in_hand)
 
 
 def needed_blocks(state: WorldState) -> list[str]:

@@ -151,6 +151,18 @@ def column_takes(state: WorldState, obj: str) -> dict[str, tuple[tuple[float, fl
     return out
 
 
+def stops_left(state: WorldState, obj: str) -> float:
+    """Total length (m) of the stops a pull of the table-level block ``obj`` may end at with the other
+    columns where they stand: :func:`static_stops` less what :func:`column_takes` forbids. Fewer columns
+    never leave less (a column only takes stops away)."""
+    left = static_stops(state, obj)
+    for intervals in column_takes(state, obj).values():
+        for lo, hi in intervals:
+            if hi > lo:
+                left = _subtract(left, lo, hi)
+    return _length(left)
+
+
 def pull_stop_conflicts(state: WorldState, obj: str) -> list[Conflict]:
     """``pull_stops_blocked`` naming each column that forbids part of the allowed stops of a pull of the
     table-level block ``obj``, when together they leave none (the one that forbids the most first);
@@ -177,4 +189,4 @@ def pull_stop_conflicts(state: WorldState, obj: str) -> list[Conflict]:
     ]
 
 
-__all__ = ["column_takes", "pull_stop_conflicts", "static_stops"]
+__all__ = ["column_takes", "pull_stop_conflicts", "static_stops", "stops_left"]
