@@ -240,6 +240,8 @@ def test_metrics_response_returns_and_unprovoked_replans_from_a_report() -> None
     assert m.replan_reasons == ["replan: no plan -> solved plan p1 seq 0 of 4, 3 ms"]
     assert m.visible_fresh is None  # the report has no pose_freshness
     report["pose_freshness"] = {"cycles": 40, "all_fresh": 10, "all_visible_fresh": 30}
+    assert episode_metrics(report, log).visible_fresh is None  # counted by a planner of another rule
+    report["pose_freshness"]["rule"] = "arm shadow not visible"
     assert episode_metrics(report, log).visible_fresh == pytest.approx(0.75)
 
 

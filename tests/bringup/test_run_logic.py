@@ -334,20 +334,23 @@ def test_pose_freshness_counts_the_planners_cycles_and_ignores_documents_without
 ) -> None:
     count = PoseFreshnessCount()
     for poses in (
-        {"stale": [], "unseen": []},
-        {"stale": ["B"], "unseen": []},  # B under A
-        {"stale": ["A", "B"], "unseen": ["A"]},
+        {"stale": [], "unseen": [], "shadowed": []},
+        {"stale": ["B"], "unseen": [], "shadowed": []},  # B under A
+        {"stale": ["A", "B"], "unseen": ["A"], "shadowed": []},
+        {"stale": ["A"], "unseen": [], "shadowed": ["A"]},  # under the arm
         None,  # an older planner: not a cycle that says anything
-        {"stale": "A", "unseen": []},  # malformed: not counted
+        {"stale": ["A"], "unseen": []},  # without shadowed: not counted
+        {"stale": "A", "unseen": [], "shadowed": []},  # malformed: not counted
     ):
         count.add(poses)
-    assert (count.cycles, count.all_fresh, count.all_visible_fresh, count.unseen) == (3, 1, 2, {"A": 1})
+    assert (count.cycles, count.all_fresh, count.all_visible_fresh, count.unseen) == (4, 1, 3, {"A": 1})
     report = RunReport("t2", "goal reached", True, 1.0, 2.0, {}, [], [], [], [], [], [], pose_freshness=count)
     json_path, md_path = report.write(tmp_path)
     assert json.loads(json_path.read_text())["pose_freshness"] == {
-        "cycles": 3, "all_fresh": 1, "all_visible_fresh": 2, "unseen_cycles_by_block": {"A": 1},
+        "cycles": 4, "all_fresh": 1, "all_visible_fresh": 3, "unseen_cycles_by_block": {"A": 1},
+        "rule": "arm shadow not visible",
     }  # fmt: skip
-    assert "every block a camera above can see 2/3 (67 %)" in md_path.read_text()
+    assert "every block a camera above can see 3/4 (75 %)" in md_path.read_text()
 
 
 @pytest.mark.parametrize(("given", "expected"), [(None, "LOCALHOST"), ("SUBNET", "SUBNET")])

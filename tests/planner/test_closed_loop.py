@@ -268,7 +268,11 @@ def test_the_cycle_time_is_measured_and_published() -> None:
     assert (
         outputs[0].plan["cycle"]["last_ms"] >= outputs[1].plan["cycle"]["last_ms"]
     )  # the first one searched
-    assert outputs[-1].plan["poses"] == {"stale": [], "unseen": []}  # the scripted camera sees every block
+    assert outputs[-1].plan["poses"] == {
+        "stale": [],
+        "unseen": [],
+        "shadowed": [],
+    }  # the scripted camera sees every block
 
 
 def test_the_plan_document_names_the_blocks_whose_poses_went_stale() -> None:
@@ -281,7 +285,8 @@ def test_the_plan_document_names_the_blocks_whose_poses_went_stale() -> None:
     name = max(poses, key=lambda b: poses[b].position[2])  # the top of a stack: the camera sees it
     loop.update_poses([p for b, p in poses.items() if b != name])  # name not seen since 1.2 s
     out = loop.cycle(now)
-    assert out.plan["poses"] == {"stale": [name], "unseen": [name]}
+    assert out.plan["poses"]["stale"] == [name] and out.plan["poses"]["unseen"] in ([name], [])
+    assert out.plan["poses"]["unseen"] + out.plan["poses"]["shadowed"] == [name]  # seen or under the arm
 
 
 def _carry_out_unseen(

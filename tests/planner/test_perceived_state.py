@@ -96,20 +96,24 @@ def test_pose_freshness_names_the_stale_blocks_and_those_a_camera_above_should_s
     tower = tower.apply(_move("B", "table", (0.53, -0.25, 0.0))).apply(_move("C", "table", (0.6, 0.0, 0.0)))
     tower = tower.apply(_move("B", "C")).apply(_move("A", "B"))
     poses = true_poses(tower, 10.0)
-    fresh = pose_freshness(problem, poses, 10.2, None, 0.5)
+    fresh = pose_freshness(problem, poses, 10.2)
     assert fresh.stale == () and fresh.unseen == ()
     for b in ("B", "C"):  # under A: stale, but no camera above sees them
         poses[b] = _restamped(poses[b], 3.0)
-    fresh = pose_freshness(problem, poses, 10.2, None, 0.5)
+    fresh = pose_freshness(problem, poses, 10.2)
     assert fresh.stale == ("B", "C") and fresh.unseen == ()
     poses["A"] = _restamped(poses["A"], 9.0)  # the top one too: the camera should see it
-    fresh = pose_freshness(problem, poses, 10.2, None, 0.5)
+    fresh = pose_freshness(problem, poses, 10.2)
     assert fresh.stale == ("A", "B", "C") and fresh.unseen == ("A",)
     # A in the hand: hidden itself, and B, under it a moment ago, is open to the camera now
-    assert pose_freshness(problem, poses, 10.2, "A", 0.5).unseen == ("B",)
+    assert pose_freshness(problem, poses, 10.2, "A").unseen == ("B",)
     del poses["C"]  # never seen: stale, and not known to be covered
-    fresh = pose_freshness(problem, poses, 10.2, "A", 0.5)
+    fresh = pose_freshness(problem, poses, 10.2, "A")
     assert fresh.stale == ("A", "B", "C") and fresh.unseen == ("B", "C")
+    # the arm over B (its TCP beyond B, seen from above): B is in its shadow, C was never seen
+    bx, by = poses["B"].position[0], poses["B"].position[1]
+    fresh = pose_freshness(problem, poses, 10.2, "A", hand_xy=(1.05 * bx, 1.05 * by))
+    assert fresh.unseen == ("C",) and fresh.shadowed == ("B",)
 
 
 def test_the_held_block_is_in_the_hand_whatever_its_last_pose_and_age() -> None:

@@ -129,8 +129,10 @@ class AppliedDisturbance:
 class PoseFreshnessCount:
     """Planner cycles (``/dlgp/plan`` documents that say which poses were stale) and how many had a
     fresh pose of every block (``all_fresh``) and of every block a camera above should see
-    (``all_visible_fresh``: not in the hand, under no other block); ``unseen``: per block, the cycles
-    in which it was stale while a camera above should have seen it."""
+    (``all_visible_fresh``: not in the hand, under no other block, out of the arm's shadow);
+    ``unseen``: per block, the cycles in which it was stale while a camera above should have seen it.
+    Documents without ``poses.shadowed`` (a planner that counted the arm's shadow as visible) are
+    not counted."""
 
     cycles: int = 0
     all_fresh: int = 0
@@ -142,8 +144,8 @@ class PoseFreshnessCount:
         document without it (an older planner) or with a malformed one is not counted."""
         if not isinstance(poses, dict):
             return
-        stale, unseen = poses.get("stale"), poses.get("unseen")
-        if not (isinstance(stale, list) and isinstance(unseen, list)):
+        stale, unseen, shadowed = poses.get("stale"), poses.get("unseen"), poses.get("shadowed")
+        if not (isinstance(stale, list) and isinstance(unseen, list) and isinstance(shadowed, list)):
             return
         self.cycles += 1
         self.all_fresh += not stale
@@ -157,6 +159,7 @@ class PoseFreshnessCount:
             "all_fresh": self.all_fresh,
             "all_visible_fresh": self.all_visible_fresh,
             "unseen_cycles_by_block": dict(sorted(self.unseen.items())),
+            "rule": "arm shadow not visible",
         }
 
     def summary(self) -> str:

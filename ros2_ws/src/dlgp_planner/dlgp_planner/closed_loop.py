@@ -38,10 +38,10 @@ Fields added to the ``dlgp-plan/1`` document: ``plan_id`` and ``seq`` (null with
 (sim time, s), ``revision`` (improvements of later placements adopted under this plan_id),
 ``monitor`` (``{"verdict": keep | advance | replan | wait, "reason": ...}``) and ``cycle``
 (``{"last_ms", "p50_ms", "p95_ms", "count"}``: wall time of steps 1-4 of this cycle and over the last
-:data:`CYCLE_WINDOW` cycles) and ``poses`` (``{"stale": [...], "unseen": [...]}``: the blocks whose
+:data:`CYCLE_WINDOW` cycles) and ``poses`` (``{"stale": [...], "unseen": [...], "shadowed": [...]}``: the blocks whose
 latest perceived pose is older than the perception tolerances' ``max_age`` at this cycle, and of those
-the ones a camera above should see, not in the hand and under no other block:
-:func:`~dlgp_planner.perceived_state.pose_freshness`).
+the ones a camera above should see, not in the hand, under no other block and out of the arm's
+shadow, and the stale ones in the arm's shadow: :func:`~dlgp_planner.perceived_state.pose_freshness`).
 """
 
 from __future__ import annotations
@@ -344,7 +344,8 @@ class ClosedLoopPlanner:
             self.poses,
             now,
             status.holds_after_gripper if status is not None else None,
-            self.config.perception.max_age,
+            self.config.perception,
+            None if status is None or status.ee is None else (status.ee[0], status.ee[1]),
         )
         doc.update(
             plan_id=None if plan is None else plan.plan_id,
@@ -358,7 +359,11 @@ class ClosedLoopPlanner:
                 "p95_ms": round(float(np.percentile(times, 95)), 3),
                 "count": len(times),
             },
-            poses={"stale": list(freshness.stale), "unseen": list(freshness.unseen)},
+            poses={
+                "stale": list(freshness.stale),
+                "unseen": list(freshness.unseen),
+                "shadowed": list(freshness.shadowed),
+            },
         )
         return doc
 

@@ -252,19 +252,37 @@ HELD_Z = 0.3
 @dataclass(frozen=True)
 class PoseFreshness:
     """Which of the problem's blocks have no pose younger than ``max_age`` at a cycle: ``stale`` (all of
-    them, never seen included) and ``unseen``, those of them a camera above should see (not in the hand,
-    no other block's last pose above them: the top of a stack is visible, what is under it is not)."""
+    them, never seen included) and ``unseen``, those of them a camera above should see: not in the
+    hand, no other block's last pose above them (the top of a stack is visible, what is under it is
+    not), and not in the arm's shadow (within ``occlusion_radius`` of the arm seen from above, as
+    :func:`perceive_state` keeps such poses). A block in ``unseen`` is one the camera should have seen
+    and did not: out of its view, or hidden by something the rules do not know."""
 
     stale: tuple[str, ...]
     unseen: tuple[str, ...]
+    shadowed: tuple[str, ...] = ()
+    """The stale blocks in the arm's shadow (not in ``unseen``)."""
 
 
 def pose_freshness(
-    problem: Problem, poses: Mapping[str, BlockPose], now: float, holds: str | None, max_age: float
+    problem: Problem,
+    poses: Mapping[str, BlockPose],
+    now: float,
+    holds: str | None = None,
+    tolerances: PerceptionTolerances | None = None,
+    hand_xy: tuple[float, float] | None = None,
 ) -> PoseFreshness:
     """:class:`PoseFreshness` of ``poses`` (the latest record of each block, as perception sent them)
-    at sim time ``now`` (s), the hand holding ``holds``."""
-    stale = [b for b in problem.block_names if b not in poses or now - poses[b].stamp > max_age]
+    at sim time ``now`` (s), the hand holding ``holds`` with its TCP at ``hand_xy`` (world, m; None: not
+    known, then no block is in the arm's shadow)."""
+    tol = tolerances if tolerances is not None else PerceptionTolerances()
+    stale = [b for b in problem.block_names if b not in poses or now - poses[b].stamp > tol.max_age]
+    tool = problem.tool
+    beyond = tool.hook_reach if tool is not None and holds == tool.name else 0.0
+
+    def shadowed(b: str) -> bool:
+        x, y = poses[b].position[0], poses[b].position[1]
+        return hand_xy is not None and arm_shadow_distance(x, y, hand_xy, beyond) <= tol.occlusion_radius
 
     def covered(b: str) -> bool:
         p = poses[b].position
@@ -277,8 +295,10 @@ def pose_freshness(
             if c in problem.block_names
         )
 
-    unseen = [b for b in stale if b != holds and (b not in poses or not covered(b))]
-    return PoseFreshness(tuple(stale), tuple(unseen))
+    visible = [b for b in stale if b != holds and (b not in poses or not covered(b))]
+    in_shadow = [b for b in visible if b in poses and shadowed(b)]
+    unseen = [b for b in visible if b not in in_shadow]
+    return PoseFreshness(tuple(stale), tuple(unseen), tuple(in_shadow))
 
 
 def poses_of_state(state: WorldState, stamp: float) -> dict[str, BlockPose]:

@@ -175,8 +175,12 @@ def episode_metrics(report: dict[str, Any], planner_log: str = "") -> EpisodeMet
 
 def _visible_fresh(counts: Any) -> float | None:
     """``all_visible_fresh / cycles`` of a report's ``pose_freshness`` (None without cycles)."""
-    if not isinstance(counts, dict) or not counts.get("cycles"):
-        return None
+    if (
+        not isinstance(counts, dict)
+        or not counts.get("cycles")
+        or counts.get("rule") != "arm shadow not visible"
+    ):
+        return None  # none, or counted by a planner that took the arm's shadow as visible
     return float(counts.get("all_visible_fresh", 0)) / float(counts["cycles"])
 
 
