@@ -105,6 +105,24 @@ def arm_shadow_distance(x: float, y: float, hand_xy: tuple[float, float], beyond
     return math.hypot(x - t * hx, y - t * hy)
 
 
+def in_arm_shadow(
+    problem: Problem,
+    pose: BlockPose,
+    holds: str | None,
+    hand_xy: tuple[float, float] | None,
+    tolerances: PerceptionTolerances,
+) -> bool:
+    """Whether ``pose`` lies within ``occlusion_radius`` of the arm seen from above, the TCP at
+    ``hand_xy`` (None: not known, nothing is) and the hook's reach beyond it when the hand ``holds``
+    the tool: the band in which a stale pose is taken as hidden by the arm."""
+    if hand_xy is None:
+        return False
+    tool = problem.tool
+    beyond = tool.hook_reach if tool is not None and holds == tool.name else 0.0
+    distance = arm_shadow_distance(pose.position[0], pose.position[1], hand_xy, beyond)
+    return distance <= tolerances.occlusion_radius
+
+
 def latest_poses(poses: Iterable[BlockPose]) -> dict[str, BlockPose]:
     """The newest pose of each name (a later record wins on equal stamps)."""
     out: dict[str, BlockPose] = {}
@@ -129,13 +147,9 @@ def perceive_state(
     tol = tolerances if tolerances is not None else PerceptionTolerances()
 
     tool = problem.tool
-    beyond = tool.hook_reach if tool is not None and holds == tool.name else 0.0
 
     def hidden_by_hand(pose: BlockPose) -> bool:
-        if hand_xy is None:
-            return False
-        distance = arm_shadow_distance(pose.position[0], pose.position[1], hand_xy, beyond)
-        return distance <= tol.occlusion_radius
+        return in_arm_shadow(problem, pose, holds, hand_xy, tol)
 
     names = problem.block_names
     if holds is not None and holds not in names and (tool is None or holds != tool.name):
@@ -260,7 +274,7 @@ class PoseFreshness:
 
     stale: tuple[str, ...]
     unseen: tuple[str, ...]
-    shadowed: tuple[str, ...] = ()
+    shadowed: tuple[str, ...]
     """The stale blocks in the arm's shadow (not in ``unseen``)."""
 
 
@@ -277,12 +291,6 @@ def pose_freshness(
     known, then no block is in the arm's shadow)."""
     tol = tolerances if tolerances is not None else PerceptionTolerances()
     stale = [b for b in problem.block_names if b not in poses or now - poses[b].stamp > tol.max_age]
-    tool = problem.tool
-    beyond = tool.hook_reach if tool is not None and holds == tool.name else 0.0
-
-    def shadowed(b: str) -> bool:
-        x, y = poses[b].position[0], poses[b].position[1]
-        return hand_xy is not None and arm_shadow_distance(x, y, hand_xy, beyond) <= tol.occlusion_radius
 
     def covered(b: str) -> bool:
         p = poses[b].position
@@ -296,7 +304,7 @@ def pose_freshness(
         )
 
     visible = [b for b in stale if b != holds and (b not in poses or not covered(b))]
-    in_shadow = [b for b in visible if b in poses and shadowed(b)]
+    in_shadow = [b for b in visible if b in poses and in_arm_shadow(problem, poses[b], holds, hand_xy, tol)]
     unseen = [b for b in visible if b not in in_shadow]
     return PoseFreshness(tuple(stale), tuple(unseen), tuple(in_shadow))
 
