@@ -16,6 +16,7 @@ from dlgp_planner.closed_loop import ClosedLoopPlanner, CycleOutput
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.feasibility import goal_conflicts
 from dlgp_planner.perceived_state import perceive_state, poses_of_state
+from dlgp_planner.plan_monitor import TrackedPlan
 from dlgp_planner.validate import validate_plan
 from support.problems import problem_of
 
@@ -289,6 +290,17 @@ def test_the_plan_document_names_the_blocks_whose_poses_went_stale() -> None:
     assert out.plan["poses"]["unseen"] + out.plan["poses"]["shadowed"] == [name]  # seen or under the arm
 
 
+def _fig3_after_one_cycle() -> tuple[ClosedLoopPlanner, ScriptedWorld, TrackedPlan]:
+    """fig3's loop and scripted world after one cycle, and the plan it made."""
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem)
+    world = ScriptedWorld(problem)
+    run(loop, world, 1)
+    plan = loop.monitor.plan
+    assert plan is not None
+    return loop, world, plan
+
+
 def _carry_out_unseen(
     loop: ClosedLoopPlanner, world: ScriptedWorld, obj: str, frozen: dict[str, BlockPose]
 ) -> CycleOutput:
@@ -312,12 +324,8 @@ def _carry_out_unseen(
 def test_a_placed_block_hidden_under_the_hand_is_believed_where_the_plan_put_it() -> None:
     """A camera above cannot see the block the hand hovers over after placing it: done, not seen since,
     it is where the plan put it until a newer pose says otherwise."""
-    problem = problem_of("fig3")
-    loop = ClosedLoopPlanner(problem)
-    world = ScriptedWorld(problem)
-    run(loop, world, 1)
-    plan = loop.monitor.plan
-    assert plan is not None and plan.current is not None
+    loop, world, plan = _fig3_after_one_cycle()
+    assert plan.current is not None
     obj = plan.current.object
     frozen = world.poses(1.0)  # what perception saw before the action
     out = _carry_out_unseen(loop, world, obj, frozen)
@@ -339,17 +347,13 @@ def test_a_block_moved_again_before_it_is_seen_is_believed_where_the_last_move_p
     """The same block placed twice in a row with the hand over it each time (closed loop, Tower-4 s1
     with a block dropped on the base: 15 re-plans of the same move): the second place's belief
     replaces the first's, or the plan just carried out looks wrong and is planned again for ever."""
-    problem = problem_of("fig3")
-    loop = ClosedLoopPlanner(problem)
-    world = ScriptedWorld(problem)
-    run(loop, world, 1)
-    plan = loop.monitor.plan
-    assert plan is not None and plan.current is not None
+    loop, world, plan = _fig3_after_one_cycle()
+    assert plan.current is not None
     obj = plan.current.object
     frozen = world.poses(1.0)
     before = frozen[obj]
     # the belief an earlier place left: on the table elsewhere, newer than the last sighting
-    on_table = (0.35, -0.3, problem.block(obj).height / 2.0)
+    on_table = (0.35, -0.3, loop.problem.block(obj).height / 2.0)
     loop.beliefs[obj] = replace(before, position=on_table, stamp=1.001)
     out = _carry_out_unseen(loop, world, obj, frozen)
     assert plan.seq == 1 and out.verdict == "advance", out.reason

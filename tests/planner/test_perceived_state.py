@@ -71,11 +71,16 @@ def test_noisy_poses_give_the_same_supports_and_table_poses_within_the_noise() -
         assert_same_state(got.state, want, tol=0.004 * math.sqrt(2) + 1e-12)
 
 
-def test_a_three_block_tower_is_inferred_from_heights_and_its_hidden_blocks_may_be_stale() -> None:
-    problem = problem_of("fig3")
-    tower = WorldState.initial(problem)
+def _fig3_tower() -> WorldState:
+    """fig3 with its three blocks stacked C-B-A, C at (0.6, 0)."""
+    tower = WorldState.initial(problem_of("fig3"))
     tower = tower.apply(_move("B", "table", (0.53, -0.25, 0.0))).apply(_move("C", "table", (0.6, 0.0, 0.0)))
-    tower = tower.apply(_move("B", "C")).apply(_move("A", "B"))
+    return tower.apply(_move("B", "C")).apply(_move("A", "B"))
+
+
+def test_a_three_block_tower_is_inferred_from_heights_and_its_hidden_blocks_may_be_stale() -> None:
+    tower = _fig3_tower()
+    problem = tower.problem
     poses = true_poses(tower, 10.0)
     # C and B are hidden under A: their poses were last seen long ago
     for b in ("B", "C"):
@@ -91,10 +96,8 @@ def test_a_three_block_tower_is_inferred_from_heights_and_its_hidden_blocks_may_
 
 
 def test_pose_freshness_names_the_stale_blocks_and_those_a_camera_above_should_see() -> None:
-    problem = problem_of("fig3")
-    tower = WorldState.initial(problem)
-    tower = tower.apply(_move("B", "table", (0.53, -0.25, 0.0))).apply(_move("C", "table", (0.6, 0.0, 0.0)))
-    tower = tower.apply(_move("B", "C")).apply(_move("A", "B"))
+    tower = _fig3_tower()
+    problem = tower.problem
     poses = true_poses(tower, 10.0)
     fresh = pose_freshness(problem, poses, 10.2)
     assert fresh.stale == () and fresh.unseen == ()
