@@ -151,15 +151,21 @@ def column_takes(state: WorldState, obj: str) -> dict[str, tuple[tuple[float, fl
     return out
 
 
+def _without(have: Intervals, taken: tuple[tuple[float, float], ...]) -> Intervals:
+    """``have`` less every non-empty open interval of ``taken`` (one column's, :func:`column_takes`)."""
+    for lo, hi in taken:
+        if hi > lo:
+            have = _subtract(have, lo, hi)
+    return have
+
+
 def stops_left(state: WorldState, obj: str) -> float:
     """Total length (m) of the stops a pull of the table-level block ``obj`` may end at with the other
     columns where they stand: :func:`static_stops` less what :func:`column_takes` forbids. Fewer columns
     never leave less (a column only takes stops away)."""
     left = static_stops(state, obj)
     for intervals in column_takes(state, obj).values():
-        for lo, hi in intervals:
-            if hi > lo:
-                left = _subtract(left, lo, hi)
+        left = _without(left, intervals)
     return _length(left)
 
 
@@ -173,12 +179,8 @@ def pull_stop_conflicts(state: WorldState, obj: str) -> list[Conflict]:
     left = window
     share: dict[str, float] = {}
     for c, intervals in column_takes(state, obj).items():
-        alone = window
-        for lo, hi in intervals:
-            if hi > lo:
-                left = _subtract(left, lo, hi)
-                alone = _subtract(alone, lo, hi)
-        taken = _length(window) - _length(alone)
+        left = _without(left, intervals)
+        taken = _length(window) - _length(_without(window, intervals))
         if taken > 0.0:
             share[c] = taken
     if _length(left) >= MIN_WINDOW:
