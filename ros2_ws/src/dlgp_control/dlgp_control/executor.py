@@ -57,6 +57,18 @@ class _InputFault:
     reason: str
 
 
+def _phase_cycle(phase: Phase, obs: Observation) -> tuple[Setpoint, str | None]:
+    """One cycle of ``phase`` (started now if it has not been): its setpoint, and why it fails now
+    (its own failure, or its time limit passed; None if neither)."""
+    if phase.started is None:
+        phase.start(obs)
+    setpoint = phase.setpoint(obs)
+    reason = phase.failure(obs)
+    if reason is None and phase.elapsed(obs.t) > phase.timeout:
+        reason = f"{phase.name} did not finish within {phase.timeout:.1f} s"
+    return setpoint, reason
+
+
 class ActionExecutor:
     """Runs one action at a time and reports its status; call :meth:`step` every control cycle."""
 
@@ -230,12 +242,7 @@ class ActionExecutor:
 
     def _run(self, obs: Observation) -> Setpoint:
         phase = self._phases[self._index]
-        if phase.started is None:
-            phase.start(obs)
-        setpoint = phase.setpoint(obs)
-        reason = phase.failure(obs)
-        if reason is None and phase.elapsed(obs.t) > phase.timeout:
-            reason = f"{phase.name} did not finish within {phase.timeout:.1f} s"
+        setpoint, reason = _phase_cycle(phase, obs)
         if reason is not None:
             self._fail(obs, reason)
             return self._hold(obs)
@@ -262,12 +269,8 @@ class ActionExecutor:
         assert self.park is not None
         if self._park_phases is None:
             self._park_phases, self._park_index = park_phases(self.scene, self.grip, self.park, obs), 0
-            self._park_phases[0].start(obs)
         phase = self._park_phases[self._park_index]
-        setpoint = phase.setpoint(obs)
-        reason = phase.failure(obs)
-        if reason is None and phase.elapsed(obs.t) > phase.timeout:
-            reason = f"park did not finish within {phase.timeout:.1f} s"
+        setpoint, reason = _phase_cycle(phase, obs)
         if reason is not None:
             self._end_park(obs.tcp, reason)
             return self._hold(obs)
