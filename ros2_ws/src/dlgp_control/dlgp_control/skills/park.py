@@ -20,7 +20,7 @@ from dlgp_interfaces.transforms import Pose
 from dlgp_control.phases import Observation, Phase, Reach
 from dlgp_control.skills.grip import Grip
 from dlgp_control.skills.scene import Scene
-from dlgp_control.skills.transit import StraightUp, needs_rise
+from dlgp_control.skills.transit import needs_rise, rise
 
 PARK = "park"
 """The phase name of both parking moves."""
@@ -29,21 +29,16 @@ PARK = "park"
 def park_phases(scene: Scene, grip: Grip, park: Pose, obs: Observation) -> list[Phase]:
     """The moves from the TCP of ``obs`` to ``park`` (a rise first when the TCP is low), with the
     gripper as the hand's contents want it (closed on a held object, open otherwise)."""
-    cfg = scene.config
     opening = 0.0 if grip.held is not None else scene.empty_opening
-    tolerance = scene.tolerance(False)
     least_z = float(park.position[2])
 
     def toward_park(o: Observation) -> Pose:
         return scene.transit_to(o, grip, park, least_z)[0]
 
-    def transit_height(o: Observation, start: Pose) -> float:
-        return max(float(start.position[2]), scene.transit_z(o, grip))
-
     phases: list[Phase] = []
     if needs_rise(scene, obs) or grip.held is not None:
-        phases.append(StraightUp(PARK, transit_height, opening, tolerance, cfg.phase_timeout))
-    phases.append(Reach(PARK, toward_park, opening, tolerance, cfg.phase_timeout))
+        phases.append(rise(scene, grip, PARK))
+    phases.append(Reach(PARK, toward_park, opening, scene.tolerance(False), scene.config.phase_timeout))
     return phases
 
 

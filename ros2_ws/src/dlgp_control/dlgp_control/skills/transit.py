@@ -65,13 +65,14 @@ def needs_rise(scene: Scene, obs: Observation) -> bool:
     return bool(obs.tcp.position[2] < scene.transit_z(obs, None) - RISE_BELOW_TRANSIT)
 
 
-def rise(scene: Scene, grip: Grip) -> StraightUp:
-    """The ``retreat`` that starts an action from low down: straight up to the transit height with
-    what the hand holds (or stay, if already higher), gripper as it is."""
+def rise(scene: Scene, grip: Grip, name: PhaseName = "retreat") -> StraightUp:
+    """The ``retreat`` that starts an action from low down (or the first move of a park, ``name``
+    ``park``): straight up to the transit height with what the hand holds (or stay, if already
+    higher), gripper as it is."""
 
     def transit_or_anchor(obs: Observation, start: Pose) -> float:
         return max(float(start.position[2]), scene.transit_z(obs, grip))
 
     opening = 0.0 if grip.held is not None else scene.empty_opening
     cfg = scene.config
-    return StraightUp("retreat", transit_or_anchor, opening, scene.tolerance(False), cfg.phase_timeout)
+    return StraightUp(name, transit_or_anchor, opening, scene.tolerance(False), cfg.phase_timeout)
