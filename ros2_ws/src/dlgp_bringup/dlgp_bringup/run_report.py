@@ -125,6 +125,10 @@ class AppliedDisturbance:
         return doc
 
 
+FRESHNESS_RULE = "arm shadow not visible"
+"""The ``rule`` of a :class:`PoseFreshnessCount`: what counts as a block a camera above should see."""
+
+
 @dataclass
 class PoseFreshnessCount:
     """Planner cycles (``/dlgp/plan`` documents that say which poses were stale) and how many had a
@@ -140,8 +144,9 @@ class PoseFreshnessCount:
     unseen: dict[str, int] = field(default_factory=dict)
 
     def add(self, poses: Any) -> None:
-        """Count one plan document's ``poses`` field (``{"stale": [...], "unseen": [...]}``); a
-        document without it (an older planner) or with a malformed one is not counted."""
+        """Count one plan document's ``poses`` field (``{"stale": [...], "unseen": [...], "shadowed":
+        [...]}``); a document without it or without ``shadowed`` (an older planner), or with a
+        malformed one, is not counted."""
         if not isinstance(poses, dict):
             return
         stale, unseen, shadowed = poses.get("stale"), poses.get("unseen"), poses.get("shadowed")
@@ -159,7 +164,7 @@ class PoseFreshnessCount:
             "all_fresh": self.all_fresh,
             "all_visible_fresh": self.all_visible_fresh,
             "unseen_cycles_by_block": dict(sorted(self.unseen.items())),
-            "rule": "arm shadow not visible",
+            "rule": FRESHNESS_RULE,
         }
 
     def summary(self) -> str:

@@ -12,7 +12,7 @@ Definitions (docs/closed-loop-bench.md):
   (an action refused or failed changes nothing by itself, so the re-plans of a refuse-and-re-plan
   loop count here; the planner's reasons are kept in ``replan_reasons``). Their sum is the count.
 - **visible poses fresh**: the share of the planner's cycles in which every block that a camera above
-  can see (not in the hand, under no other block) had a pose younger than the planner's ``max_age``
+  can see (not in the hand, under no other block, out of the arm's shadow) had a pose younger than the planner's ``max_age``
   (the report's ``pose_freshness``, from the ``poses`` field of the planner's plan documents).
 - **failure cause**: the report's outcome, the last failed action's reason, and the planner log's last
   verdict line other than ``advance`` (a wait, a re-plan and its reason, an infeasible proof).
@@ -25,6 +25,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from dlgp_bringup.run_report import FRESHNESS_RULE
 
 #: The planner node's cycle (s of sim time; planner_node plans at 10 Hz).
 PLANNER_PERIOD = 0.1
@@ -175,11 +177,7 @@ def episode_metrics(report: dict[str, Any], planner_log: str = "") -> EpisodeMet
 
 def _visible_fresh(counts: Any) -> float | None:
     """``all_visible_fresh / cycles`` of a report's ``pose_freshness`` (None without cycles)."""
-    if (
-        not isinstance(counts, dict)
-        or not counts.get("cycles")
-        or counts.get("rule") != "arm shadow not visible"
-    ):
+    if not isinstance(counts, dict) or not counts.get("cycles") or counts.get("rule") != FRESHNESS_RULE:
         return None  # none, or counted by a planner that took the arm's shadow as visible
     return float(counts.get("all_visible_fresh", 0)) / float(counts["cycles"])
 
