@@ -52,9 +52,10 @@ START = 0.45
 YAW_STEP = math.pi / 4.0
 """Step (rad) of the walk across the hand yaws."""
 AZIMUTHS = (-1.4, -0.7, 0.0, 0.7, 1.4)
-"""TCP azimuths (rad) whose union the table holds: the controller's null-space posture is the home
-posture (joint 1 at 0), so away from azimuth 0 the arm's redundancy settles a little differently (the
-workspace spans about ±1.33 rad)."""
+"""TCP azimuths (rad) whose union the table holds, on the home posture (joint 1 at 0), where away
+from azimuth 0 the arm's redundancy settles a little differently (the workspace spans about ±1.33 rad).
+The controller's posture faces the target (``dlgp_control.posture``): its arm at any azimuth is the arm
+here at azimuth 0, turned, so the union covers it."""
 PAD_AZIMUTHS = (-1.05, 0.35)
 """Azimuths (rad) between those of :data:`AZIMUTHS` at which the table's pad is measured."""
 AZIMUTH_STEP = 0.35

@@ -28,6 +28,7 @@ from dlgp_control.limits import TorqueLimiter
 from dlgp_control.osc import OperationalSpaceController, OscGains
 from dlgp_control.panda import PandaModel, Vec
 from dlgp_control.phases import Observation, Setpoint
+from dlgp_control.posture import facing_posture
 from dlgp_control.target_velocity import TargetVelocity
 
 
@@ -125,6 +126,8 @@ class ArmController:
         # the way round a large turn of the hand is the one joint 7 can go (hand_turn)
         turn = turn_target(tcp.rotation, setpoint.tcp.rotation, float(q[6]))
         commanded = setpoint.tcp if turn is setpoint.tcp.rotation else Pose(setpoint.tcp.position, turn)
+        # the null space pulls toward the home posture turned to face the target (posture.py)
+        self.osc.posture = facing_posture(commanded.position, self.osc.posture)
         tau = self.osc.terms(kin, q, v, commanded, dt, setpoint.max_speed, twist).tau
         tau = self.limiter(tau, dt)
         error = float(np.linalg.norm(setpoint.tcp.position - tcp.position))

@@ -109,6 +109,8 @@ class OperationalSpaceController:
     def __init__(self, gains: OscGains | None = None, posture: Vec | None = None) -> None:
         self.gains = gains or OscGains()
         self.posture: Vec = np.array(HOME_Q if posture is None else posture, dtype=float)
+        """Joint positions (rad) the null space pulls toward; ``ArmController`` turns it to face each
+        target (:func:`dlgp_control.posture.facing_posture`)."""
         self._integral: Vec = np.zeros(3)
 
     def reset_integral(self) -> None:
