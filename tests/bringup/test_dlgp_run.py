@@ -95,10 +95,31 @@ def test_dlgp_run_bad_input_gives_status_2(tmp_path: Path) -> None:
         assert result.returncode == 2 and "dlgp run: " in result.stderr, result
 
 
+HOSTILE_PLANS = """
+import time, rclpy
+from std_msgs.msg import String
+rclpy.init()
+node = rclpy.create_node("hostile_plans")
+pub = node.create_publisher(String, "/dlgp/plan", 10)
+for _ in range(50):  # until the launcher's subscription has matched, then a few more
+    if pub.get_subscription_count() > 0:
+        break
+    time.sleep(0.1)
+for text in ("not json", '{"format": "dlgp-plan/1", "status": "bogus"}', "[" * 100000, "null") * 3:
+    pub.publish(String(data=text))
+    time.sleep(0.05)
+time.sleep(0.5)
+node.destroy_node()
+rclpy.shutdown()
+"""
+"""Another terminal's process publishing malformed ``/dlgp/plan`` documents into the run's domain."""
+
+
 def test_dlgp_run_builds_a_two_block_tower_through_a_teleport(tmp_path: Path) -> None:
     """Tower-2 (seed 0) with the stand-in planner and block B teleported at t = 1 s, before its move:
     the goal is reached, every contract rate holds, the report says so; an unknown body sent to the
-    running simulator by ``dlgp disturb`` is refused with status 2."""
+    running simulator by ``dlgp disturb`` is refused with status 2, and malformed plan documents from
+    another process are counted in the report, not taken for plans."""
     problem_path, plan_path = tmp_path / "tower-2.json", tmp_path / "tower-2.plan.json"
     bin_dir = Path(sys.executable).parent
     subprocess.run([bin_dir / "dlgp-gen", "tower", "2", "--seed", "0", "-o", problem_path], check=True)
@@ -138,16 +159,25 @@ def test_dlgp_run_builds_a_two_block_tower_through_a_teleport(tmp_path: Path) ->
             capture_output=True,
             text=True,
         )
+        junk = subprocess.run(  # and malformed plan documents: the launcher counts them, nothing else
+            [sys.executable, "-c", HOSTILE_PLANS],
+            env=env_in(domain),
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         stdout, stderr = run.communicate(timeout=340)
     finally:
         if run.poll() is None:
             run.kill()
     assert hostile.returncode == 2 and "unknown body 'Z'" in hostile.stderr, hostile
+    assert junk.returncode == 0, junk.stderr
     assert run.returncode == 0, stdout + stderr
     report = json.loads((out / "report.json").read_text())
     assert report["success"] and report["outcome"] == "goal reached"
     assert [(a["seq"], a["object"]) for a in report["actions_done"]] == [(0, "A"), (1, "B")]
     assert report["plan_ids"] == ["scripted"] and report["replans"] == 0
+    assert report["rejected_documents"]["/dlgp/plan"]["count"] >= 1, report["rejected_documents"]
     (applied,) = report["disturbances"]
     assert applied["sim_time"] >= 1.0 and "teleport B" in applied["disturbance"] and "error" not in applied
     rates = {r["topic"]: r for r in report["rates"]}

@@ -23,7 +23,6 @@ beside the nodes' logs).
 from __future__ import annotations
 
 import importlib.util
-import json
 import os
 import shutil
 import signal
@@ -35,11 +34,13 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from dlgp_interfaces.block_poses import BlockPose, from_marker_array
+from dlgp_interfaces.documents import DocumentError
 from dlgp_interfaces.problem import Problem
 
 from dlgp_bringup.disturbances import BodyState, DisturbanceError
 from dlgp_bringup.goal import GoalTolerance, GoalWatch, block_errors
 from dlgp_bringup.node_process import NodeProcess, params
+from dlgp_bringup.observed_documents import RejectedDocuments, observed_document
 from dlgp_bringup.run_report import (
     CONTRACT,
     AppliedDisturbance,
@@ -230,7 +231,25 @@ class _Tracker:
     """The run's problem name: action documents of another problem are not counted."""
     freshness: PoseFreshnessCount = field(default_factory=PoseFreshnessCount)
     """The planner's cycles and whether each had a fresh pose of every block (its plan documents)."""
+    rejected: dict[str, RejectedDocuments] = field(default_factory=dict)
+    """Documents that failed their topic's checks (:mod:`dlgp_bringup.observed_documents`), by topic."""
     _seen: set[tuple[Any, ...]] = field(default_factory=set)
+
+    def on_document(self, topic: str, text: str, sim_time: float) -> dict[str, Any] | None:
+        """One document of ``/dlgp/action_status``, ``/dlgp/action`` or ``/dlgp/plan`` as it arrived:
+        checked, then counted; the checked document, or None (counted in :attr:`rejected`)."""
+        try:
+            doc = observed_document(topic, text)
+        except DocumentError as exc:
+            self.rejected.setdefault(topic, RejectedDocuments()).add(exc)
+            return None
+        if topic == "/dlgp/action_status":
+            self.on_status(doc, sim_time)
+        elif topic == "/dlgp/plan":
+            self.on_plan(doc)
+        else:
+            self.on_action(doc, sim_time)
+        return doc
 
     def on_status(self, doc: dict[str, Any], sim_time: float) -> None:
         self.holds = (doc.get("hand") or {}).get("holds")
@@ -370,15 +389,9 @@ class RunObserver:
                 self.on_truth()
         elif topic in ("/dlgp/action_status", "/dlgp/action", "/dlgp/plan"):
             stamp = self.sim_time
-            doc = self._document(data)
-            if doc is not None and topic == "/dlgp/action_status":
-                self.tracker.on_status(doc, self.sim_time)
-            elif doc is not None and topic == "/dlgp/plan":
-                self.tracker.on_plan(doc)
-            elif doc is not None and topic == "/dlgp/action":
-                self.tracker.on_action(doc, self.sim_time)
-                if isinstance(doc.get("stamp"), int | float):
-                    stamp = float(doc["stamp"])
+            doc = self.tracker.on_document(topic, self._text(data), self.sim_time)
+            if doc is not None and topic == "/dlgp/action":
+                stamp = float(doc["stamp"])
         elif topic in ("/dlgp/block_poses", "/sim/gripper_command"):
             # block poses carry each object's time last seen, not the frame's: counted at arrival
             stamp = self.sim_time
@@ -390,15 +403,11 @@ class RunObserver:
             self._bag.write_raw(topic, data, round(stamp * 1e9))
 
     @staticmethod
-    def _document(data: bytes) -> dict[str, Any] | None:
+    def _text(data: bytes) -> str:
         from rclpy.serialization import deserialize_message
         from std_msgs.msg import String
 
-        try:
-            doc = json.loads(deserialize_message(data, String).data)
-        except (ValueError, TypeError):
-            return None
-        return doc if isinstance(doc, dict) else None
+        return str(deserialize_message(data, String).data)
 
     def _update_windows(self) -> None:
         if self.always_high_rate:
@@ -564,6 +573,7 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
         action_changes=observer.tracker.action_changes,
         pauses=dict(observer.tracker.pauses),
         parks=list(observer.tracker.parks),
+        rejected_documents={t: r.to_dict() for t, r in observer.tracker.rejected.items()},
         pose_freshness=observer.tracker.freshness,
         disturbances=applied,
         block_errors=errors,

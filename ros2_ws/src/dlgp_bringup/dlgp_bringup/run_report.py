@@ -201,6 +201,8 @@ class RunReport:
     pauses: dict[str, int] = field(default_factory=dict)
     parks: list[float] = field(default_factory=list)
     """Sim times (s) at which the controller began to park the arm out of the camera's way."""
+    rejected_documents: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """Per topic, documents that failed their checks: ``{"count": n, "first": reason}``."""
     nodes: dict[str, Any] = field(default_factory=dict)
     pose_freshness: PoseFreshnessCount = field(default_factory=PoseFreshnessCount)
 
@@ -236,6 +238,7 @@ class RunReport:
             "controller_pauses": self.pauses,
             "controller_parks": self.parks,
             "pose_freshness": self.pose_freshness.to_dict(),
+            "rejected_documents": self.rejected_documents,
             "block_errors": self.block_errors,
             "nodes": self.nodes,
         }
@@ -255,6 +258,13 @@ class RunReport:
             f"- controller parks (after an action, with none coming): {len(self.parks)}"
             + (f" (at t = {', '.join(f'{t:.2f}' for t in self.parks)} s)" if self.parks else ""),
             f"- poses: {self.pose_freshness.summary()}",
+            "- documents rejected: "
+            + (
+                "; ".join(
+                    f"`{t}` {r['count']} (first: {r['first']})" for t, r in self.rejected_documents.items()
+                )
+                or "none"
+            ),
             "- settings: " + ", ".join(f"{k} = {v}" for k, v in self.settings.items()),
             "",
             "## Topic rates (Hz of sim time)",
