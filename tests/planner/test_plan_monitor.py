@@ -11,6 +11,7 @@ from dlgp_planner.controller_status import ControllerStatus
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, Verdict, moved_by, state_differences
 from dlgp_planner.state import WorldState
+from dlgp_planner.task_graph import rule_conflicts
 from support.problems import problem_of
 
 
@@ -117,3 +118,42 @@ def test_a_new_plan_gets_a_new_plan_id() -> None:
     assert first is not None
     second = monitor.adopt(dynamic_tree_search(start.problem, initial=start), start)
     assert (first.plan_id, second.plan_id) == ("p0", "p1") and second.seq == 0
+
+
+def moved_to(state: WorldState, block: str, x: float, y: float) -> WorldState:
+    """``state`` with the table column under ``block`` put at (x, y) (m), yaw kept."""
+    out = state.copy()
+    for b in out.column(out.column_base(block)):
+        out.pose[b] = (x, y, out.pose[b][2])
+    return out
+
+
+def test_an_object_that_moves_where_its_own_action_cannot_take_it_asks_for_a_new_plan() -> None:
+    """The controller follows the object of a running pick or move; moved out of the arm's reach (a
+    pull is needed then), the plan is given up at once, not when the approach stalls."""
+    problem = problem_of("tower")
+    start = WorldState.initial(problem)
+    monitor = PlanMonitor(plan_ids=iter(f"p{i}" for i in range(100)).__next__)
+    plan = monitor.adopt(dynamic_tree_search(problem, initial=start), start)
+    assert plan.current is not None and plan.current.kind in ("pick", "move")
+    obj = plan.current.object
+    monitor.conflicts = lambda state, action: rule_conflicts(state, action, "panda")
+    running = ControllerStatus(1.5, State.EXECUTING, plan.plan_id, 0)
+    assert rule_conflicts(start, plan.current) == []
+    x, y, _ = start.pose[obj]
+    r = math.hypot(x, y)
+    far = moved_to(start, obj, x / r * (start.problem.r_max + 0.1), y / r * (start.problem.r_max + 0.1))
+    verdict = monitor.assess(far, running)
+    assert verdict.verdict == Verdict.REPLAN and f"{obj!r} moved" in verdict.reason, verdict
+    assert "cannot be taken (too_far" in verdict.reason
+    # moved 4 cm toward the base, still within reach and clear: followed, the plan kept
+    near = moved_to(start, obj, x - 0.04 * x / r, y - 0.04 * y / r)
+    assert rule_conflicts(near, plan.current) == []
+    assert monitor.assess(near, running).verdict == Verdict.KEEP
+    # in the hand, or without a rule, the object is not judged
+    in_hand = start.apply(type(plan.current)("pick", obj))
+    assert monitor.assess(
+        in_hand, ControllerStatus(1.5, State.EXECUTING, plan.plan_id, 0, holds=obj)
+    ).verdict == (Verdict.KEEP)
+    monitor.conflicts = None
+    assert monitor.assess(far, running).verdict == Verdict.KEEP

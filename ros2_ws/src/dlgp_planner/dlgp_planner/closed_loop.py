@@ -70,6 +70,7 @@ from dlgp_planner.perceived_state import (
 )
 from dlgp_planner.plan_improvement import PlanImprover, adopt_improvement, merge_improvement
 from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, TrackedPlan, Verdict, default_plan_ids
+from dlgp_planner.task_graph import rule_conflicts
 
 #: Cycles over which the published p50 / p95 cycle times are taken.
 CYCLE_WINDOW = 200
@@ -119,8 +120,11 @@ class ClosedLoopPlanner:
     ) -> None:
         self.problem = problem
         self.config = config if config is not None else LoopConfig()
+        rules = self.config.rules
         self.monitor = PlanMonitor(
-            self.config.monitor, plan_ids if plan_ids is not None else default_plan_ids()
+            self.config.monitor,
+            plan_ids if plan_ids is not None else default_plan_ids(),
+            conflicts=lambda state, action: rule_conflicts(state, action, rules),
         )
         self.poses: dict[str, BlockPose] = {}
         self.status: ControllerStatus | None = None

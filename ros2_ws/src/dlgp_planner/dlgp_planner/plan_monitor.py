@@ -14,7 +14,13 @@ quarter turn: the blocks are square) of where the plan expects it. With the cont
 - it says the current action **failed**: REPLAN;
 - it says the current action is **executing** or **paused**: KEEP while the world matches s_seq on
   everything the action does not move (its object, what stands on it, the hand, and the tool for
-  tool actions and pulls), else REPLAN (a block moved or fell);
+  tool actions and pulls), else REPLAN (a block moved or fell). The object of a pick or a move may
+  move before the hand has it (the controller follows it: its targets are in the object's frame), but
+  not to where the action cannot be taken: with a ``conflicts`` rule (the planner's rules,
+  :func:`~dlgp_planner.task_graph.rule_conflicts`), an object more than ``position`` from s_seq that
+  the action has a conflict for in the perceived state means REPLAN at once (Tower-Tool-4 s1 of the
+  closed-loop bench: C teleported out of reach during its own ``move C`` was followed until the
+  approach stalled 4 s later; a pull is needed there);
 - otherwise (the controller has not taken the action up yet): KEEP while the world matches s_seq, else
   REPLAN.
 
@@ -37,7 +43,11 @@ from dlgp_interfaces.plan import PlanResult
 from dlgp_interfaces.transforms import angle_difference, nearest_equivalent
 
 from dlgp_planner.controller_status import ControllerStatus
+from dlgp_planner.feasibility import Conflict
 from dlgp_planner.state import HAND, WorldState
+
+ConflictRule = Callable[[WorldState, Action], list[Conflict]]
+"""Why an action cannot be taken in a state (empty: it can)."""
 
 QUARTER_TURN = math.pi / 2.0
 
@@ -175,6 +185,9 @@ class PlanMonitor:
     tolerances: MonitorTolerances = field(default_factory=MonitorTolerances)
     plan_ids: Callable[[], str] = field(default_factory=default_plan_ids)
     plan: TrackedPlan | None = None
+    conflicts: ConflictRule | None = None
+    """The rule that judges whether the current pick or move can still be taken when its object has
+    moved during it (None: not judged, the object is followed wherever it goes)."""
 
     def adopt(self, result: PlanResult, start: WorldState) -> TrackedPlan:
         """Make the solved ``result`` (planned from ``start``) the current plan, under a new plan_id."""
@@ -218,11 +231,32 @@ class PlanMonitor:
             diffs = state_differences(perceived, plan.expected, tol, moved_by(plan.expected, current))
             if diffs:
                 return Assessment(Verdict.REPLAN, f"the world changed during action {plan.seq}: {diffs[0]}")
+            moved = self._moved_out_of_its_action(perceived, plan, current)
+            if moved:
+                return Assessment(Verdict.REPLAN, f"during action {plan.seq}: {moved}")
             return Assessment(Verdict.KEEP, f"action {plan.seq} in progress")
         diffs = state_differences(perceived, plan.expected, tol)
         if diffs:
             return Assessment(Verdict.REPLAN, f"the world changed: {diffs[0]}")
         return Assessment(Verdict.KEEP, "the world agrees with the plan")
+
+    def _moved_out_of_its_action(self, perceived: WorldState, plan: TrackedPlan, current: Action) -> str:
+        """Why the object of the current pick or move, moved more than ``position`` from where the plan
+        had it and not in the hand, can no longer be taken by that action ("" if it can, or if it did
+        not move, or without a :attr:`conflicts` rule)."""
+        name = current.object
+        if self.conflicts is None or current.kind not in ("pick", "move") or not perceived.is_block(name):
+            return ""
+        if perceived.support[name] == HAND or plan.expected.support[name] == HAND:
+            return ""
+        (x, y, _), (ex, ey, _) = perceived.pose[name], plan.expected.pose[name]
+        distance = math.hypot(x - ex, y - ey)
+        if distance <= self.tolerances.position:
+            return ""
+        found = self.conflicts(perceived, current)
+        if not found:
+            return ""
+        return f"{name!r} moved {distance:.3f} m, where {current} cannot be taken ({found[0]})"
 
     def advance(self) -> None:
         """The current action is done: the next one becomes current (same plan_id)."""

@@ -105,6 +105,17 @@ RULES = ("panda", "spec")
 paper's abstract domain (its benchmark tables)."""
 
 
+def rule_conflicts(state: WorldState, action: Action, rules: str = "panda") -> list[Conflict]:
+    """Why ``action`` cannot be taken in ``state`` under ``rules`` (:data:`RULES`; empty: it can): the
+    spec's conflicts, then (when it has none, under the panda rules) the hand's and the pull's."""
+    spec = action_conflicts(state, action)
+    if spec or rules == "spec":
+        return spec
+    if action.kind == "pull":
+        return pull_hand_conflicts(state, action.object, action.to)
+    return grasp_conflicts(state, action) or shadow_conflicts(state, action)
+
+
 class TaskGraph:
     """Algorithm 1 over a problem, with a pluggable placement solver, under ``rules`` (:data:`RULES`)."""
 
@@ -292,14 +303,8 @@ class TaskGraph:
         return out
 
     def conflicts(self, state: WorldState, action: Action) -> list[Conflict]:
-        """The spec's conflicts of ``action``, then (when it has none, under the panda rules) the hand's
-        and the pull's."""
-        spec = action_conflicts(state, action)
-        if spec or not self.hand:
-            return spec
-        if action.kind == "pull":
-            return pull_hand_conflicts(state, action.object, action.to)
-        return grasp_conflicts(state, action) or shadow_conflicts(state, action)
+        """:func:`rule_conflicts` under this graph's rules."""
+        return rule_conflicts(state, action, "panda" if self.hand else "spec")
 
     @staticmethod
     def _cleared_sites(
