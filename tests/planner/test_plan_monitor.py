@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 from dlgp_interfaces.action_status import State
+from dlgp_interfaces.actions import TableTarget
 from dlgp_planner.controller_status import ControllerStatus
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, Verdict, moved_by, state_differences
@@ -138,14 +139,22 @@ def test_an_object_that_moves_where_its_own_action_cannot_take_it_asks_for_a_new
     assert plan.current is not None and plan.current.kind in ("pick", "move")
     obj = plan.current.object
     monitor.conflicts = lambda state, action: rule_conflicts(state, action, "panda")
-    running = ControllerStatus(1.5, State.EXECUTING, plan.plan_id, 0)
+    running = ControllerStatus(1.5, State.EXECUTING, plan.plan_id, 0, phase="approach")
     assert rule_conflicts(start, plan.current) == []
     x, y, _ = start.pose[obj]
     r = math.hypot(x, y)
     far = moved_to(start, obj, x / r * (start.problem.r_max + 0.1), y / r * (start.problem.r_max + 0.1))
     verdict = monitor.assess(far, running)
     assert verdict.verdict == Verdict.REPLAN and f"{obj!r} moved" in verdict.reason, verdict
-    assert "cannot be taken (too_far" in verdict.reason
+    assert "cannot be picked (too_far" in verdict.reason
+    # after the release the object stands where the move put it, its yaw a perception-noise 1 mrad
+    # off the plan's target: not judged (the check is for the way to the object, not for the place)
+    assert plan.current.kind == "move" and isinstance(plan.current.to, TableTarget)
+    tx, ty, tyaw = plan.current.to.pose
+    placed = moved_to(start, obj, tx, ty)
+    placed.pose[obj] = (tx, ty, tyaw + 1e-3)
+    releasing = ControllerStatus(1.5, State.EXECUTING, plan.plan_id, 0, phase="release")
+    assert monitor.assess(placed, releasing).verdict == Verdict.KEEP
     # moved 4 cm toward the base, still within reach and clear: followed, the plan kept
     near = moved_to(start, obj, x - 0.04 * x / r, y - 0.04 * y / r)
     assert rule_conflicts(near, plan.current) == []

@@ -16,11 +16,12 @@ quarter turn: the blocks are square) of where the plan expects it. With the cont
   everything the action does not move (its object, what stands on it, the hand, and the tool for
   tool actions and pulls), else REPLAN (a block moved or fell). The object of a pick or a move may
   move before the hand has it (the controller follows it: its targets are in the object's frame), but
-  not to where the action cannot be taken: with a ``conflicts`` rule (the planner's rules,
-  :func:`~dlgp_planner.task_graph.rule_conflicts`), an object more than ``position`` from s_seq that
-  the action has a conflict for in the perceived state means REPLAN at once (Tower-Tool-4 s1 of the
-  closed-loop bench: C teleported out of reach during its own ``move C`` was followed until the
-  approach stalled 4 s later; a pull is needed there);
+  not to where it cannot be picked: with a ``conflicts`` rule (the planner's rules,
+  :func:`~dlgp_planner.task_graph.rule_conflicts`), an object more than ``position`` from s_seq,
+  while the hand goes to it (``approach``, ``descend``), that a pick of it has a conflict for in the
+  perceived state means REPLAN at once (Tower-Tool-4 s1 of the closed-loop bench: C teleported out of
+  reach during its own ``move C`` was followed until the approach stalled 4 s later; a pull is
+  needed there);
 - otherwise (the controller has not taken the action up yet): KEEP while the world matches s_seq, else
   REPLAN.
 
@@ -48,6 +49,9 @@ from dlgp_planner.state import HAND, WorldState
 
 ConflictRule = Callable[[WorldState, Action], list[Conflict]]
 """Why an action cannot be taken in a state (empty: it can)."""
+
+BEFORE_GRASP = ("approach", "descend")
+"""The controller's phases of a pick or move in which the hand goes to its object (docs/control.md)."""
 
 QUARTER_TURN = math.pi / 2.0
 
@@ -231,7 +235,7 @@ class PlanMonitor:
             diffs = state_differences(perceived, plan.expected, tol, moved_by(plan.expected, current))
             if diffs:
                 return Assessment(Verdict.REPLAN, f"the world changed during action {plan.seq}: {diffs[0]}")
-            moved = self._moved_out_of_its_action(perceived, plan, current)
+            moved = self._moved_out_of_reach(perceived, plan, current, status)
             if moved:
                 return Assessment(Verdict.REPLAN, f"during action {plan.seq}: {moved}")
             return Assessment(Verdict.KEEP, f"action {plan.seq} in progress")
@@ -240,23 +244,28 @@ class PlanMonitor:
             return Assessment(Verdict.REPLAN, f"the world changed: {diffs[0]}")
         return Assessment(Verdict.KEEP, "the world agrees with the plan")
 
-    def _moved_out_of_its_action(self, perceived: WorldState, plan: TrackedPlan, current: Action) -> str:
-        """Why the object of the current pick or move, moved more than ``position`` from where the plan
-        had it and not in the hand, can no longer be taken by that action ("" if it can, or if it did
-        not move, or without a :attr:`conflicts` rule)."""
+    def _moved_out_of_reach(
+        self, perceived: WorldState, plan: TrackedPlan, current: Action, status: ControllerStatus | None
+    ) -> str:
+        """Why the object of the current pick or move, which has moved more than ``position`` from where
+        the plan had it while the hand goes to it (phases :data:`BEFORE_GRASP`), can no longer be
+        picked: the conflicts of a pick of it in the perceived state ("" if it can be, if it did not
+        move, once the hand has it, or without a :attr:`conflicts` rule). Only the pick is judged: where
+        the object goes is the plan's, and its yaw there follows the grasp (a move's table target keeps
+        the yaw the plan saw, which perception noise alone puts 1 mrad off)."""
         name = current.object
         if self.conflicts is None or current.kind not in ("pick", "move") or not perceived.is_block(name):
             return ""
-        if perceived.support[name] == HAND or plan.expected.support[name] == HAND:
+        if status is None or status.phase not in BEFORE_GRASP or perceived.support[name] == HAND:
             return ""
         (x, y, _), (ex, ey, _) = perceived.pose[name], plan.expected.pose[name]
         distance = math.hypot(x - ex, y - ey)
         if distance <= self.tolerances.position:
             return ""
-        found = self.conflicts(perceived, current)
+        found = self.conflicts(perceived, Action("pick", name))
         if not found:
             return ""
-        return f"{name!r} moved {distance:.3f} m, where {current} cannot be taken ({found[0]})"
+        return f"{name!r} moved {distance:.3f} m, to where it cannot be picked ({found[0]})"
 
     def advance(self) -> None:
         """The current action is done: the next one becomes current (same plan_id)."""
