@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import time
 
 import rclpy
@@ -239,7 +240,7 @@ class PlannerNode(Node):
         )
         guard_clock(self, self.reject)
         count_received(self, self.reject.counter)
-        self._last_event: tuple[str, str | None] | None = None
+        self._last_event: tuple[str, str | None, str | None] | None = None
         self._stats_wall = time.monotonic()
         self.get_logger().info(
             f"problem {self.problem.name}: planning at {rate:g} Hz, DTS ({config.rules} rules) up to "
@@ -301,7 +302,10 @@ class PlannerNode(Node):
         self.pub_plan.publish(String(data=json.dumps(out.plan)))
         if out.action is not None:
             self.pub_action.publish(String(data=json.dumps(out.action.to_dict())))
-        event = (out.plan["status"], out.plan["plan_id"])
+        # a keep's reason class too ("action 2 in progress", "world state unknown during the action"),
+        # so that the log says when and why the plan went unwatched, not only when it changed
+        keep = re.sub(r"\d+", "k", out.reason.split(" (")[0]) if out.verdict == "keep" else None
+        event = (out.plan["status"], out.plan["plan_id"], keep)
         if out.verdict in ("replan", "advance") or event != self._last_event:
             self.get_logger().info(
                 f"{out.verdict}: {out.reason} -> {out.plan['status']} plan {out.plan['plan_id']} "
