@@ -24,7 +24,7 @@ import numpy as np
 from dlgp_control.panda import PandaModel
 from dlgp_interfaces.actions import Action, HolderTarget, TableTarget
 from dlgp_interfaces.block_poses import from_marker_array
-from dlgp_interfaces.problem import parse_problem, resolve_problem
+from dlgp_interfaces.problem import initial_block_pose, parse_problem, resolve_problem
 from dlgp_interfaces.transforms import Pose, top_down_hand
 from dlgp_sim.simulation import Simulation
 
@@ -51,6 +51,13 @@ REACH_DIRECTIONS = (
 """0.3 m reaches from the start pose (0.4, 0, 0.3) m that stay in the workspace (r >= 0.25 m, z > 0.05 m)."""
 
 
+STATIC_CLEARANCE = 0.16
+"""Static-error targets lie at least this far (m, in xy) from every column of the scene: the palm reaches
+0.105 m from the TCP and a block's corner 0.035 m from its centre, so the hand cannot touch a block
+(the first draw of seed 0, 7.6 cm from fig3's C-B column at 7 cm above the table, rested the fingers on
+it: 41.6 mm of "static error")."""
+
+
 def _fixed(pose: Pose) -> Callable[[float], Pose]:
     return lambda t: pose
 
@@ -59,12 +66,20 @@ def osc_accuracy(panda: PandaModel) -> list[str]:
     """Static error at 8 targets, 0.3 m reaches in 8 directions, a circle tracked at two speeds."""
     problem = resolve_problem("fig3")
     rng = np.random.default_rng(0)
-    static = []
-    for _ in range(8):
+    columns = [initial_block_pose(problem, b.name)[0][:2] for b in problem.blocks]
+    static: list[tuple[float, float]] = []
+    while len(static) < 8:
         xyz = (*polar(rng.uniform(0.35, 0.7), rng.uniform(-0.9, 0.9)), rng.uniform(0.06, 0.35))
         target = Pose(np.array(xyz), top_down_hand(rng.uniform(-0.8, 0.8)))
+        if min(math.dist(xyz[:2], c) for c in columns) < STATIC_CLEARANCE:
+            continue  # the hand would rest on a block there: an error of contact, not of the controller
         _, rows = track_pose(Simulation(problem), panda, _fixed(target), 3.0)
-        static.append((np.max(np.linalg.norm(rows[-200:, :3], axis=1)), np.degrees(np.max(rows[-200:, 3]))))
+        static.append(
+            (
+                float(np.max(np.linalg.norm(rows[-200:, :3], axis=1))),
+                float(np.degrees(np.max(rows[-200:, 3]))),
+            )
+        )
     reach = []
     for direction in REACH_DIRECTIONS:
         sim = Simulation(problem)
@@ -110,7 +125,7 @@ def osc_accuracy(panda: PandaModel) -> list[str]:
     lines = [
         "| figure | value |",
         "|---|---|",
-        f"| static error, 8 random targets (last 0.2 s of 3 s) | position max {1e3 * s[:, 0].max():.3f} mm, "
+        f"| static error, 8 random targets 0.16 m clear of the blocks (last 0.2 s of 3 s) | position max {1e3 * s[:, 0].max():.3f} mm, "
         f"orientation max {s[:, 1].max():.3f} deg |",
         f"| 0.3 m reach, 8 directions in the workspace: settling into 2 mm | max {r[:, 0].max():.3f} s, mean {r[:, 0].mean():.3f} s |",
         f"| 0.3 m reach: overshoot along the reach | max {1e3 * r[:, 1].max():.2f} mm |",
