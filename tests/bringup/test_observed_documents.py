@@ -59,11 +59,19 @@ def test_a_hostile_document_is_rejected_and_counted_not_tracked(topic: str, text
     assert rejected.count == 1 and 0 < len(rejected.first) <= MAX_REASON
 
 
-def test_a_non_finite_stamp_is_refused_even_where_the_schema_takes_any_number(fig3_path: Path) -> None:
+def test_a_non_finite_or_absurd_stamp_is_refused_even_where_the_schema_takes_any_number(
+    fig3_path: Path,
+) -> None:
     for topic, doc in good_documents(fig3_path).items():
         text = json.dumps({**doc, "stamp": float("inf")})  # json.dumps writes Infinity, json.loads reads it
         with pytest.raises(ValueError, match="stamp: must be finite"):
             observed_document(topic, text)
+        for stamp in (
+            1e300,
+            -1.0,
+        ):  # 1e300 s overflowed the bag's integer nanoseconds (a schema may refuse -1 first)
+            with pytest.raises(ValueError, match="stamp"):
+                observed_document(topic, json.dumps({**doc, "stamp": stamp}))
 
 
 def test_the_nodes_own_documents_are_accepted_and_tracked(fig3_path: Path) -> None:

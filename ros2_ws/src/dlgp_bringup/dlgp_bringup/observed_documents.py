@@ -3,7 +3,7 @@
 ``/dlgp/action_status``, ``/dlgp/action`` and ``/dlgp/plan`` carry JSON in ``std_msgs/String``; any
 process in the run's ROS domain can publish on them (a client in another terminal, by design). The
 launcher's observer checks each against its schema (``dlgp_interfaces/schemas``) and a finite
-``stamp``; one that fails is not counted as an action done, a plan or a re-plan, and is counted in the
+``stamp`` within 0 .. :data:`MAX_STAMP`; one that fails is not counted as an action done, a plan or a re-plan, and is counted in the
 run report instead (``rejected_documents``: per topic, how many and the first reason), so that a
 malformed or hostile document neither stops the run nor goes unnoticed.
 """
@@ -23,6 +23,10 @@ SCHEMAS: dict[str, str] = {"/dlgp/action_status": "status", "/dlgp/action": "act
 MAX_REASON = 300
 """Characters of a rejection reason kept in the report."""
 
+MAX_STAMP = 1e9
+"""Largest ``stamp`` (s of sim time) taken: the bag writes stamps in integer nanoseconds, and 1e300 s
+(a finite number the schema takes) would overflow them."""
+
 
 def observed_document(topic: str, text: str) -> dict[str, Any]:
     """The document ``text`` of ``topic`` (a key of :data:`SCHEMAS`), decoded and checked;
@@ -35,6 +39,8 @@ def observed_document(topic: str, text: str) -> dict[str, Any]:
     stamp = doc.get("stamp")
     if isinstance(stamp, int | float) and not math.isfinite(float(stamp)):
         raise DocumentError("stamp", "must be finite")
+    if isinstance(stamp, int | float) and not 0.0 <= float(stamp) <= MAX_STAMP:
+        raise DocumentError("stamp", f"{float(stamp):g} s is outside 0 .. {MAX_STAMP:g} s")
     return dict(doc)
 
 
