@@ -66,10 +66,8 @@ def test_a_non_finite_or_absurd_stamp_is_refused_even_where_the_schema_takes_any
         text = json.dumps({**doc, "stamp": float("inf")})  # json.dumps writes Infinity, json.loads reads it
         with pytest.raises(ValueError, match="stamp: must be finite"):
             observed_document(topic, text)
-        for stamp in (
-            1e300,
-            -1.0,
-        ):  # 1e300 s overflowed the bag's integer nanoseconds (a schema may refuse -1 first)
+        # 1e300 s would overflow the bag's integer nanoseconds; a schema may refuse -1 first
+        for stamp in (1e300, -1.0):
             with pytest.raises(ValueError, match="stamp"):
                 observed_document(topic, json.dumps({**doc, "stamp": stamp}))
 

@@ -40,7 +40,7 @@ from dlgp_interfaces.problem import Problem
 from dlgp_bringup.disturbances import BodyState, DisturbanceError
 from dlgp_bringup.goal import GoalTolerance, GoalWatch, block_errors
 from dlgp_bringup.node_process import NodeProcess, params
-from dlgp_bringup.observed_documents import RejectedDocuments, observed_document
+from dlgp_bringup.observed_documents import SCHEMAS, RejectedDocuments, observed_document
 from dlgp_bringup.run_report import (
     CONTRACT,
     AppliedDisturbance,
@@ -387,7 +387,7 @@ class RunObserver:
             stamp = self.sim_time
             if self.on_truth is not None:
                 self.on_truth()
-        elif topic in ("/dlgp/action_status", "/dlgp/action", "/dlgp/plan"):
+        elif topic in SCHEMAS:  # the JSON documents
             stamp = self.sim_time
             doc = self.tracker.on_document(topic, self._text(data), self.sim_time)
             if doc is not None and topic == "/dlgp/action":

@@ -3,9 +3,10 @@
 ``/dlgp/action_status``, ``/dlgp/action`` and ``/dlgp/plan`` carry JSON in ``std_msgs/String``; any
 process in the run's ROS domain can publish on them (a client in another terminal, by design). The
 launcher's observer checks each against its schema (``dlgp_interfaces/schemas``) and a finite
-``stamp`` within 0 .. :data:`MAX_STAMP`; one that fails is not counted as an action done, a plan or a re-plan, and is counted in the
-run report instead (``rejected_documents``: per topic, how many and the first reason), so that a
-malformed or hostile document neither stops the run nor goes unnoticed.
+``stamp`` within 0 .. :data:`MAX_STAMP`; one that fails is not counted as an action done, a plan
+or a re-plan, and is counted in the run report instead (``rejected_documents``: per topic, how many
+and the first reason), so that a malformed or hostile document neither stops the run nor goes
+unnoticed.
 """
 
 from __future__ import annotations
@@ -37,10 +38,11 @@ def observed_document(topic: str, text: str) -> dict[str, Any]:
         raise DocumentError("", f"malformed JSON: {getattr(exc, 'msg', exc)}") from exc
     check_schema(doc, SCHEMAS[topic])
     stamp = doc.get("stamp")
-    if isinstance(stamp, int | float) and not math.isfinite(float(stamp)):
-        raise DocumentError("stamp", "must be finite")
-    if isinstance(stamp, int | float) and not 0.0 <= float(stamp) <= MAX_STAMP:
-        raise DocumentError("stamp", f"{float(stamp):g} s is outside 0 .. {MAX_STAMP:g} s")
+    if isinstance(stamp, int | float):
+        if not math.isfinite(float(stamp)):
+            raise DocumentError("stamp", "must be finite")
+        if not 0.0 <= float(stamp) <= MAX_STAMP:
+            raise DocumentError("stamp", f"{float(stamp):g} s is outside 0 .. {MAX_STAMP:g} s")
     return dict(doc)
 
 

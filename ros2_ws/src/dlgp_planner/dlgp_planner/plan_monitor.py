@@ -235,7 +235,7 @@ class PlanMonitor:
             diffs = state_differences(perceived, plan.expected, tol, moved_by(plan.expected, current))
             if diffs:
                 return Assessment(Verdict.REPLAN, f"the world changed during action {plan.seq}: {diffs[0]}")
-            moved = self._moved_out_of_reach(perceived, plan, current, status)
+            moved = self._unpickable_after_moving(perceived, plan, current, status)
             if moved:
                 return Assessment(Verdict.REPLAN, f"during action {plan.seq}: {moved}")
             return Assessment(Verdict.KEEP, f"action {plan.seq} in progress")
@@ -244,7 +244,7 @@ class PlanMonitor:
             return Assessment(Verdict.REPLAN, f"the world changed: {diffs[0]}")
         return Assessment(Verdict.KEEP, "the world agrees with the plan")
 
-    def _moved_out_of_reach(
+    def _unpickable_after_moving(
         self, perceived: WorldState, plan: TrackedPlan, current: Action, status: ControllerStatus | None
     ) -> str:
         """Why the object of the current pick or move, which has moved more than ``position`` from where
