@@ -52,6 +52,21 @@ def test_gap_matches_brute_force() -> None:
             assert sampled < 1e-3
 
 
+def test_gap_equals_the_polygon_distance_of_the_squares() -> None:
+    """The plain-float gap is the numpy polygon distance of the two squares, overlaps included."""
+    rng = np.random.default_rng(7)
+    overlaps = 0
+    for _ in range(2000):
+        c1 = rng.uniform(-0.5, 0.5, 2)
+        c2 = c1 + rng.uniform(-0.12, 0.12, 2)
+        y1, y2 = rng.uniform(-4, 4, 2)
+        fast = geo.footprint_gap(c1, y1, c2, y2, 0.05)
+        slow = geo.polygon_distance(geo.square_corners(c1, y1, 0.05), geo.square_corners(c2, y2, 0.05))
+        assert fast == pytest.approx(slow, abs=1e-15)
+        overlaps += slow == 0.0
+    assert 100 < overlaps < 1900  # both branches met
+
+
 def test_keepout_guarantees_clearance_for_any_yaw() -> None:
     """u on the boundary of K(c, b) leaves gap >= clearance whatever both yaws are (the spec's claim)."""
     rng = np.random.default_rng(2)

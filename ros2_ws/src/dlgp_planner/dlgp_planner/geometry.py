@@ -97,12 +97,50 @@ def polygon_distance(pa: np.ndarray, pb: np.ndarray) -> float:
 def footprint_gap(
     c1: Sequence[float] | np.ndarray, yaw1: float, c2: Sequence[float] | np.ndarray, yaw2: float, size: float
 ) -> float:
-    """gap(b, c): Euclidean distance (m) between two square footprints of side ``size``."""
-    d = math.hypot(float(c1[0]) - float(c2[0]), float(c1[1]) - float(c2[1]))
-    if d <= size:
+    """gap(b, c): Euclidean distance (m) between two square footprints of side ``size``.
+
+    :func:`polygon_distance` of the two :func:`square_corners`, computed in plain floats (the
+    generators ask it tens of thousands of times per 50-block layout; numpy's per-call overhead made it
+    5x slower). The two agree to within 1e-15 m (``tests/planner/test_geometry.py``)."""
+    x1, y1, x2, y2 = float(c1[0]), float(c1[1]), float(c2[0]), float(c2[1])
+    if math.hypot(x1 - x2, y1 - y2) <= size:
         # Inscribed circles (radius size/2) touch or overlap: the squares overlap.
         return 0.0
-    return polygon_distance(square_corners(c1, yaw1, size), square_corners(c2, yaw2, size))
+    pa, pb = _square_xy(x1, y1, yaw1, size), _square_xy(x2, y2, yaw2, size)
+    if _squares_overlap(pa, pb):
+        return 0.0
+    best = math.inf
+    for poly, other in ((pa, pb), (pb, pa)):
+        for i in range(4):
+            ax, ay = other[i]
+            ex, ey = other[(i + 1) % 4][0] - ax, other[(i + 1) % 4][1] - ay
+            denom = max(ex * ex + ey * ey, 1e-300)
+            for px, py in poly:
+                rx, ry = px - ax, py - ay
+                t = min(1.0, max(0.0, (rx * ex + ry * ey) / denom))
+                dx, dy = rx - t * ex, ry - t * ey
+                best = min(best, dx * dx + dy * dy)
+    return math.sqrt(best)
+
+
+def _square_xy(x: float, y: float, yaw: float, size: float) -> list[tuple[float, float]]:
+    """:func:`square_corners` as a list of (x, y) floats."""
+    h = size / 2.0
+    c, s = math.cos(yaw), math.sin(yaw)
+    return [(x + (lx * c - ly * s), y + (lx * s + ly * c)) for lx, ly in ((h, h), (-h, h), (-h, -h), (h, -h))]
+
+
+def _squares_overlap(pa: list[tuple[float, float]], pb: list[tuple[float, float]]) -> bool:
+    """:func:`_polygons_overlap` of two squares given as :func:`_square_xy`."""
+    for poly in (pa, pb):
+        for i in range(4):
+            (ax, ay), (bx, by) = poly[i], poly[(i + 1) % 4]
+            nx, ny = ay - by, bx - ax
+            proj_a = [px * nx + py * ny for px, py in pa]
+            proj_b = [px * nx + py * ny for px, py in pb]
+            if max(proj_a) < min(proj_b) or max(proj_b) < min(proj_a):
+                return False
+    return True
 
 
 def keepout_half_side(size: float, clearance: float) -> float:
