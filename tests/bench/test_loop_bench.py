@@ -12,14 +12,25 @@ import pytest
 from dlgp_bench.loop.bench import (
     BEGIN,
     END,
+    Episode,
+    csv_rows,
+    episode_folder,
     offline_plan,
     problem_of,
+    read_csv_episodes,
+    run_episode,
     run_problem_episode,
     section,
     write_csv,
 )
-from dlgp_bench.loop.conditions import ROWS
-from dlgp_bench.loop.metrics import episode_metrics, plan_returns, unprovoked_replans
+from dlgp_bench.loop.conditions import ADVERSARIAL_ROWS, ALL_ROWS, ROWS
+from dlgp_bench.loop.metrics import (
+    EpisodeMetrics,
+    Response,
+    episode_metrics,
+    plan_returns,
+    unprovoked_replans,
+)
 from dlgp_bench.loop.schedules import (
     EARLY_DROP,
     OUT_OF_REACH_FRACTION,
@@ -39,7 +50,7 @@ from dlgp_planner.generators import generate
 
 #: ROS domains of this file's episode (below the other tests' pools and the bench's own 20..119).
 _DOMAINS = DomainPool(10, 10, stride=5)
-CASES = [(row, seed) for row in ROWS for seed in range(4)]
+CASES = [(row, seed) for row in ALL_ROWS for seed in range(4)]
 
 
 def _start(problem: Problem, name: str) -> tuple[float, float]:
@@ -123,7 +134,7 @@ def test_tower_after_replays_the_plans_moves() -> None:
     assert after_one.after_actions == 1 and after_one.disturbance.body == "A"  # B was just moved
 
 
-@pytest.mark.parametrize(("row", "seed"), [c for c in CASES if ROWS[c[0]][0] != "op"])
+@pytest.mark.parametrize(("row", "seed"), [c for c in CASES if ALL_ROWS[c[0]][0] != "op"])
 def test_tower_knock_takes_the_planned_towers_top_block_off(row: str, seed: int) -> None:
     problem = problem_of(row, seed)
     actions = _plan(problem)
@@ -136,7 +147,7 @@ def test_tower_knock_takes_the_planned_towers_top_block_off(row: str, seed: int)
     assert entry.after_actions == 2 or not tower_after(problem, actions, entry.after_actions - 1)
 
 
-@pytest.mark.parametrize(("row", "seed"), [c for c in CASES if ROWS[c[0]][0] != "op"])
+@pytest.mark.parametrize(("row", "seed"), [c for c in CASES if ALL_ROWS[c[0]][0] != "op"])
 def test_on_base_drops_a_block_still_to_be_placed_onto_the_tower_base(row: str, seed: int) -> None:
     problem = problem_of(row, seed)
     assert isinstance(problem.goal, TowerGoal)
@@ -201,6 +212,46 @@ def test_unknown_condition_is_refused() -> None:
 
 def _change(t: float, plan_id: str, seq: int) -> dict[str, object]:
     return {"sim_time": t, "plan_id": plan_id, "seq": seq}
+
+
+def test_adversarial_rows_draw_the_adversarial_generators_layouts(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import dlgp_planner.generators as generators
+
+    for row, (family, size) in ADVERSARIAL_ROWS.items():
+        assert row.startswith("adv:") and row not in ROWS
+        assert problem_of(row, 1).to_dict() == generators.generate_adversarial(family, size, 1).to_dict()
+        assert ":" not in episode_folder(tmp_path, row, 1, "knock").name
+
+    def no_layout(family: str, x: int, seed: int) -> Problem:
+        raise generators.GenerationError("no layout of the pattern in 200 draws")
+
+    monkeypatch.setattr(generators, "generate_adversarial", no_layout)
+    e = run_episode("adv:OP-6", 0, "none", tmp_path, 10.0, 0, report_only=True)
+    assert e.metrics is None and e.note == "n/a: the adversarial generator drew no layout"
+
+
+def test_an_earlier_runs_csv_reads_back_as_the_same_rows(tmp_path: Path) -> None:
+    """--previous: what write_csv wrote comes back as episodes that write the same CSV lines."""
+    ran = EpisodeMetrics(
+        success=False, outcome="budget exhausted", sim_time=60.0, wall_time=301.5, rtf=0.2, replans=3,
+        actions_done=2, responses=[Response(6.5, "teleport A", 0.8), Response(9.0, "knock B", None)],
+        returns=1, unprovoked_replans=2, failure="budget exhausted; pick A: slipped", visible_fresh=0.75,
+    )  # fmt: skip
+    episodes = [
+        Episode("Tower-8", 3, "knock", ran),
+        Episode("OP-6", 0, "none", EpisodeMetrics(True, "goal reached", 17.0, 43.6, None, 0, 4, [], 0, 0)),
+        Episode("OP-12", 1, "none", None, "not run: infeasible from the start", "proof"),
+        Episode("OP-6", 0, "out_of_reach", None, "n/a: no hook in this problem"),
+    ]
+    write_csv(tmp_path / "loop.csv", episodes)
+    back = read_csv_episodes(tmp_path / "loop.csv")
+    assert set(back) == {("Tower-8", 3, "knock"), ("OP-6", 0, "none")}  # only episodes that ran
+    strip = [{k: v for k, v in r.items() if k != "note"} for r in csv_rows(episodes[:2])]
+    assert [{k: v for k, v in r.items() if k != "note"} for r in csv_rows(list(back.values()))] == strip
+    assert [r.cycles for r in back[("Tower-8", 3, "knock")].metrics.responses] == [pytest.approx(8.0), None]
+    assert all(e.note == "from CSV" for e in back.values())
 
 
 def test_metrics_response_returns_and_unprovoked_replans_from_a_report() -> None:

@@ -2,15 +2,16 @@
 
     dlgp-loop-bench [--rows Tower-4 OP-6 ...] [--seeds N | A-B | a,b] [--conditions none knock ...]
                     [--budget SIM_S] [--timeout WALL_S] [--runs DIR] [--out MD] [--csv CSV]
-                    [--rerun | --report-only]
+                    [--rerun | --report-only] [--previous CSV]
 
 Each episode is one ``dlgp run PROBLEM [--disturb SCHEDULE]`` (a subprocess, in its own
 ``ROS_DOMAIN_ID``, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``), run one at a time, on the problem
-``dlgp-gen FAMILY X --seed S`` draws (unfiltered) and the schedule
+``dlgp-gen FAMILY X --seed S`` draws (unfiltered; ``--adversarial`` for the ``adv:`` rows) and the schedule
 :func:`dlgp_bench.loop.schedules.schedule_for` generates from it. Its folder ``RUNS/ROW-sSEED-CONDITION``
 keeps the problem, the schedule, ``report.json`` and the nodes' logs; an episode whose folder already
 holds a ``report.json`` is read, not run again (unless ``--rerun``), so a bench can be resumed and its
-table rebuilt. The Markdown section (between :data:`BEGIN` and :data:`END`) goes to ``--out``, one CSV
+table rebuilt; ``--previous`` takes the episodes of an earlier run's CSV for the cells whose folder
+RUNS lacks (a table over runs whose folders are gone). The Markdown section (between :data:`BEGIN` and :data:`END`) goes to ``--out``, one CSV
 line per episode to ``--csv``; progress on stderr.
 """
 
@@ -19,6 +20,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import os
 import platform
 import subprocess
@@ -31,7 +33,7 @@ from pathlib import Path
 from dlgp_interfaces.plan import PlanResult
 from dlgp_interfaces.problem import Problem, save_problem
 
-from dlgp_bench.loop.conditions import CONDITIONS, ROWS
+from dlgp_bench.loop.conditions import ADVERSARIAL_ROWS, ALL_ROWS, CONDITIONS
 from dlgp_bench.loop.metrics import EpisodeMetrics, read_episode
 from dlgp_bench.loop.schedules import NotApplicableError, schedule_for
 from dlgp_bench.report import recorded_command, replace_marked_section
@@ -57,11 +59,20 @@ class Episode:
 
 
 def problem_of(row: str, seed: int) -> Problem:
-    """The problem of ``row`` and ``seed``: ``dlgp-gen FAMILY X --seed SEED``, unfiltered."""
-    from dlgp_planner.generators import generate
+    """The problem of ``row`` and ``seed``: ``dlgp-gen FAMILY X --seed SEED`` (with ``--adversarial``
+    for the rows of :data:`~dlgp_bench.loop.conditions.ADVERSARIAL_ROWS`), unfiltered. Raises
+    :class:`~dlgp_planner.generators.GenerationError` where the adversarial generator draws no layout."""
+    from dlgp_planner.generators import generate, generate_adversarial
 
-    family, size = ROWS[row]
+    family, size = ALL_ROWS[row]
+    if row in ADVERSARIAL_ROWS:
+        return generate_adversarial(family, size, seed)
     return generate(family, size, seed)
+
+
+def episode_folder(runs: Path, row: str, seed: int, condition: str) -> Path:
+    """``RUNS/ROW-sSEED-CONDITION`` (the ``:`` of an adversarial row's name as ``-``)."""
+    return runs / f"{row.replace(':', '-')}-s{seed}-{condition}"
 
 
 def offline_plan(problem: Problem) -> PlanResult:
@@ -92,9 +103,15 @@ def run_episode(
     timeout: float | None = None,
 ) -> Episode:
     """Run (or read back) one episode of the bench's table; n/a where the condition does not apply."""
+    from dlgp_planner.generators import GenerationError
+
     run_args = () if timeout is None else ("--timeout", f"{timeout:g}")
+    try:
+        problem = problem_of(row, seed)
+    except GenerationError:
+        return Episode(row, seed, condition, None, "n/a: the adversarial generator drew no layout")
     return run_problem_episode(
-        row, seed, problem_of(row, seed), condition, runs, budget, domain, rerun, run_args, report_only
+        row, seed, problem, condition, runs, budget, domain, rerun, run_args, report_only
     )
 
 
@@ -119,7 +136,7 @@ def run_problem_episode(
         schedule = schedule_for(problem, condition, plan.actions if plan.solved else ())
     except NotApplicableError as exc:
         return Episode(row, seed, condition, None, f"n/a: {exc}")
-    folder = runs / f"{row}-s{seed}-{condition}"
+    folder = episode_folder(runs, row, seed, condition)
     if (folder / "report.json").exists() and not rerun:
         return Episode(row, seed, condition, read_episode(folder), "read back")
     if report_only:
@@ -140,6 +157,41 @@ def run_problem_episode(
     if not (folder / "report.json").exists():
         return Episode(row, seed, condition, None, f"no report (dlgp run exit status {status})")
     return Episode(row, seed, condition, read_episode(folder))
+
+
+def _float(text: str) -> float | None:
+    return None if text in ("", "-") else float(text)
+
+
+def read_csv_episodes(path: Path) -> dict[tuple[str, int, str], Episode]:
+    """The episodes that ran in an earlier bench's CSV (:func:`write_csv`), by (row, seed, condition),
+    note ``from CSV``: its numbers as written (the responses' sim times and descriptions are not in
+    the CSV; nor are the re-plans' reasons)."""
+    from dlgp_bench.loop.metrics import Response
+
+    out: dict[tuple[str, int, str], Episode] = {}
+    with open(path, newline="") as handle:
+        for r in csv.DictReader(handle):
+            if not r["outcome"]:
+                continue
+            latencies = [_float(t) for t in r["response_sim_s"].split(";") if t]
+            metrics = EpisodeMetrics(
+                success=r["success"] == "True",
+                outcome=r["outcome"],
+                sim_time=float(r["sim_time_s"]),
+                wall_time=float(r["wall_time_s"]),
+                rtf=_float(r["rtf"]),
+                replans=int(r["replans"]),
+                actions_done=int(r["actions_done"]),
+                responses=[Response(math.nan, "", latency) for latency in latencies],
+                returns=int(r["plan_returns"]),
+                unprovoked_replans=int(r["unprovoked_replans"]),
+                failure=r["failure"],
+                visible_fresh=_float(r["visible_fresh"]),
+            )
+            key = (r["row"], int(r["seed"]), r["condition"])
+            out[key] = Episode(*key, metrics, "from CSV")
+    return out
 
 
 def _number(value: float | None, digits: int = 1) -> str:
@@ -294,7 +346,7 @@ def parse_seeds(text: str) -> list[int]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="dlgp-loop-bench", description=(__doc__ or "").splitlines()[0])
-    parser.add_argument("--rows", nargs="+", choices=list(ROWS), default=list(ROWS))
+    parser.add_argument("--rows", nargs="+", choices=list(ALL_ROWS), default=list(ALL_ROWS))
     parser.add_argument("--seeds", default="10", help="N (seeds 0..N-1), a range A-B or a list a,b,c")
     parser.add_argument("--conditions", nargs="+", choices=CONDITIONS, default=list(CONDITIONS))
     parser.add_argument("--budget", type=float, default=300.0, help="sim-time budget per episode (s)")
@@ -306,16 +358,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--csv", type=Path, help="CSV file, one line per episode")
     parser.add_argument("--rerun", action="store_true", help="run episodes again that have a report")
     parser.add_argument(
+        "--previous",
+        type=Path,
+        help="an earlier run's CSV: its episodes stand for the cells RUNS has no report of (not run again)",
+    )
+    parser.add_argument(
         "--report-only", action="store_true", help="run nothing: tabulate the episodes RUNS holds"
     )
     args = parser.parse_args(argv)
     start = time.monotonic()
     episodes: list[Episode] = []
+    previous = read_csv_episodes(args.previous) if args.previous is not None else {}
     plan = [(r, s, c) for r in args.rows for s in parse_seeds(args.seeds) for c in args.conditions]
     for k, (row, seed, condition) in enumerate(plan):
         print(f"[loop-bench] {k + 1}/{len(plan)} {row} s{seed} {condition} ...", file=sys.stderr, flush=True)
         t0 = time.monotonic()
         domain = DOMAIN_BASE + k % 100
+        earlier = previous.get((row, seed, condition))
+        have_report = (episode_folder(args.runs, row, seed, condition) / "report.json").exists()
+        if earlier is not None and not args.rerun and not have_report:
+            episodes.append(earlier)
+            print("[loop-bench]   from the CSV of --previous", file=sys.stderr, flush=True)
+            continue
         episode = run_episode(
             row, seed, condition, args.runs, args.budget, domain, args.rerun, args.report_only, args.timeout
         )

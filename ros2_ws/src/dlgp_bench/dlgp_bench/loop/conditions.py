@@ -13,3 +13,15 @@ ROWS: dict[str, tuple[str, int]] = {
     "Tower-8": ("tower", 8),
     "Tower-Tool-4": ("tower_tool", 4),
 }
+
+#: Rows of the adversarial generator (``dlgp-gen FAMILY X --adversarial --seed S``: layouts the
+#: family generator does not draw, e.g. the tower's base taken, blocks stacked in reverse, blocks by
+#: the holder), name -> (family, number of blocks).
+ADVERSARIAL_ROWS: dict[str, tuple[str, int]] = {
+    "adv:OP-6": ("op", 6),
+    "adv:Tower-8": ("tower", 8),
+    "adv:Tower-Tool-4": ("tower_tool", 4),
+}
+
+#: Every row the bench knows, in table order.
+ALL_ROWS: dict[str, tuple[str, int]] = ROWS | ADVERSARIAL_ROWS
