@@ -8,6 +8,7 @@ import math
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 from dlgp_bench.loop.bench import (
     BEGIN,
@@ -45,8 +46,10 @@ from dlgp_bench.report import replace_marked_section
 from dlgp_bringup.ros_graph import DomainPool
 from dlgp_bringup.schedule import Knock, Teleport, parse_schedule
 from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
+from dlgp_interfaces.hook import resting_footprint
 from dlgp_interfaces.problem import BlockSpec, HoldingGoal, Problem, TowerGoal, initial_block_pose
 from dlgp_planner.generators import generate
+from dlgp_planner.polygons import point_polygon_distance
 
 #: ROS domains of this file's episode (below the other tests' pools and the bench's own 20..119).
 _DOMAINS = DomainPool(10, 10, stride=5)
@@ -161,8 +164,10 @@ def test_on_base_drops_a_block_still_to_be_placed_onto_the_tower_base(row: str, 
     assert not actions or actions[0].object != body
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(10))
 def test_out_of_reach_lies_beyond_r_max_within_the_hooks_reach_on_a_free_spot(seed: int) -> None:
+    """Seeds 3 and 6 drew a spot by the holder's rails under the rule before, where no pull could
+    bring the block back (seed 6: the planner proved it)."""
     problem = generate("tower_tool", 4, seed)
     assert problem.tool is not None
     doc = schedule_for(problem, "out_of_reach", _plan(problem))
@@ -175,6 +180,9 @@ def test_out_of_reach_lies_beyond_r_max_within_the_hooks_reach_on_a_free_spot(se
     assert radius == pytest.approx(problem.r_max + OUT_OF_REACH_FRACTION * problem.tool.hook_reach, abs=1e-3)
     assert _in_workspace(problem, spot)
     assert _clear_of_others(problem, entry.disturbance.body, spot)
+    size = next(b.size for b in problem.blocks if b.name == entry.disturbance.body)
+    away = point_polygon_distance(np.asarray(spot), resting_footprint(problem.tool))
+    assert away >= problem.tool.hook_reach + size / math.sqrt(2.0)
 
 
 @pytest.mark.parametrize("family", ["tower", "op"])

@@ -16,7 +16,8 @@ expected to be that one (the same search on the same start), and the report show
   farthest from it, after action 2 (a world change that invalidates the plan mid-way).
 - ``out_of_reach``: once action 1 is done, a block still to be placed (:func:`block_to_disturb`; OP:
   the target) is teleported to a free spot at ``r_max + 0.4 hook_reach`` from the robot base: beyond
-  ``r_max``, within ``r_max + hook_reach``. Only where the problem has the hook (else ``n/a``).
+  ``r_max``, within ``r_max + hook_reach``, the hook's reach away from its holder's rails (a way back
+  by a pull). Only where the problem has the hook (else ``n/a``).
 - ``on_base``: once action 1 is done, that block still to be placed is dropped onto the tower base
   (a teleport to the base's (x, y)); where the plan's action 1 itself puts the tower's first block on
   the base, the drop comes during action 1 instead, at sim time :data:`EARLY_DROP` (before the
@@ -30,8 +31,11 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
+from dlgp_interfaces.hook import resting_footprint
 from dlgp_interfaces.problem import HoldingGoal, Problem, TowerGoal, initial_block_pose
+from dlgp_planner.polygons import point_polygon_distance
 
 from dlgp_bench.loop.conditions import CONDITIONS
 
@@ -147,14 +151,22 @@ def block_to_disturb(problem: Problem, actions: Sequence[Action] = ()) -> str:
 
 def out_of_reach_spot(problem: Problem, body: str) -> tuple[float, float]:
     """A free spot at ``r_max + OUT_OF_REACH_FRACTION * hook_reach`` from the base, nearest in azimuth
-    to ``body``'s start (the azimuth is searched in 5 degree steps either side)."""
+    to ``body``'s start (the azimuth is searched in 5 degree steps either side), and farther from the
+    resting hook's footprint (its holder's rails included) than the hook's reach plus the block's
+    footprint radius: wherever the hook stands to pull the block back, it cannot meet the rails (a
+    spot by the rails, Tower-Tool-4 seed 6, left no pull: a disturbance without a way back)."""
     if problem.tool is None:
         raise NotApplicableError("no hook in this problem")
     radius = problem.r_max + OUT_OF_REACH_FRACTION * problem.tool.hook_reach
     (x, y, _), _ = initial_block_pose(problem, body)
     azimuth = math.atan2(y, x)
     angles = [azimuth + math.radians(5.0 * k * s) for k in range(37) for s in ((1, -1) if k else (1,))]
-    return free_spot(problem, body, [(radius * math.cos(a), radius * math.sin(a)) for a in angles])
+    holder = resting_footprint(problem.tool)
+    size = next(b.size for b in problem.blocks if b.name == body)
+    away = problem.tool.hook_reach + size / math.sqrt(2.0)
+    spots = [(radius * math.cos(a), radius * math.sin(a)) for a in angles]
+    spots = [p for p in spots if point_polygon_distance(np.asarray(p), holder) >= away]
+    return free_spot(problem, body, spots)
 
 
 def beside_farthest_obstacle(problem: Problem, body: str) -> tuple[float, float]:
