@@ -47,3 +47,16 @@ def test_under_the_pandas_rules_the_optimised_plan_keeps_the_hands_rules(family:
         assert "breaks the hand's rules" not in " ".join(full.notes)  # the program itself kept them
         optimised += full.status == "optimal"
     assert optimised >= 1
+
+
+def test_the_spec_program_holds_dts_pull_ends_on_the_resting_hooks_footprint() -> None:
+    """Under the spec's rules DTS may end a pull where the resting hook lies (a rule of the Panda's
+    table only); the program took the hook's footprint under either rules, could not hold DTS's plan
+    (Tower-Tool-8 seed 0: G pulled to (0.528, -0.411), inside it) and raised while building, which
+    stopped Table III. Its rules are DTS's now: the plan is kept or improved, never refused."""
+    p = generate("tower_tool", 8, 0)
+    dts = dynamic_tree_search(p, rules="spec")
+    full = full_optimization(p, dts.actions, time_limit=10.0, rules="spec")
+    assert full.status in ("optimal", "time_limit")
+    assert validate_plan(p, full.actions).ok
+    assert full.ee_displacement <= dts.ee_displacement + 1e-9

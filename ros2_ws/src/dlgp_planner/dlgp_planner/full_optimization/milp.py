@@ -6,8 +6,8 @@ value (used or not by the backend: see :mod:`dlgp_planner.mip_backends`).
 
 Constraints, at the time of each action (the skeleton fixes which columns stand where):
 
-- every slot lies in P (its half-planes), outside the static regions (r_min, holder, hook, tower
-  base) and outside K(c) = the square of half-side keepout_half_side + PLANNER_MARGIN around every
+- every slot lies in P (its half-planes), outside the static regions (r_min, holder, tower base, and
+  under the Panda's rules the resting hook's footprint, as DTS has them) and outside K(c) = the square of half-side keepout_half_side + PLANNER_MARGIN around every
   column c standing then; when c's position is itself a slot, the keep-out is the disjunction over the
   four half-planes of R(yaw_c)^T (u - u_c);
 - at each pull, the variable columns standing then keep out of the rectangle of half-width
@@ -110,6 +110,7 @@ class SkeletonProgram:
         self.backend: MipBackend = make_backend(solver)
         self.start_values = [np.asarray(u, dtype=float) for u in start_values]
         self.active = active
+        self.hand = hand
         self.norm_precision = norm_precision
         #: The extra facets of :meth:`_sharpen` (all norm terms together).
         self.n_extra_facets = 0
@@ -220,7 +221,7 @@ class SkeletonProgram:
                 A, bb = pg.outward_halfplanes(feasible_region(s))
                 for n, o in zip(A, bb, strict=True):
                     m.add(float(n[0]) * hx + float(n[1]) * hy <= float(o))
-                for static in static_regions(s, a.object):
+                for static in static_regions(s, a.object, resting_hook=self.hand):
                     self.outside(here, static.normals, static.offsets, None)
                 for c in s.columns():
                     if c == a.object:

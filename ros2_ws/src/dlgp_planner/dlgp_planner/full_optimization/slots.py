@@ -170,7 +170,7 @@ def build_skeleton(
                     pos[a.object] = target
                     frames.append(target)
                     continue
-                prob = pull_placement_problem(s, a.object, [s.xy(a.object)])
+                prob = pull_placement_problem(s, a.object, [s.xy(a.object)], resting_hook=hand)
                 if hand:
                     prob = restrict_pull(prob, problem, s, a.object)
                 assert prob.line is not None
@@ -180,7 +180,7 @@ def build_skeleton(
                 s_dts = float((np.asarray(a.to.pose[:2]) - p0) @ d)
                 line = (p0, d, min(s_lo, s_dts), max(min(s_hi, corridor), s_dts))
             slot = Slot(len(slots), i, np.asarray(a.to.pose[:2], dtype=float), line)
-            slot.relaxation = static_regions(s, a.object) + [
+            slot.relaxation = static_regions(s, a.object, resting_hook=hand) + [
                 ForbiddenRegion.from_polygon(c, keepout_square(xy, s.yaw(c), a_plain))
                 for c in s.columns()
                 if c != a.object and not isinstance(xy := pos[c], Slot)
