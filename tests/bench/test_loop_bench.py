@@ -260,6 +260,16 @@ def test_an_earlier_runs_csv_reads_back_as_the_same_rows(tmp_path: Path) -> None
     assert [{k: v for k, v in r.items() if k != "note"} for r in csv_rows(list(back.values()))] == strip
     assert [r.cycles for r in back[("Tower-8", 3, "knock")].metrics.responses] == [pytest.approx(8.0), None]
     assert all(e.note == "from CSV" for e in back.values())
+    (tmp_path / "other.csv").write_text("row,seed\nOP-6,0\n")
+    with pytest.raises(ValueError, match="not a dlgp-loop-bench CSV"):
+        read_csv_episodes(tmp_path / "other.csv")
+    lines = (tmp_path / "loop.csv").read_text().splitlines()
+    (tmp_path / "cut.csv").write_text("\n".join([lines[0], lines[1].replace("60.0", "sixty", 1)]) + "\n")
+    with pytest.raises(ValueError, match="line 2"):
+        read_csv_episodes(tmp_path / "cut.csv")
+    (tmp_path / "short.csv").write_text("\n".join([lines[0], lines[1][:40]]) + "\n")
+    with pytest.raises(ValueError, match="line 2"):
+        read_csv_episodes(tmp_path / "short.csv")
 
 
 def test_metrics_response_returns_and_unprovoked_replans_from_a_report() -> None:

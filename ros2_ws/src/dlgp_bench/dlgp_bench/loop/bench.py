@@ -166,32 +166,49 @@ def _float(text: str) -> float | None:
 def read_csv_episodes(path: Path) -> dict[tuple[str, int, str], Episode]:
     """The episodes that ran in an earlier bench's CSV (:func:`write_csv`), by (row, seed, condition),
     note ``from CSV``: its numbers as written (the responses' sim times and descriptions are not in
-    the CSV; nor are the re-plans' reasons)."""
-    from dlgp_bench.loop.metrics import Response
-
+    the CSV; nor are the re-plans' reasons). A file that is not such a CSV raises ValueError naming
+    the file and the line."""
     out: dict[tuple[str, int, str], Episode] = {}
     with open(path, newline="") as handle:
-        for r in csv.DictReader(handle):
-            if not r["outcome"]:
-                continue
-            latencies = [_float(t) for t in r["response_sim_s"].split(";") if t]
-            metrics = EpisodeMetrics(
-                success=r["success"] == "True",
-                outcome=r["outcome"],
-                sim_time=float(r["sim_time_s"]),
-                wall_time=float(r["wall_time_s"]),
-                rtf=_float(r["rtf"]),
-                replans=int(r["replans"]),
-                actions_done=int(r["actions_done"]),
-                responses=[Response(math.nan, "", latency) for latency in latencies],
-                returns=int(r["plan_returns"]),
-                unprovoked_replans=int(r["unprovoked_replans"]),
-                failure=r["failure"],
-                visible_fresh=_float(r["visible_fresh"]),
-            )
-            key = (r["row"], int(r["seed"]), r["condition"])
-            out[key] = Episode(*key, metrics, "from CSV")
+        reader = csv.DictReader(handle)
+        missing = [f for f in CSV_FIELDS if f not in (reader.fieldnames or [])]
+        if missing:
+            raise ValueError(f"{path}: not a dlgp-loop-bench CSV (no column {', '.join(missing)})")
+        for line, record in enumerate(reader, start=2):
+            try:
+                episode = _csv_episode(record)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{path}, line {line}: {exc}") from exc
+            if episode is not None:
+                out[(episode.row, episode.seed, episode.condition)] = episode
     return out
+
+
+def _csv_episode(r: dict[str, str]) -> Episode | None:
+    """One line of :func:`write_csv` as an episode that ran (None: a cell that did not run)."""
+    from dlgp_bench.loop.metrics import Response
+
+    short = [k for k in CSV_FIELDS if r.get(k) is None]
+    if short:
+        raise ValueError(f"no value for {', '.join(short)}")
+    if not r["outcome"]:
+        return None
+    latencies = [_float(t) for t in r["response_sim_s"].split(";") if t]
+    metrics = EpisodeMetrics(
+        success=r["success"] == "True",
+        outcome=r["outcome"],
+        sim_time=float(r["sim_time_s"]),
+        wall_time=float(r["wall_time_s"]),
+        rtf=_float(r["rtf"]),
+        replans=int(r["replans"]),
+        actions_done=int(r["actions_done"]),
+        responses=[Response(math.nan, "", latency) for latency in latencies],
+        returns=int(r["plan_returns"]),
+        unprovoked_replans=int(r["unprovoked_replans"]),
+        failure=r["failure"],
+        visible_fresh=_float(r["visible_fresh"]),
+    )
+    return Episode(r["row"], int(r["seed"]), r["condition"], metrics, "from CSV")
 
 
 def _number(value: float | None, digits: int = 1) -> str:
@@ -368,7 +385,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     start = time.monotonic()
     episodes: list[Episode] = []
-    previous = read_csv_episodes(args.previous) if args.previous is not None else {}
+    try:
+        previous = read_csv_episodes(args.previous) if args.previous is not None else {}
+    except (OSError, ValueError) as exc:
+        parser.error(f"--previous: {exc}")
     plan = [(r, s, c) for r in args.rows for s in parse_seeds(args.seeds) for c in args.conditions]
     for k, (row, seed, condition) in enumerate(plan):
         print(f"[loop-bench] {k + 1}/{len(plan)} {row} s{seed} {condition} ...", file=sys.stderr, flush=True)
