@@ -69,6 +69,7 @@ bench: setup
 	$(BIN)/dlgp-control-bench --seeds 10 --ros-seconds 30 --rtf 1 0.5 --out docs/benchmarks.md
 	$(BIN)/dlgp-execute-bench --seeds 20 --jobs 2 --out docs/benchmarks.md
 	$(BIN)/dlgp-dts-bench --draws 1000 --rules spec --tag spec --jobs 2 --resume --out docs/benchmarks.md
+	$(BIN)/dlgp-dts-bench --draws 1000 --rules spec --tag spec-op50 --rows op-50 --jobs 2 --out docs/benchmarks.md
 	$(BIN)/dlgp-dts-bench --draws 100 --rules panda --tag panda --jobs 2 --resume --out docs/benchmarks.md
 	$(BIN)/dlgp-dts-bench --reference 300 --jobs 2 --out docs/benchmarks.md
 	$(BIN)/dlgp-bench --table 2 --seeds 15 --jobs 2 --out docs/benchmarks.md
@@ -82,7 +83,7 @@ bench-tables: setup
 	$(BIN)/dlgp-bench --table 1 --methods DTS --tag dts --seeds 15 --clock cpu --out docs/benchmarks.md
 
 # The closed loop (docs/closed-loop-bench.md): 10 seeds of OP-6, OP-12, Tower-4, Tower-8 and
-# Tower-Tool-4 under 4 conditions, each episode a `dlgp run` with perception (3-6 min of wall time each
+# Tower-Tool-4 and of the adversarial OP-6, Tower-8 and Tower-Tool-4 under 4 conditions, each episode a `dlgp run` with perception (3-6 min of wall time each
 # on a 2-core machine: hours). Resumable: an episode whose folder holds a report is not run again.
 bench-loop: setup
 	$(BIN)/dlgp-loop-bench --seeds 10 --budget 120 --timeout 900 --runs out/loop-bench --out docs/closed-loop-bench.md --csv docs/benchmarks/closed-loop.csv
