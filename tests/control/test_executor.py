@@ -192,7 +192,9 @@ def test_a_phase_that_does_not_finish_in_time_fails_the_action() -> None:
     assert driver.run_until_finished(60.0)
     assert driver.executor.state == State.FAILED
     reason = driver.executor.reason
-    assert reason is not None and reason.endswith("did not finish within 3.0 s")
+    assert reason is not None and "did not finish within 3.0 s: the TCP " in reason
+    # it says how far the reach got: the world's hand moves at 0.05 m/s, so it was still on its way
+    assert "mm from its target" in reason and "moving at" in reason and "moving at 0 mm/s" not in reason
     assert held_still(driver, 0.5) < 1e-12
 
 

@@ -66,6 +66,9 @@ def _phase_cycle(phase: Phase, obs: Observation) -> tuple[Setpoint, str | None]:
     reason = phase.failure(obs)
     if reason is None and phase.elapsed(obs.t) > phase.timeout:
         reason = f"{phase.name} did not finish within {phase.timeout:.1f} s"
+        progress = phase.progress(obs)
+        if progress:
+            reason = f"{reason}: {progress}"
     return setpoint, reason
 
 

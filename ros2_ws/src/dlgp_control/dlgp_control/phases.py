@@ -118,6 +118,10 @@ class Phase:
         """Whether the action returns to the previous phase now (its object moved away)."""
         return False
 
+    def progress(self, obs: Observation) -> str:
+        """Where the phase stands now, for a failure's reason (empty: nothing to say)."""
+        return ""
+
     def done(self, obs: Observation) -> str | None:
         """The phase has finished: act on it; a returned reason fails the action."""
         return None
@@ -222,6 +226,21 @@ class Reach(Phase):
     def failure(self, obs: Observation) -> str | None:
         reason = None if self.check is None else self.check(obs)
         return reason if reason is not None else self._stalled(obs)
+
+    def progress(self, obs: Observation) -> str:
+        """The TCP's offset from the last target and its speed (and joints at their limits): what a
+        time limit's failure reports, so that a reach that crept or circled says how far it got."""
+        if self._last_target is None:
+            return ""
+        offset = self._last_target.position - obs.tcp.position
+        angle = float(np.linalg.norm(orientation_error(self._last_target.rotation, obs.tcp.rotation)))
+        text = (
+            f"the TCP {1000 * float(np.linalg.norm(offset)):.0f} mm from its target "
+            f"({1000 * float(offset[2]):+.0f} mm in height, {1000 * float(np.linalg.norm(offset[:2])):.0f} mm "
+            f"sideways, {np.degrees(angle):.0f} deg turned), moving at {1000 * obs.tcp_speed:.0f} mm/s"
+        )
+        limits = joints_at_limits(obs.q)
+        return f"{text}, {', '.join(limits)}" if limits else text
 
     def _stalled(self, obs: Observation) -> str | None:
         if self._last_target is None:
