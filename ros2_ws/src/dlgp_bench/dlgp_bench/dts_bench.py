@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from dlgp_interfaces.problem import Problem
+from dlgp_planner.dts import MAX_STATES
 
 from dlgp_bench.report import recorded_command, replace_marked_section
 
@@ -219,7 +220,7 @@ def draws_markdown(
         "over the TaskGraph's alternatives) and `--search greedy` (the paper's chain), under the spec's "
         "rules and under the "
         "Panda's (`--rules spec|panda`). `infeasible` is proved (the reason is the proof); `exhausted` "
-        "means every alternative (or the search's bound of 2000 states) was tried without a plan and "
+        f"means every alternative (or the search's bound of {MAX_STATES} states) was tried without a plan and "
         "without a proof; `no layout drawn`: the adversarial generator found no layout of its pattern "
         f"for that seed (no problem, counted apart). {clock_text}Raw runs: [{csv_link}]({csv_link}).",
         "",

@@ -44,6 +44,9 @@ from dlgp_planner.spec_relaxation import spec_relaxation_proof
 from dlgp_planner.state import WorldState
 from dlgp_planner.task_graph import Expansion, Step, TaskGraph
 
+MAX_STATES = 20_000
+"""The default bound of the states a search expands (then it ends ``exhausted``, saying so)."""
+
 
 def placement_solver(
     placement: str = "planar", solver: str = "scip"
@@ -117,7 +120,7 @@ def dynamic_tree_search(
     placements: int = 3,
     rules: str = "panda",
     max_chains: int = 6,
-    max_states: int = 2000,
+    max_states: int = MAX_STATES,
 ) -> PlanResult:
     """Plan ``problem`` with DTS: a solved plan, a proof of infeasibility, ``exhausted`` or ``timeout``.
 
@@ -129,7 +132,8 @@ def dynamic_tree_search(
     default; ``time.process_time`` makes both this process's CPU time (benchmarks on a shared machine).
     ``max_steps`` bounds the plan's length (default 6 per block + 20), ``max_chains`` the skeletons
     tried from one state, ``max_states`` the states expanded in all (then the search ends ``exhausted``,
-    saying so: a bound, not a proof).
+    saying so: a bound, not a proof; ~20 KB of memory each, and at the search's 150-300 states a
+    CPU second the default is met after about the default ``timeout``).
     """
     if search not in SEARCHES:
         raise ValueError(f"unknown search {search!r} ({', '.join(SEARCHES)})")
