@@ -164,3 +164,14 @@ def test_blocks_stay_off_the_resting_hook() -> None:
     # seeds 2, 5 and 11 have plans within 60 states (measured; 8 and 10 need more since the planner
     # keeps room around pulled blocks, and 200 states do not find them either)
     assert solved >= 3
+
+
+def test_a_search_that_needs_more_than_2000_states_finds_its_plan() -> None:
+    """Tower-Tool-8 seed 38 under the Panda's rules expands 2191 states before its plan: the old
+    default bound of 2000 ended it ``exhausted`` (a bound, not a proof) in the DTS bench."""
+    p = generate("tower_tool", 8, 38)
+    r = dynamic_tree_search(p, timeout=math.inf)
+    assert r.solved, r.reason
+    assert r.extra["states"] > 2000
+    assert validate_plan(p, r.actions).ok
+    assert hand_violations(WorldState.initial(p), r.actions) == []
