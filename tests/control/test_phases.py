@@ -1,5 +1,6 @@
 """A reach that stalls fails at once with its cause (``dlgp_control.phases.Reach``), on scripted
-observations: far from its target, or at its position but turned (a wrist at its joint limit), after
+observations: far from its target, short of it without closing in, or at its position but turned (a
+wrist at its joint limit), after
 :data:`~dlgp_control.phases.STALL_TIME` of standing still, and never while it still makes progress."""
 
 from __future__ import annotations
@@ -41,6 +42,25 @@ def test_a_tcp_held_far_from_its_target_fails_after_the_stall_time() -> None:
     assert STALL_TIME <= t < STALL_TIME + 0.2
     assert "approach stalled 50 mm from its target (-50 mm in height, 0 mm sideways)" in reason
     assert "the hand is held" in reason
+
+
+def test_a_tcp_held_short_of_its_target_within_the_far_distance_fails_after_the_stall_time() -> None:
+    """9 mm above the target (tolerance 5 mm), still: a finger on a block's edge (Tower-8 seed 3 in
+    the closed loop, reported at the 8 s limit before)."""
+    held = Pose.from_xyz_yaw(0.4, -0.1, 0.189, 0.0)
+    failed = run([held] * 40)
+    assert failed is not None
+    t, reason = failed
+    assert STALL_TIME <= t < STALL_TIME + 0.2
+    assert "approach stalled 9 mm from its target (-9 mm in height, 0 mm sideways)" in reason
+
+
+def test_a_tcp_still_closing_in_on_its_target_is_not_stalled() -> None:
+    # 14 mm short, closing in by 0.25 mm every 0.1 s (still by its speed) for 3.5 s, longer than the
+    # stall time, and not yet within the tolerance at the end: progress, never a stall
+    closing = [Pose.from_xyz_yaw(0.4, -0.1, 0.194 - 0.00025 * i, 0.0) for i in range(35)]
+    assert 0.005 < 0.194 - 0.00025 * 34 - TARGET.position[2]
+    assert run(closing) is None
 
 
 def test_a_wrist_at_its_limit_fails_at_once_naming_the_joint() -> None:

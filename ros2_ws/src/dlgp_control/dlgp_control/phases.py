@@ -133,16 +133,22 @@ class Phase:
 
 
 STALL_TIME = 2.0
-"""A reach whose TCP has stood still this long (s) far from its target fails at once, with the cause."""
+"""A reach whose TCP has stood still this long (s) short of its target fails at once, with the cause."""
 STALL_SPEED = 0.005
 """Standing still: the TCP slower than this (m/s)."""
 STALL_DISTANCE = 0.015
-"""Far from the target: further than this (m)."""
+"""Far from the target: further than this (m); nearer (but beyond the phase's tolerance) a still TCP
+is stalled only if it does not close in by :data:`STALL_CLOSE` either."""
 STALL_TURN = 0.01
 """A TCP standing still within :data:`STALL_DISTANCE` but turned from its target by more than the
 phase's angle tolerance is stalled too unless its angle error shrinks by this much (rad) within
 :data:`STALL_TIME` (a wrist at its joint limit: adversarial OP-6 seed 0, joint 7 at -2.90 rad, the
 approach reported only at its 8 s time limit)."""
+STALL_CLOSE = 0.001
+"""A TCP standing still short of its target but within :data:`STALL_DISTANCE` (beyond the phase's
+position tolerance) is stalled too unless it closes in by this much (m) within :data:`STALL_TIME`
+(Tower-8 seed 3, closed loop: a pick's descent held 9 mm above its grasp, at 0 mm/s, reported only
+at its 8 s time limit)."""
 LIMIT_NEAR = 0.02
 """A joint within this (rad) of its limit is named as at it."""
 
@@ -161,9 +167,11 @@ def joints_at_limits(q: Sequence[float]) -> list[str]:
 class Reach(Phase):
     """Move the TCP to ``target`` (re-resolved every cycle) with the gripper at ``opening``; finished
     at ``tolerance`` or as soon as ``done_when`` holds. A TCP that stands still (slower than
-    :data:`STALL_SPEED`) further than :data:`STALL_DISTANCE` from the target for :data:`STALL_TIME`
-    fails the action at once, saying where it stopped: something holds the hand (a neighbour under the
-    palm, the arm at the edge of its reach), and the planner should know now, not at the time limit."""
+    :data:`STALL_SPEED`) for :data:`STALL_TIME`, further than :data:`STALL_DISTANCE` from the target
+    or nearer but beyond its tolerance without closing in by :data:`STALL_CLOSE` (or turned from it
+    without turning toward it), fails the action at once, saying where it stopped: something holds the
+    hand (a neighbour under the palm, a finger on a block's edge, the arm at the edge of its reach),
+    and the planner should know now, not at the time limit."""
 
     def __init__(
         self,
@@ -196,6 +204,7 @@ class Reach(Phase):
         self._slow_since: float | None = None
         self._still_since: float | None = None
         self._still_angle = float("inf")
+        self._still_distance = float("inf")
         self._last_target: Pose | None = None
 
     def setpoint(self, obs: Observation) -> Setpoint:
@@ -249,18 +258,21 @@ class Reach(Phase):
         distance = float(np.linalg.norm(offset))
         angle = float(np.linalg.norm(orientation_error(self._last_target.rotation, obs.tcp.rotation)))
         far = distance > STALL_DISTANCE
+        short = distance > self.tolerance.position
         turned = angle > self.tolerance.angle
-        if obs.tcp_speed >= STALL_SPEED or not (far or turned):
+        if obs.tcp_speed >= STALL_SPEED or not (short or turned):
             self._still_since = None
             return None
-        if self._still_since is None or (not far and angle < self._still_angle - STALL_TURN):
-            self._still_since, self._still_angle = obs.t, angle  # still, or still turning toward it
+        progress = angle < self._still_angle - STALL_TURN or distance < self._still_distance - STALL_CLOSE
+        if self._still_since is None or (not far and progress):
+            # still, or still turning or closing in toward it
+            self._still_since, self._still_angle, self._still_distance = obs.t, angle, distance
             return None
         if obs.t - self._still_since < STALL_TIME:
             return None
         limits = joints_at_limits(obs.q)
         held = f"{', '.join(limits)}" if limits else "the hand is held"
-        if far:
+        if short:
             return (
                 f"{self.name} stalled {1000 * distance:.0f} mm from its target "
                 f"({1000 * float(offset[2]):+.0f} mm in height, {1000 * float(np.linalg.norm(offset[:2])):.0f} mm "
