@@ -59,7 +59,7 @@ def test_a_tcp_still_closing_in_on_its_target_is_not_stalled() -> None:
     # 14 mm short, closing in by 0.25 mm every 0.1 s (still by its speed) for 3.5 s, longer than the
     # stall time, and not yet within the tolerance at the end: progress, never a stall
     closing = [Pose.from_xyz_yaw(0.4, -0.1, 0.194 - 0.00025 * i, 0.0) for i in range(35)]
-    assert 0.005 < 0.194 - 0.00025 * 34 - TARGET.position[2]
+    assert 0.194 - 0.00025 * 34 - TARGET.position[2] > 0.005
     assert run(closing) is None
 
 
