@@ -6,6 +6,7 @@ wrist at its joint limit), after
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from dlgp_control.phases import STALL_TIME, Observation, Reach, Tolerance, joints_at_limits
 from dlgp_description.panda import ARM_LOWER, HOME_Q
 from dlgp_interfaces.transforms import Pose
@@ -34,25 +35,22 @@ def run(
     return None
 
 
-def test_a_tcp_held_far_from_its_target_fails_after_the_stall_time() -> None:
-    held = Pose.from_xyz_yaw(0.4, -0.1, 0.23, 0.0)
-    failed = run([held] * 40)
+@pytest.mark.parametrize(
+    ("height", "offset"),
+    [
+        (0.23, "50 mm from its target (-50 mm in height"),
+        # within the far distance, beyond the 5 mm tolerance: a finger on a block's edge (Tower-8
+        # seed 3 in the closed loop, reported only at the 8 s limit before)
+        (0.189, "9 mm from its target (-9 mm in height"),
+    ],
+)
+def test_a_tcp_held_short_of_its_target_fails_after_the_stall_time(height: float, offset: str) -> None:
+    failed = run([Pose.from_xyz_yaw(0.4, -0.1, height, 0.0)] * 40)
     assert failed is not None
     t, reason = failed
     assert STALL_TIME <= t < STALL_TIME + 0.2
-    assert "approach stalled 50 mm from its target (-50 mm in height, 0 mm sideways)" in reason
+    assert f"approach stalled {offset}, 0 mm sideways)" in reason
     assert "the hand is held" in reason
-
-
-def test_a_tcp_held_short_of_its_target_within_the_far_distance_fails_after_the_stall_time() -> None:
-    """9 mm above the target (tolerance 5 mm), still: a finger on a block's edge (Tower-8 seed 3 in
-    the closed loop, reported at the 8 s limit before)."""
-    held = Pose.from_xyz_yaw(0.4, -0.1, 0.189, 0.0)
-    failed = run([held] * 40)
-    assert failed is not None
-    t, reason = failed
-    assert STALL_TIME <= t < STALL_TIME + 0.2
-    assert "approach stalled 9 mm from its target (-9 mm in height, 0 mm sideways)" in reason
 
 
 def test_a_tcp_still_closing_in_on_its_target_is_not_stalled() -> None:
