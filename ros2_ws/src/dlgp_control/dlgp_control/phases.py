@@ -164,6 +164,15 @@ def joints_at_limits(q: Sequence[float]) -> list[str]:
     return out
 
 
+def _offset_text(offset: np.ndarray) -> str:
+    """A target-minus-TCP offset (m) as the text 'N mm from its target (+H mm in height, S mm
+    sideways', its bracket left open for what the caller adds."""
+    return (
+        f"{1000 * float(np.linalg.norm(offset)):.0f} mm from its target "
+        f"({1000 * float(offset[2]):+.0f} mm in height, {1000 * float(np.linalg.norm(offset[:2])):.0f} mm sideways"
+    )
+
+
 class Reach(Phase):
     """Move the TCP to ``target`` (re-resolved every cycle) with the gripper at ``opening``; finished
     at ``tolerance`` or as soon as ``done_when`` holds. A TCP that stands still (slower than
@@ -236,17 +245,23 @@ class Reach(Phase):
         reason = None if self.check is None else self.check(obs)
         return reason if reason is not None else self._stalled(obs)
 
+    def _error(self, obs: Observation) -> tuple[np.ndarray, float, float]:
+        """The last target's position minus the TCP's (m, world), its norm (m) and the orientation
+        error (rad); :attr:`_last_target` must be set."""
+        assert self._last_target is not None
+        offset = self._last_target.position - obs.tcp.position
+        angle = float(np.linalg.norm(orientation_error(self._last_target.rotation, obs.tcp.rotation)))
+        return offset, float(np.linalg.norm(offset)), angle
+
     def progress(self, obs: Observation) -> str:
         """The TCP's offset from the last target and its speed (and joints at their limits): what a
         time limit's failure reports, so that a reach that crept or circled says how far it got."""
         if self._last_target is None:
             return ""
-        offset = self._last_target.position - obs.tcp.position
-        angle = float(np.linalg.norm(orientation_error(self._last_target.rotation, obs.tcp.rotation)))
+        offset, _, angle = self._error(obs)
         text = (
-            f"the TCP {1000 * float(np.linalg.norm(offset)):.0f} mm from its target "
-            f"({1000 * float(offset[2]):+.0f} mm in height, {1000 * float(np.linalg.norm(offset[:2])):.0f} mm "
-            f"sideways, {np.degrees(angle):.0f} deg turned), moving at {1000 * obs.tcp_speed:.0f} mm/s"
+            f"the TCP {_offset_text(offset)}, {np.degrees(angle):.0f} deg turned), "
+            f"moving at {1000 * obs.tcp_speed:.0f} mm/s"
         )
         limits = joints_at_limits(obs.q)
         return f"{text}, {', '.join(limits)}" if limits else text
@@ -254,9 +269,7 @@ class Reach(Phase):
     def _stalled(self, obs: Observation) -> str | None:
         if self._last_target is None:
             return None
-        offset = self._last_target.position - obs.tcp.position
-        distance = float(np.linalg.norm(offset))
-        angle = float(np.linalg.norm(orientation_error(self._last_target.rotation, obs.tcp.rotation)))
+        offset, distance, angle = self._error(obs)
         far = distance > STALL_DISTANCE
         short = distance > self.tolerance.position
         turned = angle > self.tolerance.angle
@@ -273,11 +286,7 @@ class Reach(Phase):
         limits = joints_at_limits(obs.q)
         held = f"{', '.join(limits)}" if limits else "the hand is held"
         if short:
-            return (
-                f"{self.name} stalled {1000 * distance:.0f} mm from its target "
-                f"({1000 * float(offset[2]):+.0f} mm in height, {1000 * float(np.linalg.norm(offset[:2])):.0f} mm "
-                f"sideways) with the TCP still for {STALL_TIME:.1f} s: {held}"
-            )
+            return f"{self.name} stalled {_offset_text(offset)}) with the TCP still for {STALL_TIME:.1f} s: {held}"
         return (
             f"{self.name} stalled {np.degrees(angle):.0f} deg from its target's orientation "
             f"({1000 * distance:.0f} mm from its position) with the TCP still for {STALL_TIME:.1f} s: "

@@ -34,7 +34,7 @@ from dlgp_interfaces.plan import PlanResult
 from dlgp_interfaces.problem import Problem, save_problem
 
 from dlgp_bench.loop.conditions import ADVERSARIAL_ROWS, ALL_ROWS, CONDITIONS
-from dlgp_bench.loop.metrics import EpisodeMetrics, read_episode
+from dlgp_bench.loop.metrics import EpisodeMetrics, Response, read_episode
 from dlgp_bench.loop.schedules import NotApplicableError, schedule_for
 from dlgp_bench.report import recorded_command, replace_marked_section
 
@@ -186,8 +186,6 @@ def read_csv_episodes(path: Path) -> dict[tuple[str, int, str], Episode]:
 
 def _csv_episode(r: dict[str, str]) -> Episode | None:
     """One line of :func:`write_csv` as an episode that ran (None: a cell that did not run)."""
-    from dlgp_bench.loop.metrics import Response
-
     short = [k for k in CSV_FIELDS if r.get(k) is None]
     if short:
         raise ValueError(f"no value for {', '.join(short)}")
@@ -395,8 +393,11 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.monotonic()
         domain = DOMAIN_BASE + k % 100
         earlier = previous.get((row, seed, condition))
-        have_report = (episode_folder(args.runs, row, seed, condition) / "report.json").exists()
-        if earlier is not None and not args.rerun and not have_report:
+        if (
+            earlier is not None
+            and not args.rerun
+            and not (episode_folder(args.runs, row, seed, condition) / "report.json").exists()
+        ):
             episodes.append(earlier)
             print("[loop-bench]   from the CSV of --previous", file=sys.stderr, flush=True)
             continue
