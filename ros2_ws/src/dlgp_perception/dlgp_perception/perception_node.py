@@ -21,6 +21,10 @@ disagrees with camera_info, short data, no camera_info yet) are dropped with a t
 ``perception_node: input`` (wall-time image rate, age of the last image, camera_info received, messages
 rejected by topic and reason) and ``perception_node: output`` (/dlgp/block_poses rate).
 
+An object that goes 2 s of image time without a measurement is logged once (INFO) with what the frames
+made of it since (marker not found, too small, fit rejected and why, held back by the tracker), and
+again when it is measured (:mod:`dlgp_perception.visibility_watch`).
+
 Parameters: :data:`PARAMETERS` (descriptions, units and ranges; ``config/perception_node.yaml`` holds
 the defaults), all read-only. A bad value (or ``camera_pose`` together with ``camera_position`` /
 ``camera_lookat``, or with ``extrinsics:=board``) stops the node at start-up with exit status 2 and a
@@ -75,6 +79,7 @@ from dlgp_perception.extrinsics import BoardExtrinsics, BoardPose, ExtrinsicsErr
 from dlgp_perception.image_input import ImageError, decode_image
 from dlgp_perception.scene import TOOL, MarkedObject, scene_from_problem
 from dlgp_perception.tracker import TrackedBlock, TrackerConfig
+from dlgp_perception.visibility_watch import VisibilityWatch
 
 #: A frame stamped this much (s) before the previous one means the clock restarted: tracks are reset.
 CLOCK_RESET_S = 1.0
@@ -184,6 +189,9 @@ class PerceptionNode(Node):
         )
         self.stats_period = params.get_float("stats_period")
         self._objects = {o.name: o for o in self.scene.objects}
+        self.visibility = VisibilityWatch(
+            {o.name: o.marker_id for o in self.scene.objects}, self.config.min_side_px
+        )
         self.estimator: BlockPoseEstimator | None = None
         self._info_key: tuple[Any, ...] | None = None
         self._last_stamp = -math.inf
@@ -323,6 +331,8 @@ class PerceptionNode(Node):
             self._dropped += 1
             return
         self.pub.publish(to_marker_array([self._record(t) for t in result.tracks]))
+        for line in self.visibility.update(result):
+            self.get_logger().info(line)
         self.output_meter.tick()
         self._frames += 1
         self._busy_s += result.processing_s
