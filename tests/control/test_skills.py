@@ -16,7 +16,7 @@ from dlgp_control.skills.grip import Grip
 from dlgp_control.skills.pick import pick_phases
 from dlgp_control.skills.place import place_phases
 from dlgp_control.skills.pull import pull_phases
-from dlgp_control.skills.scene import Scene
+from dlgp_control.skills.scene import ActionRefusedError, Scene
 from dlgp_control.skills.sequence import action_phases
 from dlgp_control.skills.transit import StraightUp
 from dlgp_interfaces.action_command import make_action_command
@@ -390,6 +390,37 @@ def test_a_pull_through_the_executor_brings_the_block_to_its_goal() -> None:
     assert driver.run_until_finished() and driver.executor.state == "done", driver.executor.reason
     hook = world.objects["hook"]
     assert distance_xy(hook.position, (0.30, -0.55)) < 1e-6 and abs(hook.yaw) < 1e-6
+
+
+@pytest.mark.parametrize(
+    ("heading", "refused"), [(0.0, False), (0.6, False), (-1.2, False), (math.pi, True), (-2.3, True)]
+)
+def test_a_pull_the_wrist_cannot_make_is_refused_before_the_arm_moves(heading: float, refused: bool) -> None:
+    """The hand's yaw follows the pull's heading (goal to block) turned from radial by ``heading``: the
+    planner's radial pulls (0) and headings within the wrist's window run; a block pulled away from the
+    base (pi) or turned past joint 7's clockwise limit (-2.3 rad < REL_MIN) is refused with the angle."""
+    angle = 0.35
+    world, _ = pull_world(angle)
+    scene, grip = setup(world.problem)
+    held_by(world, grip, "hook")
+    block = world.objects["P"].position[:2]
+    away = angle + heading  # direction from the goal toward the block
+    to = (float(block[0] - 0.12 * math.cos(away)), float(block[1] - 0.12 * math.sin(away)), 0.0)
+    command = make_action_command("t", 0, 0.0, Action("pull", "P", TableTarget(to)), world.problem)
+    goal = command.target("goal")
+    assert goal is not None
+    if not refused:
+        assert names(pull_phases(scene, grip, "P", goal, world.observation())) == [
+            "approach",
+            "hook",
+            "drag",
+            "retreat",
+        ]
+        return
+    with pytest.raises(ActionRefusedError, match=r"deg from radial .*beyond the wrist's window"):
+        pull_phases(scene, grip, "P", goal, world.observation())
+    with pytest.raises(ActionRefusedError):
+        action_phases(command, world.observation(), scene, grip)
 
 
 # ------------------------------------------------------------------------------------------------ start

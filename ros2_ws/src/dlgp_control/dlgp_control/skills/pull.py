@@ -7,6 +7,14 @@ further out); it follows the block until the drag begins and is frozen from then
 (:mod:`dlgp_interfaces.hook`: origin at the grasp point, x along the handle) is laid along the line,
 the foot's inner face against the block's far side; the TCP goes where the grasp's offset
 (:attr:`Grip.offset`) puts it. Lengths in m, angles in rad, times in s, world frame.
+
+A pull whose hand yaw, where the hook comes down or where the drag ends, lies outside the wrist's
+window (:func:`~dlgp_interfaces.hand.wrist_allows` with :data:`~dlgp_interfaces.hand.PLACE_REL_MAX`,
+the window the planner's pulls keep by their reach table) is refused before the arm moves
+(:func:`wrist_refusal`): the planner's pulls run along the radial line and keep the hand near its
+neutral wrist, but a pull sent for a block that has moved since (hidden from the planner under the
+arm: closed loop, adversarial Tower-Tool-4 seed 3, a block dropped on the tower's base) can ask for a
+heading that drives joint 7 into its limit, where the approach used to stall for 2 s before failing.
 """
 
 from __future__ import annotations
@@ -16,11 +24,13 @@ from typing import Any
 
 import numpy as np
 from dlgp_interfaces.action_command import ObjectTarget
-from dlgp_interfaces.transforms import Pose
+from dlgp_interfaces.hand import PLACE_REL_MAX, wrist_allows
+from dlgp_interfaces.transforms import Pose, wrap_angle
 
+from dlgp_control.hand_turn import yaw_of
 from dlgp_control.phases import CheckFn, Observation, Phase, Reach
 from dlgp_control.skills.grip import Grip
-from dlgp_control.skills.scene import Scene
+from dlgp_control.skills.scene import ActionRefusedError, Scene
 from dlgp_control.skills.transit import StraightUp
 
 DEFAULT_HOOK_REACH = 0.3
@@ -186,12 +196,40 @@ class Retreat(StraightUp):
         return None
 
 
-def pull_phases(scene: Scene, grip: Grip, name: str, goal: ObjectTarget) -> list[Phase]:
-    """approach, hook, drag, retreat for pulling ``name`` to ``goal`` with the tool in the hand."""
+def wrist_refusal(poses: HookPoses, obs: Observation) -> str | None:
+    """Why the wrist cannot make the pull of ``poses`` as the block is seen in ``obs`` (None: it can):
+    the hand's yaw from radial (rad) where the hook comes down (:meth:`HookPoses.behind`) or where the
+    drag ends (:meth:`HookPoses.drag_target`) outside :func:`~dlgp_interfaces.hand.wrist_allows`'s
+    window for :data:`~dlgp_interfaces.hand.PLACE_REL_MAX`."""
+    for where, pose in (
+        ("where the hook comes down", poses.behind(obs)),
+        ("where the drag ends", poses.drag_target(obs)),
+    ):
+        x, y = float(pose.position[0]), float(pose.position[1])
+        rel = wrap_angle(yaw_of(pose.rotation) - math.atan2(y, x))
+        if not wrist_allows(rel, PLACE_REL_MAX):
+            return (
+                f"the pull of {poses.name} turns the hand {math.degrees(rel):.0f} deg from radial {where}: "
+                "beyond the wrist's window (joint 7's range)"
+            )
+    return None
+
+
+def pull_phases(
+    scene: Scene, grip: Grip, name: str, goal: ObjectTarget, obs: Observation | None = None
+) -> list[Phase]:
+    """approach, hook, drag, retreat for pulling ``name`` to ``goal`` with the tool in the hand.
+
+    With ``obs`` (the cycle the action starts), raises :class:`ActionRefusedError` when the wrist
+    cannot make the pull from where the block is seen (:func:`wrist_refusal`)."""
     cfg = scene.config
     tool = grip.held
     assert tool is not None, "a pull needs the tool in the hand"
     poses = HookPoses(scene, grip, name, goal)
+    if obs is not None:
+        refusal = wrist_refusal(poses, obs)
+        if refusal is not None:
+            raise ActionRefusedError(refusal)
 
     def holding(o: Observation) -> str | None:
         return grip.dropped(tool, o)

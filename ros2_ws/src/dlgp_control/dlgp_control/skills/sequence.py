@@ -59,7 +59,7 @@ def action_phases(command: ActionCommand, obs: Observation, scene: Scene, grip: 
         if scene.dims[name].is_tool:
             raise ActionRefusedError("cannot pull the tool with itself")
         assert goal is not None, "a pull document has a goal target"
-        phases += pull_phases(scene, grip, name, goal)
+        phases += pull_phases(scene, grip, name, goal, obs)
     if needs_rise(scene, obs):
         phases.insert(0, rise(scene, grip))
     return phases
