@@ -21,8 +21,10 @@ from dlgp_planner import geometry as geo
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.generators import generate_adversarial
 from dlgp_planner.grasps import hand_violations
+from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.polygons import outward_halfplanes
 from dlgp_planner.state import WorldState
+from dlgp_planner.task_graph import Expansion, TaskGraph
 from dlgp_planner.validate import validate_plan
 
 SOLVED = {
@@ -83,23 +85,33 @@ def test_the_spec_rules_allow_a_pull_onto_the_resting_hook_the_pandas_do_not() -
             assert not _inside(rect, a.to.pose), a
 
 
-def test_a_block_with_no_place_on_the_table_is_parked_on_another_column() -> None:
-    """Seed 16 under the Panda's rules: the tower base lies in the hand's sweep of the pull of A, and no
-    table spot for B is clear of that pull's corridor and stops. The reference plans it in 8 actions,
-    B parked on D; before column parking and the pull-first order DTS ended ``exhausted`` after 2000
-    states (58 s). Now the pull goes first and B is parked on D."""
+def test_seed_16_pulls_first_and_offers_a_column_to_park_on() -> None:
+    """Seed 16 under the Panda's rules: the tower base lies in the hand's sweep of the pull of A. Before
+    column parking and the pull-first order DTS ended ``exhausted`` after 2000 states (58 s); the
+    reference plans it in 8 actions, B parked on D. With the pull sweeps' regions grown by the block's
+    radius (2026-12-24) pass 0 plans it: 9 actions, B parked on the table, in 10 states (the 8-action
+    plan with B on D took 51). Parking B on D stays among the root's alternatives, after B's table
+    spots."""
     p = generate_adversarial("tower_tool", 4, 16)
     r = dynamic_tree_search(p, rules="panda", timeout=math.inf, max_states=400)
     assert r.solved, (r.status, r.reason)
     assert validate_plan(p, r.actions).ok
     assert hand_violations(WorldState.initial(p), r.actions) == []
-    assert len(r.actions) <= 8  # the reference's length
-    parked = [
-        a for a in r.actions if isinstance(a.to, BlockTarget) and not _goal_stack(p, a.object, a.to.block)
-    ]
-    assert parked, [str(a) for a in r.actions]
-    kinds = [a.kind for a in r.actions]
-    assert kinds.index("pull") < next(i for i, a in enumerate(r.actions) if a.object == p.goal.order[0])
+    assert len(r.actions) <= 9 and r.extra["states"] <= 20
+    assert isinstance(p.goal, TowerGoal)
+    base = np.asarray(p.goal.base)
+    on_base = next(
+        i
+        for i, a in enumerate(r.actions)
+        if isinstance(a.to, TableTarget) and float(np.linalg.norm(np.asarray(a.to.pose[:2]) - base)) < 1e-6
+    )
+    assert [a.kind for a in r.actions].index("pull") < on_base
+    graph = TaskGraph(solve_planar, rules="panda")
+    firsts = [chain[-1].action() for chain in graph.chains(WorldState.initial(p), Expansion())]
+    parked = [a for a in firsts if isinstance(a.to, BlockTarget) and not _goal_stack(p, a.object, a.to.block)]
+    assert parked and parked[0].object == "B", [str(a) for a in firsts]
+    table = [a for a in firsts if a.object == "B" and isinstance(a.to, TableTarget)]
+    assert firsts.index(table[0]) < firsts.index(parked[0])
 
 
 def _goal_stack(p: Problem, block: str, support: str) -> bool:

@@ -166,12 +166,17 @@ def test_blocks_stay_off_the_resting_hook() -> None:
     assert solved >= 3
 
 
-def test_a_search_that_needs_more_than_2000_states_finds_its_plan() -> None:
-    """Tower-Tool-8 seed 38 under the Panda's rules expands 2191 states before its plan: the old
-    default bound of 2000 ended it ``exhausted`` (a bound, not a proof) in the DTS bench."""
+def test_the_state_bound_ends_a_search_exhausted_and_says_so() -> None:
+    """Tower-Tool-8 seed 38 under the Panda's rules: 2191 states before its plan while the pull sweeps'
+    regions were not grown by the block's radius (the old bound of 2000 ended it ``exhausted`` in the
+    DTS bench; the default is 20 000), 25 now. A bound below what the search needs ends it
+    ``exhausted`` with the bound named (a bound, not a proof); the default bound plans it."""
     p = generate("tower_tool", 8, 38)
     r = dynamic_tree_search(p, timeout=math.inf)
     assert r.solved, r.reason
-    assert r.extra["states"] > 2000
+    assert r.extra["states"] < 100
     assert validate_plan(p, r.actions).ok
     assert hand_violations(WorldState.initial(p), r.actions) == []
+    bounded = dynamic_tree_search(p, timeout=math.inf, max_states=10)
+    assert bounded.status == "exhausted"
+    assert "search bound reached: 10 states expanded without a plan" in bounded.reason

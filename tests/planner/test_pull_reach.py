@@ -2,7 +2,9 @@
 the table when the hook is taken, and a pull whose handle, fingers or foot would sweep into them is
 refused or stopped short, since the rails cannot be moved. Adversarial Tower-Tool-4 seed 4 was planned
 with such a pull: in MuJoCo the handle and pad rode onto the left rail and the drag stalled 117 mm short.
-The rails' rectangles are checked against the MuJoCo model (one source: ``dlgp_interfaces.hook``)."""
+The rails' rectangles are checked against the MuJoCo model (one source: ``dlgp_interfaces.hook``).
+And the regions placements keep out of for a future pull agree with the rule that judges a column in
+that pull's way."""
 
 from __future__ import annotations
 
@@ -14,7 +16,8 @@ import pytest
 from dlgp_interfaces.actions import Action, TableTarget
 from dlgp_interfaces.hook import HookGeometry, holder_rails
 from dlgp_planner.generators import generate, generate_adversarial
-from dlgp_planner.pull_reach import pull_hand_conflicts, pull_sweep
+from dlgp_planner.placement import ForbiddenRegion
+from dlgp_planner.pull_reach import pull_hand_conflicts, pull_reach, pull_sweep, sweep_regions
 from dlgp_planner.state import WorldState
 from dlgp_sim.hook import HOLDER_BODY
 from dlgp_sim.scene_builder import build_scene
@@ -80,3 +83,49 @@ def test_the_rails_are_the_simulators(seed: int) -> None:
     corners.sort(key=lambda r: float(r[:, 1].mean()))
     for got, want in zip(corners, expected, strict=True):
         assert sorted(map(tuple, np.round(got, 6))) == sorted(map(tuple, np.round(want, 6)))
+
+
+def _far_blocks(state: WorldState) -> list[str]:
+    p = state.problem
+    return [
+        b
+        for b in p.block_names
+        if state.support[b] == "table" and math.hypot(*state.xy(b)) > p.r_max + 1e-9 and state.is_clear(b)
+    ]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_block_set_down_outside_the_sweep_regions_is_never_in_that_pulls_way(seed: int) -> None:
+    """``sweep_regions`` (what placements keep out of) against ``PullSweep.reached_at`` (what judges a
+    column in the way): a single block put down with its centre anywhere outside the regions of a
+    pending pull, for its own height, never stands in the way of that pull as far as ``r_to_min``;
+    one inside a region is in the way somewhere. Until 2026-12-24 the regions were not grown by the
+    block's radius, and a block parked on a region's edge still blocked the pull (Tower-Tool-8
+    seed 75)."""
+    problem = generate("tower_tool", 8, seed=seed)
+    state = WorldState.initial(problem)
+    far = _far_blocks(state)
+    movable = [b for b in problem.block_names if b not in far and state.is_clear(b)]
+    assert far and movable
+    rng = np.random.default_rng(seed)
+    checked = inside = 0
+    for b in far:
+        s_far = math.hypot(*state.xy(b)) - pull_reach(problem).r_to_min
+        for c in movable:
+            regions = [
+                ForbiddenRegion.from_polygon("s", poly)
+                for poly in sweep_regions(state, b, problem.block(c).height)
+            ]
+            for _ in range(40):
+                xy = np.asarray(state.xy(b)) * rng.uniform(0.3, 1.0) + rng.normal(0.0, 0.08, 2)
+                moved = state.apply(
+                    Action("move", c, TableTarget((float(xy[0]), float(xy[1]), state.yaw(c))))
+                )
+                if moved.column_height(c) != problem.block(c).height:
+                    continue
+                blocked = pull_sweep(moved, b).reached_at(moved, b).get(c, math.inf) <= s_far
+                outside = all(float(r.depth(xy.reshape(1, 2))[0]) >= 0.0 for r in regions)
+                checked += 1
+                inside += not outside
+                assert not (outside and blocked), (b, c, xy)
+    assert checked > 100 and inside > 10

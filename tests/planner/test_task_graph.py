@@ -1,13 +1,16 @@
-"""The TaskGraph's sub-goals for the hand: a column moved out of a grasp's way stays out of it."""
+"""The TaskGraph's sub-goals for the hand: a column moved out of a grasp's way stays out of it; pulls
+ordered before the tower takes their way, and no hook fetched for a pull without a stop."""
 
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
 from dlgp_interfaces.problem import parse_problem
 from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.generators import generate
 from dlgp_planner.grasps import (
     blockers,
     grasp_conflicts,
@@ -18,7 +21,7 @@ from dlgp_planner.grasps import (
 )
 from dlgp_planner.planar_solver import solve_planar
 from dlgp_planner.state import WorldState
-from dlgp_planner.task_graph import TaskGraph
+from dlgp_planner.task_graph import Expansion, Step, TaskGraph
 from support.problems import problem_document
 
 
@@ -142,3 +145,71 @@ def test_the_place_that_would_shadow_a_pending_goal_block_is_a_conflict() -> Non
     conflicts = graph.conflicts(state, Action("move", "B", BlockTarget("A")))
     assert [(c.kind, c.object) for c in conflicts] == [("tower_shadow", "H")]
     assert not TaskGraph(solve_planar, rules="spec").conflicts(state, Action("move", "B", BlockTarget("A")))
+
+
+# ----------------------------------------------------------------------------------- pulls (the hook)
+def _tower_tool_8(seed: int) -> WorldState:
+    return WorldState.initial(generate("tower_tool", 8, seed=seed))
+
+
+def test_a_pull_whose_way_the_growing_tower_would_take_goes_before_the_block_stacked_there() -> None:
+    """Tower-Tool-8 seed 84: A already stands on the base; C (7.6 cm) on A would make the column taller
+    than the palm's floor in H's pull sweep, though A alone is not: the pull of H comes first."""
+    state = _tower_tool_8(84)
+    graph = TaskGraph(solve_planar, rules="panda")
+    step = graph.succ_dagger(state)
+    assert step is not None and step.object == "C" and step.to == BlockTarget("A")
+    assert graph._target_in_pull_way(state, step, "H")
+    assert not graph._target_in_pull_way(state, step, "G")
+    chain = next(graph.chains(state, Expansion()))
+    assert (chain[0].kind, chain[0].object) == ("pull", "H")
+    # under the spec's rules (no palm) only the base block's step counts
+    assert not TaskGraph(solve_planar, rules="spec")._target_in_pull_way(state, step, "H")
+
+
+def test_the_hook_is_not_fetched_for_a_pull_that_will_have_no_stop_and_the_column_to_blame_goes() -> None:
+    """Tower-Tool-8 seed 84 after D, A and C are moved out of H's way: at every stop of H's pull the arm
+    taking H later would pass over the tall column of E and F, so the pull has no stop. With the hook
+    in its holder the pull says so, naming E's column (not "hold the tool": the search would fetch the
+    hook, find no stop and put it back), as it does with the hook in the hand; the sub-goal takes F,
+    the column's top, away. Before, the search took 209 CPU s for this problem; 0.1 s now."""
+    state = _tower_tool_8(84)
+    for name, xy in (
+        ("D", (0.6351982719844935, 0.23379262505269938)),
+        ("A", (0.7155927548611162, 0.19062347232272606)),
+        ("C", (0.5815692690371137, 0.4710739290460893)),
+    ):
+        state = state.apply(Action("move", name, TableTarget((*xy, state.yaw(name)))))
+    graph = TaskGraph(solve_planar, rules="panda")
+    pull = Step("pull", "H", None, "H into reach")
+    for scene in (state, state.apply(Action("pick", "hook"))):
+        candidates = list(graph.candidates(scene, pull, Expansion(), 3))
+        assert [[(c.kind, c.blocker) for c in conflicts] for _, conflicts in candidates] == [
+            [("pull_stop_hand_blocked", "E")]
+        ]
+        subs = graph.sub_goals(scene, pull, candidates[0][1])
+        assert not isinstance(subs, str) and [(s.kind, s.object) for s in subs] == [("move", "F")]
+    # under the spec's rules there are no hand regions to blame
+    assert TaskGraph(solve_planar, rules="spec")._stop_blockers("H", [], Expansion()) == []
+    result = dynamic_tree_search(generate("tower_tool", 8, seed=84), timeout=60.0, clock=time.process_time)
+    assert result.solved and result.extra["states"] < 500
+    # a pull that has a stop still asks for the hook: the state before the first "pick hook" of
+    # seed 75's plan
+    problem = generate("tower_tool", 8, seed=75)
+    plan = dynamic_tree_search(problem, timeout=60.0, clock=time.process_time).actions
+    k = next(i for i, a in enumerate(plan) if (a.kind, a.object) == ("pick", "hook"))
+    before = WorldState.initial(problem)
+    for action in plan[:k]:
+        before = before.apply(action)
+    asked = list(
+        graph.candidates(before, Step("pull", plan[k + 1].object, None, "into reach"), Expansion(), 3)
+    )
+    assert [[c.kind for c in conflicts] for _, conflicts in asked] == [["not_holding_tool"]]
+
+
+def test_tower_tool_8_seed_75_is_planned_in_a_fraction_of_a_second() -> None:
+    """It took 13 CPU s and 36 actions when placements could set a block down on the edge of a pull's
+    sweep region with its body inside (the search parked C there three times)."""
+    result = dynamic_tree_search(generate("tower_tool", 8, seed=75), timeout=60.0, clock=time.process_time)
+    assert result.solved and result.makespan <= 30
+    assert result.extra["states"] < 500

@@ -257,20 +257,27 @@ def pull_sweep(state: WorldState, obj: str) -> PullSweep:
 
 def sweep_regions(state: WorldState, obj: str, placed_height: float) -> list[np.ndarray]:
     """World polygons (ccw, m) that a future pull of ``obj`` as far as ``r_to_min`` sweeps with the hand
-    and the hook, for a block ``placed_height`` tall put down now: the handle's and fingers' bands
-    always, the palm's when the block is taller than the palm's floor. A placement that keeps out of
-    them leaves that pull possible."""
+    and the hook, for the centre of a block ``placed_height`` tall put down now: the handle's and
+    fingers' bands always, the palm's when the block is taller than the palm's floor, each grown by
+    the block's circumscribed radius (``size / sqrt 2``, whatever its yaw) and
+    :data:`~dlgp_planner.geometry.PLANNER_MARGIN`, as :meth:`PullSweep.reached_at` judges a column in
+    the way. A placement whose centre keeps out of them leaves that pull possible.
+
+    (Until 2026-12-24 the bands were not grown: a block parked to clear a pull's way could be set down
+    with its centre on a band's edge and its body in the band, still in the way; Tower-Tool-8 seed 75
+    parked C so three times over before the search moved on, 13 CPU s for a 36-action plan.)"""
     sweep = pull_sweep(state, obj)
     u = np.array(sweep.u)
     v = np.array([-u[1], u[0]])
     s_far = max(0.0, sweep.r0 - pull_reach(state.problem).r_to_min)
+    grow = state.problem.size / math.sqrt(2.0) + geo.PLANNER_MARGIN
     out = []
     for half_e, below, above, floor in sweep.bands:
         if placed_height <= floor:
             continue
-        t_in = sweep.r0 - s_far - sweep.cx - below
-        t_out = sweep.r0 - sweep.cx + HOOK_GAP + above
-        e0, e1 = -sweep.ay - half_e, -sweep.ay + half_e
+        t_in = sweep.r0 - s_far - sweep.cx - below - grow
+        t_out = sweep.r0 - sweep.cx + HOOK_GAP + above + grow
+        e0, e1 = -sweep.ay - half_e - grow, -sweep.ay + half_e + grow
         corners = [(t_in, e0), (t_out, e0), (t_out, e1), (t_in, e1)]
         out.append(np.array([t * u + e * v for t, e in corners]))
     return out

@@ -194,17 +194,29 @@ class TaskGraph:
                 # the hand's sweep first: its columns are cleared before the hook is fetched
                 hand = pull_hand_conflicts(state, step.object)
                 pre = hand + pre if any(c.kind == "pull_hand_sweep_blocked" for c in hand) else pre or hand
+            if pre and self.hand and all(c.kind == "not_holding_tool" for c in pre):
+                # fetch the hook only for a pull that will have a stop once it is in the hand (the
+                # same placement problems as then): else the search fetches it, finds no stop and puts
+                # it back, and meets the state it left (Tower-Tool-8 seed 84: a future grasp's arm
+                # footprint covered the whole pull line)
+                tool = state.problem.tool
+                assert tool is not None
+                with_hook = state.apply(Action("pick", tool.name))
+                stops = self._pull_problems(with_hook, step)
+                results = [self.solve_placement(prob) for _, prob in stops]
+                exp.placements += results
+                if not any(r.ok for r in results):
+                    detail = f"pull {step.object}: no stop once the hook is in the hand"
+                    yield (
+                        step,
+                        self._stop_blockers(step.object, stops, exp)
+                        or [Conflict("no_placement", step.object, detail=detail)],
+                    )
+                    return
             if pre:
                 yield step, pre
                 return
-            base = pull_placement_problem(
-                state, step.object, self._pull_anchors(state, step), resting_hook=self.hand
-            )
-            if self.hand:
-                base = restrict_pull(base, state.problem, state, step.object)
-                problems = placement_options(state, step.object, base, list(AXES), held_yaw=False)
-            else:
-                problems = [(None, base)]
+            problems = self._pull_problems(state, step)
         else:
             pre = pick_conflicts(state, step.object) if step.kind == "move" else []
             if step.kind == "place" and state.held != step.object:
@@ -250,7 +262,8 @@ class TaskGraph:
         park = limit > 1 and step.kind != "pull"  # other columns too, after the table (lazily)
         if not found:
             label = problems[0][1].label if problems else step.object
-            yield step, [Conflict("no_placement", step.object, detail=f"{label}: {status}")]
+            blocked = self._stop_blockers(step.object, problems, exp) if step.kind == "pull" else []
+            yield step, blocked or [Conflict("no_placement", step.object, detail=f"{label}: {status}")]
             for variant in self._column_variants(state, step, reserved) if park else []:
                 yield variant, self.conflicts(state, variant.action())
             return
@@ -277,6 +290,50 @@ class TaskGraph:
             yield variant, self.conflicts(state, variant.action())
         for variant in self._column_variants(state, step, reserved) if park else []:
             yield variant, self.conflicts(state, variant.action())
+
+    def _stop_blockers(
+        self, obj: str, problems: list[tuple[int | None, PlacementProblem]], exp: Expansion
+    ) -> list[Conflict]:
+        """Under the hand's rules, for a pull of ``obj`` whose stop ``problems`` are all infeasible: the
+        columns whose hand regions there (``hand(X)``, ``arm(X)``: the hand at the stop would touch
+        column X, or the arm pass over it, :func:`~dlgp_planner.hand_regions.release_regions`) alone
+        leave no stop, each as a ``pull_stop_hand_blocked`` conflict (move X's top), in the order the
+        regions come. Empty when no single column is to blame (or the spec's rules):
+        the pull is then a dead end. Tower-Tool-8 seed 84: the tall column of E and F stood where
+        the arm would pass to take H at any stop of H's pull."""
+        if not self.hand:
+            return []
+        columns: list[str] = []
+        for _, prob in problems:
+            for r in prob.forbidden:
+                if r.name.startswith(("hand(", "arm(")) and r.name.endswith(")"):
+                    column = r.name[r.name.index("(") + 1 : -1]
+                    if column not in columns:
+                        columns.append(column)
+        out = []
+        for column in columns:
+            names = (f"hand({column})", f"arm({column})")
+            for _, prob in problems:
+                keep = [r for r in prob.forbidden if r.name not in names]
+                if len(keep) == len(prob.forbidden):
+                    continue
+                result = self.solve_placement(replace(prob, forbidden=keep, _halfplanes=None))
+                exp.placements.append(result)
+                if result.ok:
+                    out.append(Conflict("pull_stop_hand_blocked", obj, column, "the hand at every stop"))
+                    break
+        return out
+
+    def _pull_problems(self, state: WorldState, step: Step) -> list[tuple[int | None, PlacementProblem]]:
+        """The placement problems of the stop of pull ``step`` in ``state`` (one per grasp option of the
+        pulled block under the hand's rules, which keep its later grasps possible)."""
+        base = pull_placement_problem(
+            state, step.object, self._pull_anchors(state, step), resting_hook=self.hand
+        )
+        if not self.hand:
+            return [(None, base)]
+        base = restrict_pull(base, state.problem, state, step.object)
+        return placement_options(state, step.object, base, list(AXES), held_yaw=False)
 
     def _column_variants(self, state: WorldState, step: Step, reserved: list[ForbiddenRegion]) -> list[Step]:
         """``step`` (a block to put somewhere not fixed by the goal) parked on another column instead of
@@ -475,6 +532,9 @@ class TaskGraph:
             # the columns that leave the pull no stop, the one that takes the most of its stops first
             blockers = [c.blocker for c in by_kind["pull_stops_blocked"] if c.blocker]
             return clear_steps(blockers, f"{{b}} out of the way of every pull of {step.object}")
+        if "pull_stop_hand_blocked" in by_kind:
+            blockers = [c.blocker for c in by_kind["pull_stop_hand_blocked"] if c.blocker]
+            return clear_steps(blockers, f"{{b}} out of the hand's way at the stops of {step.object}")
         if "pull_sweep_blocked" in by_kind or "pull_hand_sweep_blocked" in by_kind:
             swept = by_kind.get("pull_sweep_blocked", []) + by_kind.get("pull_hand_sweep_blocked", [])
             blockers = [c.blocker for c in swept if c.blocker]
@@ -552,14 +612,33 @@ class TaskGraph:
         yield from self._walk(state, [pull], {_chain_key(pull)}, exp, branching, placements)
 
     def _target_in_pull_way(self, state: WorldState, step: Step, block: str) -> bool:
-        """Whether ``step`` (a goal action with a fixed table target) puts its block where a future
-        pull of ``block`` sweeps (the regions :meth:`_reserved` keeps for that pull)."""
-        if not (step.fixed_by_goal and isinstance(step.to, TableTarget) and state.is_block(step.object)):
+        """Whether ``step`` (a goal action with a fixed table target, or under the hand's rules one that
+        stacks a block on the tower) puts its block where a future pull of ``block`` sweeps (the regions
+        :meth:`_reserved` keeps for that pull, for the column as tall as the step leaves it).
+
+        The tower's later steps count under the hand's rules because the palm's band of a sweep meets
+        only columns taller than its floor: a tower that grows into it blocks the pull although its base
+        block did not (Tower-Tool-8 seed 84: C stacked on A took H's pull way, the pull took C off again,
+        and the search met the state again, 209 CPU s for a plan)."""
+        p = state.problem
+        if not state.is_block(step.object):
             return False
-        point = np.asarray(step.to.pose[:2], dtype=float).reshape(1, 2)
+        if step.fixed_by_goal and isinstance(step.to, TableTarget):
+            xy, top = step.to.pose[:2], p.block(step.object).height
+        elif (
+            self.hand
+            and isinstance(p.goal, TowerGoal)
+            and isinstance(step.to, BlockTarget)
+            and step.object in p.goal.order
+        ):
+            xy = tuple(state.xy(step.to.block))
+            top = state.top_height(step.to.block) + p.block(step.object).height
+        else:
+            return False
+        point = np.asarray(xy, dtype=float).reshape(1, 2)
         regions = [pull_corridor(state, block)]
         if self.hand:
-            regions += _sweep_regions(state, block, state.problem.block(step.object).height)
+            regions += _sweep_regions(state, block, top)
         return any(float(r.depth(point)[0]) < 0.0 for r in regions)
 
     def _walk(
