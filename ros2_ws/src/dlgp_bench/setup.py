@@ -35,6 +35,7 @@ setup(
             "dlgp-planner-cycle-bench = dlgp_bench.planner.cycle_bench:main",
             "dlgp-arm-clearance-map = dlgp_bench.arm_clearance_map:main",
             "dlgp-reach-map = dlgp_bench.reach_map:main",
+            "dlgp-rules-cost = dlgp_bench.planner.rules_cost:main",
             "dlgp-sim-bench = dlgp_bench.sim.bench:main",
         ],
     },
