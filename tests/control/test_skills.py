@@ -423,6 +423,22 @@ def test_a_pull_the_wrist_cannot_make_is_refused_before_the_arm_moves(heading: f
         action_phases(command, world.observation(), scene, grip)
 
 
+def test_a_pull_fails_at_once_when_the_block_seen_again_takes_the_heading_out_of_the_wrists_window() -> None:
+    """The pull starts on the pose the controller has (the planner's radial pull); the block then shows
+    up beyond its goal, on the far side (it had been moved while hidden): the approach and the hook's
+    lowering fail with the angle at that cycle instead of stalling at joint 7's limit."""
+    case = pull_setup()
+    world, phases = case.world, case.phases
+    approach, lower = phases[0], phases[1]
+    assert approach.failure(world.observation()) is None and lower.failure(world.observation()) is None
+    block = world.objects["P"].position[:2]
+    beyond = case.goal_xy + 0.8 * (case.goal_xy - block)  # past the goal, seen from the block
+    world.move("P", dx=float(beyond[0] - block[0]), dy=float(beyond[1] - block[1]))
+    for phase in (approach, lower):
+        reason = phase.failure(world.observation())
+        assert reason is not None and "beyond the wrist's window" in reason, reason
+
+
 # ------------------------------------------------------------------------------------------------ start
 def test_an_action_that_starts_low_rises_first_and_a_pick_of_the_held_object_has_nothing_to_do() -> None:
     world = ScriptedWorld(two_blocks())

@@ -11,8 +11,9 @@ the foot's inner face against the block's far side; the TCP goes where the grasp
 A pull whose hand yaw, where the hook comes down or where the drag ends, lies outside the wrist's
 window (:func:`~dlgp_interfaces.hand.wrist_allows` with :data:`~dlgp_interfaces.hand.PLACE_REL_MAX`,
 the window the planner's pulls keep by their reach table) is refused before the arm moves
-(:func:`wrist_refusal`): the planner's pulls run along the radial line and keep the hand near its
-neutral wrist, but a pull sent for a block that has moved since (hidden from the planner under the
+(:func:`wrist_refusal`), and fails at once when the block, seen again during the approach or the
+hook's lowering, takes it there: the planner's pulls run along the radial line and keep the hand near
+its neutral wrist, but a pull sent for a block that has moved since (hidden from the planner under the
 arm: closed loop, adversarial Tower-Tool-4 seed 3, a block dropped on the tower's base) can ask for a
 heading that drives joint 7 into its limit, where the approach used to stall for 2 s before failing.
 """
@@ -234,11 +235,23 @@ def pull_phases(
     def holding(o: Observation) -> str | None:
         return grip.dropped(tool, o)
 
+    def holding_and_turnable(o: Observation) -> str | None:
+        # until the drag freezes the line, the heading follows the block as it is seen: a block that
+        # shows up elsewhere (hidden under the arm when the pull began) can take it out of the wrist's
+        # window, and the approach would stall there with joint 7 at its limit
+        return holding(o) or wrist_refusal(poses, o)
+
     precise = scene.tolerance(True)
     # No feed-forward here: the hook is lowered against the block, and a block it nudges would drag
     # the target (and the hook) after it (measured: a pull then turned the block 41 deg, not 29).
-    approach = Reach("approach", poses.above, 0.0, precise, cfg.phase_timeout, check=holding)
+    approach = Reach("approach", poses.above, 0.0, precise, cfg.phase_timeout, check=holding_and_turnable)
     lower = Reach(
-        "hook", poses.behind, 0.0, precise, cfg.phase_timeout, check=holding, back_when=poses.drifted
+        "hook",
+        poses.behind,
+        0.0,
+        precise,
+        cfg.phase_timeout,
+        check=holding_and_turnable,
+        back_when=poses.drifted,
     )
     return [approach, lower, Drag(scene, poses, holding), Retreat(scene, poses, holding)]
