@@ -46,6 +46,7 @@ from dlgp_bench.report import replace_marked_section
 from dlgp_bringup.ros_graph import DomainPool
 from dlgp_bringup.schedule import Knock, Teleport, parse_schedule
 from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
+from dlgp_interfaces.hand import grasp_depth, reach_annulus
 from dlgp_interfaces.hook import resting_footprint
 from dlgp_interfaces.problem import BlockSpec, HoldingGoal, Problem, TowerGoal, initial_block_pose
 from dlgp_planner.generators import generate
@@ -193,8 +194,10 @@ def test_out_of_reach_is_not_applicable_without_the_hook(family: str) -> None:
         schedule_for(problem, "out_of_reach")
 
 
-@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("seed", [*range(4), 7])
 def test_op_knock_puts_the_target_beside_the_obstacle_farthest_from_it(seed: int) -> None:
+    """Seed 7's first side (nearest the base) lies at r = 0.257 m, inside the arm's inner reach: the
+    spot is the next side the arm reaches."""
     problem = generate("op", 6, seed)
     assert isinstance(problem.goal, HoldingGoal)
     target = problem.goal.block
@@ -211,6 +214,11 @@ def test_op_knock_puts_the_target_beside_the_obstacle_farthest_from_it(seed: int
         far.size * math.sqrt(2.0) + SPOT_GAP, abs=1e-3
     )
     assert _in_workspace(problem, spot) and _clear_of_others(problem, target, spot)
+    height = problem.block(target).height
+    lo, hi = reach_annulus(height - grasp_depth(height), math.pi / 4.0)
+    assert lo <= math.hypot(*spot) <= hi
+    if seed == 7:
+        assert lo > 0.26 and math.hypot(*spot) > 0.35
 
 
 def test_unknown_condition_is_refused() -> None:

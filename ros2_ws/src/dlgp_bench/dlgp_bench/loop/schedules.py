@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
+from dlgp_interfaces.hand import grasp_depth, reach_annulus
 from dlgp_interfaces.hook import resting_footprint
 from dlgp_interfaces.problem import HoldingGoal, Problem, TowerGoal, initial_block_pose
 from dlgp_planner.polygons import point_polygon_distance
@@ -171,7 +172,12 @@ def out_of_reach_spot(problem: Problem, body: str) -> tuple[float, float]:
 
 def beside_farthest_obstacle(problem: Problem, body: str) -> tuple[float, float]:
     """A free spot beside the block farthest from ``body`` at the start (four sides at one block
-    size plus :data:`SPOT_GAP` from its centre, the side nearest the robot base first)."""
+    size plus :data:`SPOT_GAP` from its centre, the side nearest the robot base first), among those
+    where the arm still reaches a top-down grasp of ``body``: within the reach annulus at its grasp's
+    TCP height for every hand yaw within 45 degrees of radial (one of a square block's four grasps
+    always is; :func:`dlgp_interfaces.hand.reach_annulus`). OP-6 seed 7 had its target teleported to
+    r = 0.257 m, inside the arm's inner reach (0.30 m at block heights): a disturbance that leaves the
+    goal unreachable, which the planner proved and the episode could only wait out."""
     (x, y, _), _ = initial_block_pose(problem, body)
     others = [b for b in problem.blocks if b.name != body]
     if not others:
@@ -181,7 +187,10 @@ def beside_farthest_obstacle(problem: Problem, body: str) -> tuple[float, float]
     step = far.size * math.sqrt(2.0) + SPOT_GAP
     radial = math.atan2(fy, fx)
     sides = (radial + math.pi, radial + math.pi / 2.0, radial - math.pi / 2.0, radial)
-    return free_spot(problem, body, [(fx + step * math.cos(a), fy + step * math.sin(a)) for a in sides])
+    height = next(b.height for b in problem.blocks if b.name == body)
+    lo, hi = reach_annulus(height - grasp_depth(height), math.pi / 4.0)
+    spots = [(fx + step * math.cos(a), fy + step * math.sin(a)) for a in sides]
+    return free_spot(problem, body, [p for p in spots if lo <= math.hypot(*p) <= hi])
 
 
 def knock_trigger(problem: Problem, actions: Sequence[Action]) -> tuple[int, str]:
