@@ -235,11 +235,22 @@ def pull_phases(
     def holding(o: Observation) -> str | None:
         return grip.dropped(tool, o)
 
+    judged: dict[bytes, str | None] = {}
+
     def holding_and_turnable(o: Observation) -> str | None:
         # until the drag freezes the line, the heading follows the block as it is seen: a block that
         # shows up elsewhere (hidden under the arm when the pull began) can take it out of the wrist's
-        # window, and the approach would stall there with joint 7 at its limit
-        return holding(o) or wrist_refusal(poses, o)
+        # window, and the approach would stall there with joint 7 at its limit. The verdict changes
+        # only with the block's seen pose (30 Hz), not every control cycle: judged once per pose
+        dropped = holding(o)
+        if dropped is not None:
+            return dropped
+        seen = o.poses.get(name)
+        key = b"" if seen is None else seen.position.tobytes() + seen.rotation.tobytes()
+        if key not in judged:
+            judged.clear()
+            judged[key] = wrist_refusal(poses, o)
+        return judged[key]
 
     precise = scene.tolerance(True)
     # No feed-forward here: the hook is lowered against the block, and a block it nudges would drag
