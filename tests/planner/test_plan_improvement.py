@@ -6,14 +6,17 @@ from __future__ import annotations
 from dataclasses import replace
 
 from dlgp_bench.planner.scripted_world import ScriptedWorld, run
+from dlgp_interfaces.action_status import State
 from dlgp_interfaces.actions import Action, TableTarget
 from dlgp_planner.closed_loop import ClosedLoopPlanner
+from dlgp_planner.controller_status import ControllerStatus
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.feasibility import goal_conflicts
 from dlgp_planner.grasps import hand_violations
-from dlgp_planner.plan_improvement import PlanImprover, merge_improvement, problem_at
-from dlgp_planner.plan_monitor import PlanMonitor
+from dlgp_planner.plan_improvement import PlanImprover, adopt_improvement, merge_improvement, problem_at
+from dlgp_planner.plan_monitor import PlanMonitor, Verdict
 from dlgp_planner.state import WorldState
+from dlgp_planner.task_graph import rule_conflicts
 from dlgp_planner.validate import validate_plan
 from support.problems import problem_of
 
@@ -67,3 +70,23 @@ def test_a_different_skeleton_or_an_invalid_placement_is_refused() -> None:
     assert isinstance(target, TableTarget)
     bad[i] = replace(bad[i], to=TableTarget((5.0, 5.0, target.pose[2])))  # off the table
     assert merge_improvement(plan, bad) is None
+
+
+def test_an_improvement_keeps_the_states_re_based_on_a_landing() -> None:
+    """After the monitor re-based the plan on where action 0 left B (3 cm off), placements are judged
+    and replayed from that state, not from the plan's start: B stays where it was seen."""
+    problem = problem_of("fig3")
+    start = WorldState.initial(problem)
+    monitor = PlanMonitor(conflicts=lambda state, action: rule_conflicts(state, action, "panda"))
+    plan = monitor.adopt(dynamic_tree_search(problem, initial=start, rules="panda"), start)
+    landed = plan.states[1].copy()
+    x, y, yaw = landed.pose["B"]
+    landed.pose["B"] = (x + 0.03, y, yaw)
+    assert (
+        monitor.assess(landed, ControllerStatus(2.0, State.DONE, plan.plan_id, 0)).verdict == Verdict.ADVANCE
+    )
+    monitor.advance()
+    assert plan.rebased == 1
+    adopt_improvement(plan, list(plan.actions), {})
+    assert plan.states[1].pose["B"] == landed.pose["B"] and plan.states[0] is start
+    assert merge_improvement(plan, list(plan.actions)) is None  # nothing new, judged from the landing

@@ -10,6 +10,7 @@ from dlgp_interfaces.action_status import State
 from dlgp_interfaces.actions import TableTarget
 from dlgp_planner.controller_status import ControllerStatus
 from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.feasibility import Conflict
 from dlgp_planner.plan_monitor import MonitorTolerances, PlanMonitor, Verdict, moved_by, state_differences
 from dlgp_planner.state import WorldState
 from dlgp_planner.task_graph import rule_conflicts
@@ -166,3 +167,81 @@ def test_an_object_that_moves_where_its_own_action_cannot_take_it_asks_for_a_new
     ).verdict == (Verdict.KEEP)
     monitor.conflicts = None
     assert monitor.assess(far, running).verdict == Verdict.KEEP
+
+
+def landing_fig3() -> tuple[PlanMonitor, WorldState]:
+    """fig3 followed under the Panda's rules: its action 0 puts B down on the table."""
+    monitor, start = followed_fig3()
+    monitor.conflicts = lambda state, action: rule_conflicts(state, action, "panda")
+    plan = monitor.plan
+    assert plan is not None and plan.current is not None and plan.current.object == "B"
+    assert isinstance(plan.current.to, TableTarget)
+    return monitor, start
+
+
+def test_a_block_put_down_off_the_plans_place_keeps_the_plan_where_the_rest_holds() -> None:
+    """A landing 3 cm off (beyond the 2 cm tolerance, a pull's drag does that) from which every later
+    action still holds advances the plan under its plan_id, re-based on where B stands: later noise is
+    judged around the landing, not around the plan's place."""
+    monitor, _ = landing_fig3()
+    plan = monitor.plan
+    assert plan is not None
+    done = ControllerStatus(2.0, State.DONE, plan.plan_id, 0)
+    landed = shifted(plan.states[1], "B", 0.03)
+    verdict = monitor.assess(landed, done)
+    assert verdict.verdict == Verdict.ADVANCE and "re-based" in verdict.reason, verdict
+    assert plan.rebased == 1 and plan.states[1].pose["B"] == landed.pose["B"]
+    assert plan.states[2].pose["B"] == landed.pose["B"]  # the later states follow (B is moved at 2)
+    monitor.advance()
+    assert monitor.assess(shifted(landed, "B", 0.004), None).verdict == Verdict.KEEP
+    assert plan.plan_id == "p0" and plan.seq == 1
+
+
+def test_a_landing_seen_after_the_belief_is_judged_then() -> None:
+    """The monitor advanced on the belief that B lies where the plan put it (the camera saw it only once
+    the hand had gone); B's first true pose, 2.5 cm off, re-bases the plan, also while the next action
+    runs; a block the last action did not move, as far off, asks for a new plan."""
+    monitor, _ = landing_fig3()
+    plan = monitor.plan
+    assert plan is not None
+    assert monitor.assess(plan.states[1], ControllerStatus(2.0, State.DONE, plan.plan_id, 0)).verdict == (
+        Verdict.ADVANCE
+    )
+    monitor.advance()
+    running = ControllerStatus(2.5, State.EXECUTING, plan.plan_id, 1, phase="approach")
+    seen = shifted(plan.states[1], "B", -0.025)
+    verdict = monitor.assess(seen, running)
+    assert verdict.verdict == Verdict.KEEP and "re-based" in verdict.reason, verdict
+    assert plan.rebased == 1
+    other = next(
+        b for b in ("A", "C") if b != plan.actions[1].object and plan.states[1].support[b] == "table"
+    )
+    pushed = shifted(seen, other, 0.025)
+    assert monitor.assess(pushed, running).verdict == Verdict.REPLAN
+
+
+def test_a_landing_too_far_or_from_which_the_plan_fails_asks_for_a_new_plan() -> None:
+    monitor, _ = landing_fig3()
+    plan = monitor.plan
+    assert plan is not None
+    done = ControllerStatus(2.0, State.DONE, plan.plan_id, 0)
+    far = monitor.assess(shifted(plan.states[1], "B", 0.06), done)  # beyond the 5 cm landing tolerance
+    assert far.verdict == Verdict.REPLAN and "0.060 m" in far.reason
+    monitor.conflicts = lambda state, action: [Conflict("blocked", action.object)]
+    assert monitor.assess(shifted(plan.states[1], "B", 0.03), done).verdict == Verdict.REPLAN
+    monitor.conflicts = None  # without a rule nothing is re-based
+    assert monitor.assess(shifted(plan.states[1], "B", 0.03), done).verdict == Verdict.REPLAN
+    assert plan.rebased == 0
+
+
+def test_the_tower_base_put_down_off_the_base_is_never_re_based() -> None:
+    """The rest of the plan holds from there, but the goal does not: a new plan moves the base."""
+    problem = problem_of("tower")
+    start = WorldState.initial(problem)
+    monitor = PlanMonitor(plan_ids=iter(f"p{i}" for i in range(100)).__next__)
+    monitor.conflicts = lambda state, action: rule_conflicts(state, action, "panda")
+    plan = monitor.adopt(dynamic_tree_search(problem, initial=start, rules="panda"), start)
+    assert plan.current is not None and plan.current.object == problem.goal.order[0]  # type: ignore[union-attr]
+    done = ControllerStatus(2.0, State.DONE, plan.plan_id, 0)
+    verdict = monitor.assess(shifted(plan.states[1], plan.current.object, 0.025), done)
+    assert verdict.verdict == Verdict.REPLAN and plan.rebased == 0

@@ -15,6 +15,8 @@ planner_node:
     occlusion_radius: 0.15       # a stale pose this close to the arm seen from above is kept (m), 0 .. 1
     position_tolerance: 0.02     # the plan is kept while blocks are this close to where it expects them (m), 0 .. 1
     yaw_tolerance_deg: 5.0       # ... and their yaw this close, modulo 90 deg (deg), 0 .. 45
+    landing_tolerance: 0.05      # a block the last action done left this far from the plan's place keeps the plan if the rest holds (m), 0 .. 1
+    landing_yaw_tolerance_deg: 20.0  # ... and turned up to this from the plan's yaw, modulo 90 deg (deg), 0 .. 45
     dts_timeout: 1.0             # time limit of one DTS search (s of wall time), 0.001 .. 600
     rules: panda                 # DTS's rules: panda (the robot's hand and arm) or spec
     full_opt: false              # improve each new plan with the full optimisation in a background thread

@@ -10,8 +10,9 @@ simply not improved).
 :func:`merge_improvement` decides, when a result comes back, what is adopted: the optimised actions
 replace the plan's only after its current action (``seq + 1`` on: none of them started), only if
 every one has the same kind, object and kind of target as the one it replaces, and only if the merged
-plan, replayed from the plan's own start state, passes the spec's validator and the hand's rules and is
-not longer (EE displacement) than the plan it replaces. The caller adopts it only in a cycle where the
+plan, replayed from the state the plan expects before its current action (its own start state, or the
+one the monitor re-based on where an action done left its objects), passes the spec's validator and the
+hand's rules and is not longer (EE displacement from there) than the plan it replaces. The caller adopts it only in a cycle where the
 world agrees with the plan (verdict keep or advance).
 """
 
@@ -66,12 +67,14 @@ def merge_improvement(plan: TrackedPlan, improved: list[Action], rules: str = "p
     merged = [*old[:keep], *improved[keep:]]
     if merged == old:
         return None
-    start = plan.states[0]
-    if not validate_plan(start.problem, merged, initial=start).ok:
+    # judged from the state before the current action: the plan's own start, or where the monitor
+    # re-based it on what an action done left (plan_monitor); the actions before it are the same
+    start, rest = plan.states[plan.seq], merged[plan.seq :]
+    if not validate_plan(start.problem, rest, initial=start).ok:
         return None
-    if rules == "panda" and hand_violations(start, merged):
+    if rules == "panda" and hand_violations(start, rest):
         return None
-    if ee_displacement(start, merged) > ee_displacement(start, old) + 1e-9:
+    if ee_displacement(start, rest) > ee_displacement(start, old[plan.seq :]) + 1e-9:
         return None
     return merged
 
@@ -90,7 +93,7 @@ def adopt_improvement(plan: TrackedPlan, merged: list[Action], summary: dict[str
         reason=old.reason,
         extra={**old.extra, "full_optimization": summary},
     )
-    plan.states = expected_states(start, merged)
+    plan.states = [*plan.states[: plan.seq], *expected_states(plan.states[plan.seq], merged[plan.seq :])]
     plan.revision += 1
 
 

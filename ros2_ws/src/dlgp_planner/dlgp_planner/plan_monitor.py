@@ -25,6 +25,20 @@ quarter turn: the blocks are square) of where the plan expects it. With the cont
 - otherwise (the controller has not taken the action up yet): KEEP while the world matches s_seq, else
   REPLAN.
 
+**Where the robot's own action put things** (its *landing*): the objects an action moved (see
+:func:`moved_by`) end near, not at, where the plan puts them (a pull drags its block up to 2 cm across
+its line and turns it by up to ~12 deg, docs/control.md). When the only disagreements are the poses of
+the objects the last action done moved, on the supports the plan expects, within ``landing_position``
+(5 cm) and ``landing_yaw_deg`` (20 deg) of where the plan put them, the plan is kept (ADVANCE or KEEP,
+same ``plan_id``) if its remaining actions, replayed from the state with those objects where they are
+seen, have no conflict under the ``conflicts`` rule and reach the goal; the plan's expected states are
+then *re-based* on that state (``TrackedPlan.rebased`` counts it), so that later noise is judged
+around the landing rather than around the plan's place. Otherwise REPLAN, as before. The landing is
+judged when the action is reported done and for as long as the next action has not been done: the
+camera often sees a block put down only after the hand has left it, when the monitor has already
+advanced on the belief that it lies where the plan put it. Without a ``conflicts`` rule nothing is
+re-based.
+
 Perception noise of a few mm and a degree stays far inside the tolerances, so an unchanged world
 never flips between equivalent plans: ``plan_id`` changes only on a re-plan.
 """
@@ -44,8 +58,8 @@ from dlgp_interfaces.plan import PlanResult
 from dlgp_interfaces.transforms import angle_difference, nearest_equivalent
 
 from dlgp_planner.controller_status import ControllerStatus
-from dlgp_planner.feasibility import Conflict
-from dlgp_planner.state import HAND, WorldState
+from dlgp_planner.feasibility import Conflict, goal_conflicts
+from dlgp_planner.state import HAND, TABLE, WorldState
 
 ConflictRule = Callable[[WorldState, Action], list[Conflict]]
 """Why an action cannot be taken in a state (empty: it can)."""
@@ -64,6 +78,11 @@ class MonitorTolerances:
     """Largest xy distance (m) of a block's centre from where the plan expects it."""
     yaw_deg: float = 5.0
     """Largest yaw difference (deg, modulo a quarter turn) of a block from the plan's."""
+    landing_position: float = 0.05
+    """Largest xy distance (m) from where the plan put them at which the objects of the last action done
+    may be found and the plan kept, re-based, if it still holds from there (module docstring)."""
+    landing_yaw_deg: float = 20.0
+    """... and their largest yaw difference (deg, modulo a quarter turn) from the plan's."""
 
 
 class Verdict(StrEnum):
@@ -93,6 +112,11 @@ class TrackedPlan:
     seq: int = 0
     revision: int = 0
     """How often the plan's later placements were improved (full optimisation) under this plan_id."""
+    rebased: int = 0
+    """How often the expected states were re-based on where the last action done left its objects."""
+    landing: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    """The table blocks the last action done moved (and left on the table) and where the plan put them:
+    (x, y, seated yaw) in m and rad; empty before the first action is done."""
 
     @property
     def actions(self) -> list[Action]:
@@ -139,39 +163,87 @@ def _index_in_column(state: WorldState, block: str) -> int:
     return state.column(state.column_base(block)).index(block)
 
 
-def state_differences(
+@dataclass(frozen=True)
+class Difference:
+    """One way the perceived state disagrees with the expected one."""
+
+    name: str
+    """The block or tool concerned ("hand" for the hand's contents)."""
+    text: str
+    pose_only: bool
+    """The block is on the support the plan expects; only its xy or yaw is off."""
+
+
+def differences(
     perceived: WorldState, expected: WorldState, tolerances: MonitorTolerances, ignore: set[str] | None = None
-) -> list[str]:
+) -> list[Difference]:
     """How ``perceived`` disagrees with ``expected`` beyond ``tolerances`` (empty: they agree); names
     in ``ignore`` (blocks or the tool, and then the hand too) are not compared."""
     skip = ignore or set()
-    out: list[str] = []
+    out: list[Difference] = []
     if not skip and perceived.held != expected.held:
-        out.append(f"the hand holds {perceived.held!r}, the plan expects {expected.held!r}")
+        out.append(
+            Difference(
+                "hand", f"the hand holds {perceived.held!r}, the plan expects {expected.held!r}", False
+            )
+        )
     tool = expected.problem.tool
     if tool is not None and tool.name not in skip and perceived.tool_in_holder != expected.tool_in_holder:
         where = "in its holder" if perceived.tool_in_holder else "out of its holder"
-        out.append(f"the tool is {where}, the plan expects otherwise")
+        out.append(Difference(tool.name, f"the tool is {where}, the plan expects otherwise", False))
     max_yaw = math.radians(tolerances.yaw_deg)
     for b in expected.problem.block_names:
         if b in skip:
             continue
         got, want = perceived.support[b], expected.support[b]
         if got != want:
-            out.append(f"{b!r} is on {got!r}, the plan expects it on {want!r}")
+            out.append(Difference(b, f"{b!r} is on {got!r}, the plan expects it on {want!r}", False))
             continue
         if want == HAND:
             continue
-        (x, y, _), (ex, ey, _) = perceived.pose[b], expected.pose[b]
-        dist = math.hypot(x - ex, y - ey)
+        dist, turn = _offset(perceived, expected, b)
         if dist > tolerances.position:
-            out.append(f"{b!r} is {dist:.3f} m from where the plan expects it")
-            continue
-        yaw, want_yaw = perceived.seated_yaw(b), expected.seated_yaw(b)
-        turn = angle_difference(nearest_equivalent(yaw, want_yaw, QUARTER_TURN), want_yaw)
-        if turn > max_yaw:
-            out.append(f"{b!r} is turned {math.degrees(turn):.1f} deg from the plan's yaw")
+            out.append(Difference(b, f"{b!r} is {dist:.3f} m from where the plan expects it", True))
+        elif turn > max_yaw:
+            out.append(
+                Difference(b, f"{b!r} is turned {math.degrees(turn):.1f} deg from the plan's yaw", True)
+            )
     return out
+
+
+def state_differences(
+    perceived: WorldState, expected: WorldState, tolerances: MonitorTolerances, ignore: set[str] | None = None
+) -> list[str]:
+    """The texts of :func:`differences` (empty: the states agree)."""
+    return [d.text for d in differences(perceived, expected, tolerances, ignore)]
+
+
+def _offset(perceived: WorldState, expected: WorldState, block: str) -> tuple[float, float]:
+    """xy distance (m) and seated-yaw difference (rad, modulo a quarter turn) of ``block``."""
+    (x, y, _), (ex, ey, _) = perceived.pose[block], expected.pose[block]
+    yaw, want_yaw = perceived.seated_yaw(block), expected.seated_yaw(block)
+    turn = angle_difference(nearest_equivalent(yaw, want_yaw, QUARTER_TURN), want_yaw)
+    return math.hypot(x - ex, y - ey), turn
+
+
+def _landing(plan: TrackedPlan) -> dict[str, tuple[float, float, float]]:
+    """The table blocks the current action moves and leaves on the table, and where the plan puts them
+    ((x, y, seated yaw): m, rad)."""
+    before, after = plan.states[plan.seq], plan.states[plan.seq + 1]
+    current = plan.current
+    assert current is not None
+    return {
+        name: (*after.pose[name][:2], after.seated_yaw(name))
+        for name in sorted(moved_by(before, current))
+        if after.is_block(name) and after.support[name] == TABLE
+    }
+
+
+def _landed(diffs: list[Difference]) -> str:
+    """The reason of a verdict that kept the plan over a landing."""
+    return (
+        f"{diffs[0].text} where the last action left it, and the rest of the plan holds from there (re-based)"
+    )
 
 
 def default_plan_ids() -> Callable[[], str]:
@@ -216,7 +288,8 @@ class PlanMonitor:
         )
 
     def assess(self, perceived: WorldState, status: ControllerStatus | None) -> Assessment:
-        """The verdict on the current plan given the perceived state and the controller's status."""
+        """The verdict on the current plan given the perceived state and the controller's status. A
+        verdict that keeps the plan over a landing re-bases its expected states (module docstring)."""
         plan = self.plan
         if plan is None:
             return Assessment(Verdict.REPLAN, "no plan")
@@ -225,24 +298,73 @@ class PlanMonitor:
         if ours and status is not None and status.state == State.FAILED:
             return Assessment(Verdict.REPLAN, f"action {plan.seq} failed: {status.reason}")
         if ours and status is not None and status.state == State.DONE:
-            diffs = state_differences(perceived, plan.states[plan.seq + 1], tol)
-            if diffs:
-                return Assessment(Verdict.REPLAN, f"action {plan.seq} done, but {diffs[0]}")
-            return Assessment(Verdict.ADVANCE, f"action {plan.seq} done")
+            plan.landing = _landing(plan)
+            diffs = differences(perceived, plan.states[plan.seq + 1], tol)
+            if not diffs:
+                return Assessment(Verdict.ADVANCE, f"action {plan.seq} done")
+            if self._rebase(perceived, plan, plan.seq + 1, diffs):
+                return Assessment(Verdict.ADVANCE, f"action {plan.seq} done, {_landed(diffs)}")
+            return Assessment(Verdict.REPLAN, f"action {plan.seq} done, but {diffs[0].text}")
         if self.in_progress(status):
             current = plan.current
             assert current is not None
-            diffs = state_differences(perceived, plan.expected, tol, moved_by(plan.expected, current))
-            if diffs:
-                return Assessment(Verdict.REPLAN, f"the world changed during action {plan.seq}: {diffs[0]}")
+            diffs = differences(perceived, plan.expected, tol, moved_by(plan.expected, current))
+            if diffs and not self._rebase(perceived, plan, plan.seq, diffs):
+                return Assessment(
+                    Verdict.REPLAN, f"the world changed during action {plan.seq}: {diffs[0].text}"
+                )
             moved = self._unpickable_after_moving(perceived, plan, current, status)
             if moved:
                 return Assessment(Verdict.REPLAN, f"during action {plan.seq}: {moved}")
+            if diffs:
+                return Assessment(Verdict.KEEP, f"action {plan.seq} in progress, {_landed(diffs)}")
             return Assessment(Verdict.KEEP, f"action {plan.seq} in progress")
-        diffs = state_differences(perceived, plan.expected, tol)
+        diffs = differences(perceived, plan.expected, tol)
+        if diffs and not self._rebase(perceived, plan, plan.seq, diffs):
+            return Assessment(Verdict.REPLAN, f"the world changed: {diffs[0].text}")
         if diffs:
-            return Assessment(Verdict.REPLAN, f"the world changed: {diffs[0]}")
+            return Assessment(Verdict.KEEP, _landed(diffs))
         return Assessment(Verdict.KEEP, "the world agrees with the plan")
+
+    def _rebase(self, perceived: WorldState, plan: TrackedPlan, at: int, diffs: list[Difference]) -> bool:
+        """Re-base ``plan.states[at:]`` on ``plan.states[at]`` with the columns of ``diffs`` where
+        ``perceived`` has them, if every one of ``diffs`` is a pose in the column of a landing block
+        that is within the landing tolerances of where the plan put it, and the actions from ``at`` on
+        hold from there under :attr:`conflicts` and reach the goal. Whether it did."""
+        if self.conflicts is None or not plan.landing or not all(d.pose_only for d in diffs):
+            return False
+        tol = self.tolerances
+        base = plan.states[at]
+        bases = {base.column_base(d.name) for d in diffs}
+        if not bases <= plan.landing.keys():
+            return False
+        state = base.copy()
+        for name in sorted(bases):
+            x, y, yaw = plan.landing[name]
+            if base.support[name] != TABLE or perceived.support[name] != TABLE:
+                return False
+            px, py, _ = perceived.pose[name]
+            turn = angle_difference(nearest_equivalent(perceived.seated_yaw(name), yaw, QUARTER_TURN), yaw)
+            if math.hypot(px - x, py - y) > tol.landing_position or turn > math.radians(tol.landing_yaw_deg):
+                return False
+            for block in base.column(name):
+                if perceived.support[block] != base.support[block]:
+                    return False
+                state.pose[block] = perceived.pose[block]
+                if block in perceived.turned:
+                    state.turned[block] = perceived.turned[block]
+                else:
+                    state.turned.pop(block, None)
+        replay = state
+        for action in plan.actions[at:]:
+            if self.conflicts(replay, action):
+                return False
+            replay = replay.apply(action)
+        if goal_conflicts(replay):
+            return False
+        plan.states[at:] = expected_states(state, plan.actions[at:])
+        plan.rebased += 1
+        return True
 
     def _unpickable_after_moving(
         self, perceived: WorldState, plan: TrackedPlan, current: Action, status: ControllerStatus | None

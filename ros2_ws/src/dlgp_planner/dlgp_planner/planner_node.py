@@ -142,6 +142,18 @@ PARAMETERS = (
         (0.0, 45.0),
     ),
     ParameterSpec(
+        "landing_tolerance",
+        MonitorTolerances.landing_position,
+        "a block the last action done put down this far (xy) from the plan's place keeps the plan if the rest holds from there (m)",
+        (0.0, 1.0),
+    ),
+    ParameterSpec(
+        "landing_yaw_tolerance_deg",
+        MonitorTolerances.landing_yaw_deg,
+        "... and turned up to this from the plan's yaw, modulo 90 deg (deg)",
+        (0.0, 45.0),
+    ),
+    ParameterSpec(
         "dts_timeout",
         1.0,
         "time limit of one DTS search from the perceived state (s of wall time)",
@@ -201,7 +213,10 @@ class PlannerNode(Node):
                 occlusion_radius=params.get_float("occlusion_radius"),
             ),
             monitor=MonitorTolerances(
-                position=params.get_float("position_tolerance"), yaw_deg=params.get_float("yaw_tolerance_deg")
+                position=params.get_float("position_tolerance"),
+                yaw_deg=params.get_float("yaw_tolerance_deg"),
+                landing_position=params.get_float("landing_tolerance"),
+                landing_yaw_deg=params.get_float("landing_yaw_tolerance_deg"),
             ),
             dts_timeout=params.get_float("dts_timeout"),
             rules=params.get_str("rules"),
