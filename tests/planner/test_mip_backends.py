@@ -135,3 +135,21 @@ def test_exact_cone_where_the_solver_takes_it(solver: str, takes_cones: bool) ->
     out = _solve(m)
     assert out.status == "optimal"
     assert out.objective == pytest.approx(min(math.hypot(*v1), math.hypot(*v2)), abs=1e-5)
+
+
+def test_highs_solves_on_the_thread_count_its_backend_asks_for() -> None:
+    """Every HiGHS model asks for :attr:`HighsBackend.threads` (one by default: the closed loop's
+    background optimisation leaves a core to the nodes); HiGHS refuses a count other than the one its
+    scheduler started with in a thread, so the solves after the first must still succeed."""
+    from dlgp_planner.mip_backends.highs import HighsBackend
+
+    assert HighsBackend.threads == 1
+    for _ in range(2):
+        m = _backend("highs")
+        assert isinstance(m, HighsBackend)
+        assert m.m.getOptionValue("threads")[-1] == 1
+        x, z = m.continuous(0.0, 4.0), m.binary()
+        m.add(x >= 1.5 - 1.5 * z)
+        m.minimize(x + 2.0 * z)
+        out = _solve(m)
+        assert out.status == "optimal" and out.objective == pytest.approx(1.5, abs=1e-6)

@@ -9,6 +9,13 @@ HiGHS's improving-solution callback feeds the solution listener, its MIP interru
 the stop request (an interrupted solve is ``stopped``). Primal feasibility tolerance 1e-9. Gap: HiGHS's relative ``mip_gap``;
 a model without binaries is solved as an LP, for which HiGHS reports no MIP gap or dual bound, so an
 optimal LP reports gap 0 and its objective as the bound.
+
+Threads: :attr:`HighsBackend.threads` (1 by default). On this project's 2-core machine one thread
+certified the hard OP-15 optima faster than HiGHS's automatic choice, in CPU and in wall time
+(docs/benchmarks-fullopt.md), and in the closed loop the background optimisation leaves the other
+core to the nodes. HiGHS fixes the thread count of its scheduler once per calling thread, at its
+first solve there: every instance must ask for the same count (the bench's ``--highs-threads`` sets
+it before anything is solved).
 """
 
 from __future__ import annotations
@@ -30,12 +37,15 @@ class HighsBackend(MipBackend):
     #: Whether :meth:`solve` hands the hinted start solution to HiGHS (False: the old behaviour, for benches).
     use_start = True
     takes_listeners = True
+    #: HiGHS's ``threads`` option for every instance (0: HiGHS's automatic choice); see the module docstring.
+    threads = 1
 
     def __init__(self) -> None:
         super().__init__()
         self.m: Any = highspy.Highs()
         self.m.setOptionValue("output_flag", False)
         self.m.setOptionValue("primal_feasibility_tolerance", 1e-9)
+        self.m.setOptionValue("threads", int(self.threads))
         self._objective: Any = None
 
     def continuous(self, lb: float, ub: float, name: str = "") -> Any:
