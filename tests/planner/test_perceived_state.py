@@ -300,3 +300,32 @@ def test_a_stale_pose_beyond_the_tcp_is_kept_while_the_hand_holds_the_hook() -> 
     assert with_hook.state is not None and with_hook.state.pose[name][:2] == pytest.approx((x, y))
     assert arm_shadow_distance(0.9, 0.0, (0.5, 0.0), beyond=0.3) == pytest.approx(0.1)
     assert arm_shadow_distance(0.7, 0.0, (0.5, 0.0), beyond=0.3) == pytest.approx(0.0)
+
+
+def test_a_block_on_a_low_column_perceived_low_is_no_state_not_a_second_block_on_the_table() -> None:
+    """Closed loop, Tower-Tool-4 s1: B, seen again on A (3 cm tall) after 5 s under the hand, perceived
+    low enough that its bottom was within the table's tolerance, read as standing on the table at A's
+    place; the planner re-planned and proved B could never be taken. Two blocks inside each other are
+    no state; two blocks side by side, touching under perception noise, are."""
+    problem = problem_of("fig3")
+    state = WorldState.initial(problem)
+    upper = next(
+        b for b, s in state.support.items() if s not in ("table", "hand") and state.support[s] == "table"
+    )
+    base = state.support[upper]
+    poses = true_poses(state, 1.0)
+    p = poses[upper]
+    low = problem.block(upper).height / 2.0 + 0.01  # bottom 1 cm above the table: the table's tolerance
+    poses[upper] = _with(p, position=(p.position[0] + 0.004, p.position[1], low))
+    got = perceive_state(problem, poses, now=1.0)
+    assert got.state is None and "inside each other" in got.reason, got.reason
+    assert repr(base) in got.reason and repr(upper) in got.reason
+    # side by side on the table, 5 cm apart less 3 mm of noise: a state
+    side = WorldState.initial(problem)
+    side.support[upper] = "table"
+    side._rebuild_above()
+    x, y, yaw = side.pose[base]
+    side.pose[upper] = (x + problem.block(base).size / 2.0 + problem.block(upper).size / 2.0 - 0.003, y, yaw)
+    for b in side.column(upper)[1:]:
+        side.pose[b] = (*side.pose[upper][:2], side.pose[b][2])
+    assert perceive_state(problem, true_poses(side, 1.0), now=1.0).known

@@ -32,7 +32,12 @@ Rules, in order (tolerances in :class:`PerceptionTolerances`):
    its column's (x, y) (as the WorldState wants) and its own perceived yaw. A block that rests on
    neither is floating (no block top at its bottom's height within one block size in xy), or lies
    off-centre on a block (more than ``xy_tolerance``, less than a block size): no state.
-5. **The tool**: in the hand (rule 1), or in its holder when its perceived grasp point is within
+5. **No two blocks inside each other**: two blocks on the table whose centres are so close that their
+   inscribed discs overlap by more than ``xy_tolerance`` cannot both stand there: a pose is wrong, no
+   state (closed loop, Tower-Tool-4 s1: B, seen again on A after 5 s under the hand, perceived 1.5 cm
+   low for a cycle, read as standing on the table at A's place, and the planner re-planned, then
+   proved B could never be taken; the next frame had it on A again).
+6. **The tool**: in the hand (rule 1), or in its holder when its perceived grasp point is within
    ``holder_tolerance`` (3 cm) of the holder's (x, y); anywhere else, unknown or stale (and not under
    the hand): no state (the WorldState has no place for a tool lying on the table).
 
@@ -82,6 +87,21 @@ class PerceivedState:
     @property
     def known(self) -> bool:
         return self.state is not None
+
+
+def interpenetrating(
+    problem: Problem, support: dict[str, str], pose: dict[str, tuple[float, float, float]], slack: float
+) -> tuple[str, str, float] | None:
+    """Two blocks that ``support`` puts on the table with centres (``pose``) so close that their
+    inscribed discs overlap by more than ``slack`` (m): squares that must then intersect, which rigid
+    blocks cannot; (first, second, centre distance in m) of the first such pair, or None."""
+    table = sorted(b for b, s in support.items() if s == TABLE)
+    for i, a in enumerate(table):
+        for b in table[i + 1 :]:
+            dist = math.hypot(pose[a][0] - pose[b][0], pose[a][1] - pose[b][1])
+            if dist < (problem.block(a).size + problem.block(b).size) / 2.0 - slack:
+                return a, b, dist
+    return None
 
 
 def tilt_deg(orientation: tuple[float, float, float, float]) -> float:
@@ -230,6 +250,13 @@ def perceive_state(
             return PerceivedState(
                 None, f"pose of {b!r} is {age:.2f} s old (more than {tol.max_age:g} s): unknown"
             )
+    overlap = interpenetrating(problem, support, pose, tol.xy_tolerance)
+    if overlap is not None:
+        a, b, dist = overlap
+        return PerceivedState(
+            None,
+            f"{a!r} and {b!r} would both stand on the table {dist:.3f} m apart, inside each other: a pose is wrong",
+        )
 
     tool_in_holder = False
     if tool is not None and holds != tool.name:
