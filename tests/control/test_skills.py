@@ -470,3 +470,44 @@ def test_a_place_done_remembers_where_the_block_was_put() -> None:
     assert distance_xy(pose.position, world.objects["B"].position) < 1e-9
     first = driver.cycles_in("retreat")[0].obs.t  # the retreat starts in the cycle the release ends
     assert first - 0.011 <= since <= first
+
+
+def ring_around_t() -> Problem:
+    """Adversarial OP-6 seed 1 of the closed-loop bench after its plan's four moves (positions to
+    0.1 mm): the 4 cm target T among four 10-12 cm blocks that leave the hand and the arm just room."""
+    return scripted_problem(
+        [
+            ("T", 0.2641, 0.3601, -0.4660, 0.04),
+            ("O1", 0.3416, 0.3369, -0.3833, 0.1072),
+            ("O2", 0.3811, 0.4285, -0.6517, 0.10087),
+            ("O3", 0.1854, 0.4527, -0.5088, 0.11639),
+            ("O4", 0.2913, 0.2520, -0.5745, 0.10634),
+        ]
+    )
+
+
+def test_a_block_on_the_table_is_seated_there_whatever_its_perceived_height() -> None:
+    """The camera's depth is its least precise coordinate: T perceived 1 cm low (or a neighbour 1 cm
+    high) made the arm's check refuse a pick that the hand's rules allow where the blocks stand. A
+    block within ``seat_tolerance`` of standing on the table stands there; one held higher does not."""
+    problem = ring_around_t()
+    scene, grip = setup(problem)
+    world = ScriptedWorld(problem)
+    command = make_action_command("t", 0, 0.0, Action("pick", "T"), problem)
+    grasp = command.target("grasp")
+    assert grasp is not None
+    assert pick_phases(scene, grip, "T", grasp, None, world.observation())  # allowed where they stand
+    for name, dz in (("T", -0.01), ("O1", 0.01), ("O3", 0.012)):
+        seen = dict(world.observation().poses)
+        p = seen[name]
+        seen[name] = Pose(p.position + np.array([0.0, 0.0, dz]), p.rotation)
+        obs = observe(world, poses=seen)
+        assert scene.frame_pose(name, obs).position[2] == pytest.approx(problem.block(name).height / 2.0)
+        assert pick_phases(scene, grip, "T", grasp, None, obs)
+        unseated = Scene(problem, replace(CFG, seat_tolerance=0.0), HookGeometry())
+        with pytest.raises(ActionRefusedError, match="the arm would touch"):
+            pick_phases(unseated, grip, "T", grasp, None, obs)
+    lifted = dict(world.observation().poses)
+    p = lifted["T"]
+    lifted["T"] = Pose(p.position + np.array([0.0, 0.0, 0.03]), p.rotation)
+    assert scene.frame_pose("T", observe(world, poses=lifted)).position[2] == pytest.approx(0.02 + 0.03)

@@ -2,7 +2,8 @@
 heights that clear them.
 
 A target frame is ``world``, ``holder`` (the tool's resting pose in its holder) or a block or the tool,
-resolved again at every cycle from the latest poses (a block's frame flattened to its yaw). A transit
+resolved again at every cycle from the latest poses (a block's frame flattened to its yaw, and seated
+on the table when its perceived height says it stands there: :meth:`Scene.seated_z`). A transit
 clears the objects under the hand's path by ``safe_margin`` with what the hand holds hanging below the
 TCP (:mod:`dlgp_control.transit_path`), not the tallest object anywhere.
 Lengths in m, angles in rad, times in s of sim time, poses in the world frame (x forward, y left, z up).
@@ -92,11 +93,26 @@ class Scene:
         pose = obs.poses.get(frame)
         if pose is None:
             raise UnknownFrameError(frame)
-        return Pose(pose.position, yaw_rotation(pose.yaw))
+        position = np.array(pose.position, dtype=float)
+        position[2] = self.seated_z(frame, float(position[2]))
+        return Pose(position, yaw_rotation(pose.yaw))
+
+    def seated_z(self, name: str, z: float) -> float:
+        """The height (m) of the centre of ``name`` perceived at ``z``: half its height when ``z`` is
+        within ``seat_tolerance`` of that (it stands on the table, and the table does not move), else
+        ``z`` (held, stacked or the tool). The camera's depth is its least precise coordinate: adversarial
+        OP-6 s1 of the closed-loop bench had ``pick T`` refused with "the arm would touch O1, O3, O4"
+        on poses where the planner's rules, and the controller's on the planned poses, allow it; the
+        same check gives exactly that refusal with T 1 cm low or its neighbours 1 cm high."""
+        dims = self.dims.get(name)
+        if dims is None or dims.is_tool:
+            return z
+        half = dims.height / 2.0
+        return half if abs(z - half) <= self.config.seat_tolerance else z
 
     def top(self, name: str, pose: Pose) -> float:
-        """Height (m) of the top face of ``name`` with its centre at ``pose``."""
-        return float(pose.position[2]) + self.dims[name].height / 2.0
+        """Height (m) of the top face of ``name`` with its centre at ``pose`` (seated: :meth:`seated_z`)."""
+        return self.seated_z(name, float(pose.position[2])) + self.dims[name].height / 2.0
 
     def _below_tcp(self, grip: Grip | None) -> float:
         """How far (m) the hand, or what ``grip`` holds, reaches below the TCP."""
