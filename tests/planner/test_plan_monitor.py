@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from dlgp_interfaces.action_status import State
 from dlgp_interfaces.actions import TableTarget
 from dlgp_planner.controller_status import ControllerStatus
@@ -245,3 +246,18 @@ def test_the_tower_base_put_down_off_the_base_is_never_re_based() -> None:
     done = ControllerStatus(2.0, State.DONE, plan.plan_id, 0)
     verdict = monitor.assess(shifted(plan.states[1], plan.current.object, 0.025), done)
     assert verdict.verdict == Verdict.REPLAN and plan.rebased == 0
+
+
+def test_a_landing_turned_keeps_the_blocks_own_yaw_and_is_grasped_as_seen() -> None:
+    """A pull turns its block: re-based, the block keeps its own yaw (the rules' yaw, which a later table
+    target of it must keep) and is turned where it is seen (its seated yaw, the one the hand grasps)."""
+    monitor, _ = landing_fig3()
+    plan = monitor.plan
+    assert plan is not None
+    own = plan.states[1].pose["B"][2]
+    landed = shifted(plan.states[1], "B", 0.025, dyaw_deg=8.0)
+    verdict = monitor.assess(landed, ControllerStatus(2.0, State.DONE, plan.plan_id, 0))
+    assert verdict.verdict == Verdict.ADVANCE, verdict
+    rebased = plan.states[1]
+    assert rebased.pose["B"][:2] == landed.pose["B"][:2] and rebased.pose["B"][2] == own
+    assert rebased.seated_yaw("B") == pytest.approx(own + math.radians(8.0))

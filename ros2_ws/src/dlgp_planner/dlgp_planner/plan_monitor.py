@@ -350,11 +350,13 @@ class PlanMonitor:
             for block in base.column(name):
                 if perceived.support[block] != base.support[block]:
                     return False
-                state.pose[block] = perceived.pose[block]
-                if block in perceived.turned:
-                    state.turned[block] = perceived.turned[block]
-                else:
-                    state.turned.pop(block, None)
+                # where it is seen, its own yaw kept (the rules' yaw, which a table target of it keeps)
+                state.pose[block] = (px, py, base.pose[block][2])
+            seated, own = perceived.seated_yaw(name), base.pose[name][2]
+            if angle_difference(nearest_equivalent(seated, own, QUARTER_TURN), own) > 1e-9:
+                state.turned[name] = seated  # turned on the table: the hand grasps it as seen
+            else:
+                state.turned.pop(name, None)
         replay = state
         for action in plan.actions[at:]:
             if self.conflicts(replay, action):
