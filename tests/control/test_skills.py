@@ -511,3 +511,20 @@ def test_a_block_on_the_table_is_seated_there_whatever_its_perceived_height() ->
     p = lifted["T"]
     lifted["T"] = Pose(p.position + np.array([0.0, 0.0, 0.03]), p.rotation)
     assert scene.frame_pose("T", observe(world, poses=lifted)).position[2] == pytest.approx(0.02 + 0.03)
+
+
+def test_a_block_over_another_is_not_seated_on_the_table_however_low_it_is_seen() -> None:
+    """B on the 3 cm tall A, perceived 1.5 cm low (closed loop, Tower-Tool-4 s1): its bottom is within
+    the table's tolerance, but A's footprint lies under it, so it is still on A."""
+    problem = scripted_problem([("A", 0.5, 0.1, 0.3, 0.03), ("B", 0.45, -0.3, 0.0, 0.05)])
+    scene, _ = setup(problem)
+    world = ScriptedWorld(problem)
+    seen = dict(world.observation().poses)
+    a = seen["A"]
+    low = 0.03 + 0.025 - 0.015
+    seen["B"] = Pose(np.array([a.position[0] + 0.004, a.position[1], low]), a.rotation)
+    obs = observe(world, poses=seen)
+    assert scene.frame_pose("B", obs).position[2] == pytest.approx(low)
+    assert scene.frame_pose("A", obs).position[2] == pytest.approx(0.015)
+    beside = dict(seen, B=Pose(np.array([a.position[0] + 0.05, a.position[1], low]), a.rotation))
+    assert scene.frame_pose("B", observe(world, poses=beside)).position[2] == pytest.approx(0.025)

@@ -94,25 +94,38 @@ class Scene:
         if pose is None:
             raise UnknownFrameError(frame)
         position = np.array(pose.position, dtype=float)
-        position[2] = self.seated_z(frame, float(position[2]))
+        position[2] = self.seated_z(frame, position, obs)
         return Pose(position, yaw_rotation(pose.yaw))
 
-    def seated_z(self, name: str, z: float) -> float:
-        """The height (m) of the centre of ``name`` perceived at ``z``: half its height when ``z`` is
-        within ``seat_tolerance`` of that (it stands on the table, and the table does not move), else
-        ``z`` (held, stacked or the tool). The camera's depth is its least precise coordinate: adversarial
-        OP-6 s1 of the closed-loop bench had ``pick T`` refused with "the arm would touch O1, O3, O4"
-        on poses where the planner's rules, and the controller's on the planned poses, allow it; the
-        same check gives exactly that refusal with T 1 cm low or its neighbours 1 cm high."""
+    def seated_z(self, name: str, position: np.ndarray, obs: Observation) -> float:
+        """The height (m) of the centre of ``name`` perceived at ``position`` (world, m): half its height
+        when its perceived z is within ``seat_tolerance`` of that and no other block's footprint lies
+        under it (it stands on the table, and the table does not move), else its perceived z (held,
+        stacked, the tool). The camera's depth is its least precise coordinate: adversarial OP-6 s1 of
+        the closed-loop bench had ``pick T`` refused with "the arm would touch O1, O3, O4" on poses
+        where the planner's rules, and the controller's on the planned poses, allow it; the same check
+        gives exactly that refusal with T 1 cm low or its neighbours 1 cm high. A block over another
+        one (their centres closer than their half sizes added, less ``seat_tolerance``) is never seated
+        on the table: perceived low, it is still on that block."""
+        z = float(position[2])
         dims = self.dims.get(name)
         if dims is None or dims.is_tool:
             return z
         half = dims.height / 2.0
-        return half if abs(z - half) <= self.config.seat_tolerance else z
+        if abs(z - half) > self.config.seat_tolerance:
+            return z
+        for other, pose in obs.poses.items():
+            d = self.dims.get(other)
+            if other == name or d is None or d.is_tool:
+                continue
+            apart = math.hypot(float(pose.position[0] - position[0]), float(pose.position[1] - position[1]))
+            if apart < (dims.width + d.width) / 2.0 - self.config.seat_tolerance:
+                return z
+        return half
 
-    def top(self, name: str, pose: Pose) -> float:
+    def top(self, name: str, pose: Pose, obs: Observation) -> float:
         """Height (m) of the top face of ``name`` with its centre at ``pose`` (seated: :meth:`seated_z`)."""
-        return self.seated_z(name, float(pose.position[2])) + self.dims[name].height / 2.0
+        return self.seated_z(name, pose.position, obs) + self.dims[name].height / 2.0
 
     def _below_tcp(self, grip: Grip | None) -> float:
         """How far (m) the hand, or what ``grip`` holds, reaches below the TCP."""
@@ -158,7 +171,7 @@ class Scene:
             Column(
                 (float(p.position[0]), float(p.position[1])),
                 self._footprint(n) + sideways + cfg.transit_side_margin,
-                self.top(n, p) + cfg.safe_margin + below,
+                self.top(n, p, obs) + cfg.safe_margin + below,
             )
             for n, p in obs.poses.items()
             if n in self.dims and n != held
