@@ -122,7 +122,7 @@ def grasp_choice(scene: Scene, name: str, goal: ObjectTarget | None, obs: Observ
             float(p.position[1]),
             p.yaw,
             scene.dims[o].width,
-            scene.top(o, p, obs),
+            scene.top(o, obs),
             scene.dims[o].is_tool,
             o,
             # the blocks under the one grasped (its own column) are not neighbours of the grasp

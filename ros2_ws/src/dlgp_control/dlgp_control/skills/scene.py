@@ -12,6 +12,7 @@ Lengths in m, angles in rad, times in s of sim time, poses in the world frame (x
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,6 +68,11 @@ class Scene:
         """Objects this controller put down, with the goal pose (world) and the sim time (s) of their
         release: a pose of the object seen before then is out of date (the arm, hovering over what it has
         just placed, hides it from a camera above), and the placed pose stands in for it."""
+        self._seated_for: dict[str, Pose] = {}
+        self._seated: dict[str, float] = {}
+        """:meth:`seated_z` of every object of the poses ``_seated_for``: the poses change with each
+        pose message (30 Hz), the control cycle asks at 1 kHz, for every object, each time it plans a
+        transit."""
 
     @property
     def tool(self) -> str | None:
@@ -94,38 +100,48 @@ class Scene:
         if pose is None:
             raise UnknownFrameError(frame)
         position = np.array(pose.position, dtype=float)
-        position[2] = self.seated_z(frame, position, obs)
+        position[2] = self.seated_z(frame, obs)
         return Pose(position, yaw_rotation(pose.yaw))
 
-    def seated_z(self, name: str, position: np.ndarray, obs: Observation) -> float:
-        """The height (m) of the centre of ``name`` perceived at ``position`` (world, m): half its height
-        when its perceived z is within ``seat_tolerance`` of that and no other block's footprint lies
-        under it (it stands on the table, and the table does not move), else its perceived z (held,
-        stacked, the tool). The camera's depth is its least precise coordinate: adversarial OP-6 s1 of
-        the closed-loop bench had ``pick T`` refused with "the arm would touch O1, O3, O4" on poses
-        where the planner's rules, and the controller's on the planned poses, allow it; the same check
-        gives exactly that refusal with T 1 cm low or its neighbours 1 cm high. A block over another
-        one (their centres closer than their half sizes added, less ``seat_tolerance``) is never seated
-        on the table: perceived low, it is still on that block."""
-        z = float(position[2])
+    def seated_z(self, name: str, obs: Observation) -> float:
+        """The height (m) of the centre of ``name`` as ``obs`` sees it: half its height when its perceived
+        z is within ``seat_tolerance`` of that and no other block's footprint lies under it (it stands
+        on the table, and the table does not move), else its perceived z (held, stacked, the tool).
+        The camera's depth is its least precise coordinate: adversarial OP-6 s1 of the closed-loop
+        bench had ``pick T`` refused with "the arm would touch O1, O3, O4" on poses where the planner's
+        rules, and the controller's on the planned poses, allow it; the same check gives exactly that
+        refusal with T 1 cm low or its neighbours 1 cm high. A block over another one (their centres
+        closer than their half sizes added, less ``seat_tolerance``) is never seated on the table:
+        perceived low, it is still on that block. Judged once per set of poses."""
+        poses = obs.poses
+        known = self._seated_for
+        if poses.keys() != known.keys() or any(known[n] is not p for n, p in poses.items()):
+            self._seated = {n: self._seat(n, p, poses) for n, p in poses.items()}
+            self._seated_for = dict(poses)
+        return self._seated[name]
+
+    def _seat(self, name: str, pose: Pose, poses: Mapping[str, Pose]) -> float:
+        """:meth:`seated_z` of ``name`` at ``pose`` among ``poses``."""
+        z = float(pose.position[2])
         dims = self.dims.get(name)
         if dims is None or dims.is_tool:
             return z
         half = dims.height / 2.0
         if abs(z - half) > self.config.seat_tolerance:
             return z
-        for other, pose in obs.poses.items():
+        x, y = float(pose.position[0]), float(pose.position[1])
+        for other, seen in poses.items():
             d = self.dims.get(other)
             if other == name or d is None or d.is_tool:
                 continue
-            apart = math.hypot(float(pose.position[0] - position[0]), float(pose.position[1] - position[1]))
+            apart = math.hypot(float(seen.position[0]) - x, float(seen.position[1]) - y)
             if apart < (dims.width + d.width) / 2.0 - self.config.seat_tolerance:
                 return z
         return half
 
-    def top(self, name: str, pose: Pose, obs: Observation) -> float:
-        """Height (m) of the top face of ``name`` with its centre at ``pose`` (seated: :meth:`seated_z`)."""
-        return self.seated_z(name, pose.position, obs) + self.dims[name].height / 2.0
+    def top(self, name: str, obs: Observation) -> float:
+        """Height (m) of the top face of ``name`` as ``obs`` sees it (seated: :meth:`seated_z`)."""
+        return self.seated_z(name, obs) + self.dims[name].height / 2.0
 
     def _below_tcp(self, grip: Grip | None) -> float:
         """How far (m) the hand, or what ``grip`` holds, reaches below the TCP."""
@@ -171,7 +187,7 @@ class Scene:
             Column(
                 (float(p.position[0]), float(p.position[1])),
                 self._footprint(n) + sideways + cfg.transit_side_margin,
-                self.top(n, p, obs) + cfg.safe_margin + below,
+                self.top(n, obs) + cfg.safe_margin + below,
             )
             for n, p in obs.poses.items()
             if n in self.dims and n != held
