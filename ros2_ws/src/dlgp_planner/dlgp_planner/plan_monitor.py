@@ -218,12 +218,15 @@ def state_differences(
     return [d.text for d in differences(perceived, expected, tolerances, ignore)]
 
 
+def _turn(yaw: float, want: float) -> float:
+    """How far (rad) a square block at ``yaw`` is turned from ``want``, modulo a quarter turn."""
+    return angle_difference(nearest_equivalent(yaw, want, QUARTER_TURN), want)
+
+
 def _offset(perceived: WorldState, expected: WorldState, block: str) -> tuple[float, float]:
     """xy distance (m) and seated-yaw difference (rad, modulo a quarter turn) of ``block``."""
     (x, y, _), (ex, ey, _) = perceived.pose[block], expected.pose[block]
-    yaw, want_yaw = perceived.seated_yaw(block), expected.seated_yaw(block)
-    turn = angle_difference(nearest_equivalent(yaw, want_yaw, QUARTER_TURN), want_yaw)
-    return math.hypot(x - ex, y - ey), turn
+    return math.hypot(x - ex, y - ey), _turn(perceived.seated_yaw(block), expected.seated_yaw(block))
 
 
 def _landing(plan: TrackedPlan) -> dict[str, tuple[float, float, float]]:
@@ -344,7 +347,7 @@ class PlanMonitor:
             if base.support[name] != TABLE or perceived.support[name] != TABLE:
                 return False
             px, py, _ = perceived.pose[name]
-            turn = angle_difference(nearest_equivalent(perceived.seated_yaw(name), yaw, QUARTER_TURN), yaw)
+            turn = _turn(perceived.seated_yaw(name), yaw)
             if math.hypot(px - x, py - y) > tol.landing_position or turn > math.radians(tol.landing_yaw_deg):
                 return False
             for block in base.column(name):
@@ -353,18 +356,18 @@ class PlanMonitor:
                 # where it is seen, its own yaw kept (the rules' yaw, which a table target of it keeps)
                 state.pose[block] = (px, py, base.pose[block][2])
             seated, own = perceived.seated_yaw(name), base.pose[name][2]
-            if angle_difference(nearest_equivalent(seated, own, QUARTER_TURN), own) > 1e-9:
+            if _turn(seated, own) > 1e-9:
                 state.turned[name] = seated  # turned on the table: the hand grasps it as seen
             else:
                 state.turned.pop(name, None)
-        replay = state
+        states = [state]
         for action in plan.actions[at:]:
-            if self.conflicts(replay, action):
+            if self.conflicts(states[-1], action):
                 return False
-            replay = replay.apply(action)
-        if goal_conflicts(replay):
+            states.append(states[-1].apply(action))
+        if goal_conflicts(states[-1]):
             return False
-        plan.states[at:] = expected_states(state, plan.actions[at:])
+        plan.states[at:] = states
         plan.rebased += 1
         return True
 
