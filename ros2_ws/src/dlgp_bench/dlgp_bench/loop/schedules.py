@@ -187,7 +187,7 @@ def beside_farthest_obstacle(problem: Problem, body: str) -> tuple[float, float]
     step = far.size * math.sqrt(2.0) + SPOT_GAP
     radial = math.atan2(fy, fx)
     sides = (radial + math.pi, radial + math.pi / 2.0, radial - math.pi / 2.0, radial)
-    height = next(b.height for b in problem.blocks if b.name == body)
+    height = problem.block(body).height
     lo, hi = reach_annulus(height - grasp_depth(height), math.pi / 4.0)
     spots = [(fx + step * math.cos(a), fy + step * math.sin(a)) for a in sides]
     return free_spot(problem, body, [p for p in spots if lo <= math.hypot(*p) <= hi])
