@@ -47,6 +47,11 @@ def test_started_with_its_yaml_file_the_files_values_take_effect(tmp_path: Path)
     [
         (["-p", "rate:=0.0"], "rate: 0.0 is out of range, must be in [0.1, 1000]"),
         (["-p", "position_tolerance:=.nan"], "position_tolerance: nan is out of range, must be in [0, 1]"),
+        (["-p", "landing_tolerance:=-0.05"], "landing_tolerance: -0.05 is out of range, must be in [0, 1]"),
+        (
+            ["-p", "landing_yaw_tolerance_deg:=90.0"],
+            "landing_yaw_tolerance_deg: 90.0 is out of range, must be in [0, 45]",
+        ),
         (["-p", "rules:=paper"], "rules: 'paper' is not one of panda, spec"),
         (["-p", "problem:=no-such-problem"], "problem: "),
     ],
