@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 from dlgp_interfaces.hand import GRASP_DEPTH, MIN_GRASP_DEPTH, OPEN_MARGIN
 from dlgp_interfaces.hook import HOOK_GAP
+from dlgp_interfaces.seating import SEAT_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -23,10 +24,10 @@ class ExecutorConfig:
     transit_side_margin: float = 0.02
     """An object counts under the hand's path while the hand (or what it holds) is within this much of
     it sideways (m)."""
-    seat_tolerance: float = 0.015
+    seat_tolerance: float = SEAT_TOLERANCE
     """A block whose perceived centre is within this of half its height stands on the table, its centre
     at half its height (:meth:`~dlgp_control.skills.scene.Scene.seated_z`; the planner's
-    ``stack_z_tolerance`` reads it so)."""
+    ``stack_z_tolerance`` has the same default, :data:`dlgp_interfaces.seating.SEAT_TOLERANCE`)."""
     grasp_depth: float = GRASP_DEPTH
     """The pads close this far below a block's top face (at most half its height)."""
     min_grasp_depth: float = MIN_GRASP_DEPTH

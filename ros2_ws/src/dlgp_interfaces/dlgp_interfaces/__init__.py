@@ -8,8 +8,8 @@
 - messages: :mod:`~dlgp_interfaces.block_poses` (``visualization_msgs/MarkerArray`` <-> records);
 - frames: :mod:`~dlgp_interfaces.transforms` (every rotation and pose);
 - what planner, simulator, perception and controller all know of the scene:
-  :mod:`~dlgp_interfaces.hook`, :mod:`~dlgp_interfaces.hand`, :mod:`~dlgp_interfaces.markers`,
-  :mod:`~dlgp_interfaces.camera`, :mod:`~dlgp_interfaces.marker_board`;
+  :mod:`~dlgp_interfaces.hook`, :mod:`~dlgp_interfaces.hand`, :mod:`~dlgp_interfaces.seating`,
+  :mod:`~dlgp_interfaces.markers`, :mod:`~dlgp_interfaces.camera`, :mod:`~dlgp_interfaces.marker_board`;
 - what the nodes share as rclpy adapters: :mod:`~dlgp_interfaces.ros` (parameters declared from a
   table, throttled warnings, health on ``/diagnostics``, a guarded ``/clock``).
 

@@ -53,6 +53,7 @@ from dataclasses import dataclass
 
 from dlgp_interfaces.block_poses import TOOL_ID, BlockPose
 from dlgp_interfaces.problem import Problem
+from dlgp_interfaces.seating import SEAT_TOLERANCE, STACK_XY_TOLERANCE, inside_each_other
 from dlgp_interfaces.transforms import yaw_quaternion
 
 from dlgp_planner.state import HAND, TABLE, WorldState
@@ -64,9 +65,9 @@ class PerceptionTolerances:
 
     max_age: float = 0.5
     """A pose older than this is unknown unless the block is held or a fresh block stands on it."""
-    z_tolerance: float = 0.015
+    z_tolerance: float = SEAT_TOLERANCE
     """Largest gap between a block's bottom and its support's top (the table or a column's top)."""
-    xy_tolerance: float = 0.02
+    xy_tolerance: float = STACK_XY_TOLERANCE
     """Largest xy distance between a stacked block's centre and its support column's centre."""
     max_tilt_deg: float = 10.0
     """Largest lean of a block's z axis from the vertical for it to count as resting flat."""
@@ -94,13 +95,14 @@ def interpenetrating(
 ) -> tuple[str, str, float] | None:
     """Two blocks that ``support`` puts on the table with centres (``pose``) so close that their
     inscribed discs overlap by more than ``slack`` (m): squares that must then intersect, which rigid
-    blocks cannot; (first, second, centre distance in m) of the first such pair, or None."""
+    blocks cannot (:func:`dlgp_interfaces.seating.inside_each_other`); (first, second, centre distance
+    in m) of the first such pair, or None."""
     table = sorted(b for b, s in support.items() if s == TABLE)
     for i, a in enumerate(table):
         for b in table[i + 1 :]:
-            dist = math.hypot(pose[a][0] - pose[b][0], pose[a][1] - pose[b][1])
-            if dist < (problem.block(a).size + problem.block(b).size) / 2.0 - slack:
-                return a, b, dist
+            a_xy, b_xy = pose[a][:2], pose[b][:2]
+            if inside_each_other(a_xy, problem.block(a).size, b_xy, problem.block(b).size, slack):
+                return a, b, math.hypot(a_xy[0] - b_xy[0], a_xy[1] - b_xy[1])
     return None
 
 

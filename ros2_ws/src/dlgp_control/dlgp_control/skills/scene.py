@@ -21,6 +21,7 @@ from dlgp_interfaces.action_command import HOLDER, WORLD, ObjectTarget
 from dlgp_interfaces.hand import PALM_HALF_ALONG, palm_half_across
 from dlgp_interfaces.hook import HookGeometry
 from dlgp_interfaces.problem import Problem
+from dlgp_interfaces.seating import inside_each_other
 from dlgp_interfaces.transforms import Pose, nearest_equivalent, top_down_hand, yaw_rotation
 
 from dlgp_control.executor_config import ExecutorConfig
@@ -110,9 +111,10 @@ class Scene:
         The camera's depth is its least precise coordinate: adversarial OP-6 s1 of the closed-loop
         bench had ``pick T`` refused with "the arm would touch O1, O3, O4" on poses where the planner's
         rules, and the controller's on the planned poses, allow it; the same check gives exactly that
-        refusal with T 1 cm low or its neighbours 1 cm high. A block over another one (their centres
-        closer than their half sizes added, less ``seat_tolerance``) is never seated on the table:
-        perceived low, it is still on that block. Judged once per set of poses."""
+        refusal with T 1 cm low or its neighbours 1 cm high. A block over another one
+        (:func:`dlgp_interfaces.seating.inside_each_other`, the planner's test of two blocks on the
+        table inside each other) is never seated on the table: perceived low, it is still on that
+        block. Judged once per set of poses."""
         poses = obs.poses
         known = self._seated_for
         if poses.keys() != known.keys() or any(known[n] is not p for n, p in poses.items()):
@@ -129,13 +131,12 @@ class Scene:
         half = dims.height / 2.0
         if abs(z - half) > self.config.seat_tolerance:
             return z
-        x, y = float(pose.position[0]), float(pose.position[1])
+        xy = (float(pose.position[0]), float(pose.position[1]))
         for other, seen in poses.items():
             d = self.dims.get(other)
             if other == name or d is None or d.is_tool:
                 continue
-            apart = math.hypot(float(seen.position[0]) - x, float(seen.position[1]) - y)
-            if apart < (dims.width + d.width) / 2.0 - self.config.seat_tolerance:
+            if inside_each_other(xy, dims.width, (float(seen.position[0]), float(seen.position[1])), d.width):
                 return z
         return half
 
