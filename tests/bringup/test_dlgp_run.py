@@ -276,8 +276,9 @@ def test_a_node_that_dies_stops_the_run_cleanly(tmp_path: Path) -> None:
     assert report["outcome"] == "node died: planner (exit status 1)" and not report["success"]
     assert "No module named support.no_such_planner" in result.stderr  # the end of its log is shown
     # the others were stopped and their exit statuses recorded (stopped in the middle of their own
-    # start-up, a node may exit with an error of its own: control_node -2 when SIGINT hits its imports)
-    assert set(report["nodes"]) == {"planner", "control", "sim"}
+    # start-up, a node may exit with an error of its own: control_node -2 when SIGINT hits its imports);
+    # the simulator, started once the others are seen, never started
+    assert set(report["nodes"]) == {"planner", "control"}
     assert all(isinstance(node["exit_status"], int) for node in report["nodes"].values())
 
 

@@ -5,7 +5,10 @@ and the planner node as separate processes (the executables ``ros2 run`` starts,
 package's YAML parameter file), in the environment's ``ROS_DOMAIN_ID`` with
 ``ROS_AUTOMATIC_DISCOVERY_RANGE`` (LOCALHOST when unset), and one observer node in this process
 (:class:`RunObserver`) that reads ground truth, the controller's status and the planner's documents,
-measures the contract's topic rates, applies scheduled disturbances and records a bag if asked.
+measures the contract's topic rates, applies scheduled disturbances and records a bag if asked. The
+simulator, which is the clock, starts last, once the observer sees the other nodes' publishers
+(``discovery_timeout``): nothing cycles before the first ``/clock``, so the report and the bag hold
+every node's first message.
 
 Time keeping: by default the simulator runs in **lock-step** with the controller (``sim_node``
 ``lockstep_timeout``: after each joint state it waits for the effort command answering it), paced to at
@@ -28,7 +31,7 @@ import shutil
 import signal
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -112,6 +115,9 @@ class RunSettings:
     perception_params: tuple[str, ...] = ()
     window: tuple[float, float] = (2.0, 8.0)
     """High-rate topics are listened to ``window[0]`` s of wall time every ``window[1]`` s."""
+    discovery_timeout: float = 30.0
+    """Wall time (s) the launcher waits to see the other nodes' publishers before it starts the
+    simulator anyway (and says so)."""
 
 
 def ros_environment() -> int:
@@ -158,8 +164,13 @@ def parameter_file(package: str, node: str) -> Path | None:
     return None
 
 
+#: The topic whose publisher tells the launcher that a node (by its run name) is in the graph.
+OUTPUT_TOPIC = {"perception": "/dlgp/block_poses", "control": "/dlgp/action_status", "planner": "/dlgp/plan"}
+
+
 def node_specs(settings: RunSettings) -> list[NodeSpec]:
-    """The four (or three) nodes of a run with their arguments, in start order."""
+    """The four (or three) nodes of a run with their arguments, the simulator first (the run starts it
+    last, :func:`run`)."""
     problem = settings.problem
     common = params(problem=problem, use_sim_time="true")
     if settings.rtf is None:
@@ -436,6 +447,19 @@ class RunObserver:
     def bodies(self) -> dict[str, BodyState]:
         return {} if self.truth_msg is None else self._io.body_states(self.truth_msg)
 
+    def wait_for_publishers(
+        self, topics: Sequence[str], seconds: float, alive: Callable[[], bool]
+    ) -> tuple[list[str], float]:
+        """Process callbacks until every topic of ``topics`` has a publisher in the graph this node sees,
+        for at most ``seconds`` of wall time, or until ``alive()`` turns false; (the topics still
+        without one, the wall time waited in s)."""
+        start = time.monotonic()
+        missing = list(topics)
+        while missing and alive() and time.monotonic() - start < seconds:
+            self.spin(0.05)
+            missing = [t for t in missing if self.node.count_publishers(t) == 0]
+        return missing, time.monotonic() - start
+
     def spin(self, seconds: float) -> None:
         """Process callbacks for about ``seconds`` of wall time."""
         end = time.monotonic() + seconds
@@ -502,11 +526,31 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
     wall0 = time.monotonic()
     outcome = "interrupted"
     try:
-        for spec in specs:
+        # the simulator (the clock) last, once this process sees the others' publishers: no node
+        # cycles before the first /clock, so the first plan and the first status reach the report
+        # and the bag (started first, the bag missed the planner's first document in two of three
+        # recordings: its subscription had not yet matched the planner's publisher)
+        clock, rest = specs[0], specs[1:]
+        for spec in rest:
             processes[spec.name] = start_node(spec, domain, folder)
+        topics = [OUTPUT_TOPIC[s.name] for s in rest if s.name in OUTPUT_TOPIC]
+        missing, waited = observer.wait_for_publishers(
+            topics,
+            settings.discovery_timeout,
+            lambda: all(p.alive() for p in processes.values()) and not stop_signal,
+        )
+        if missing and all(p.alive() for p in processes.values()) and not stop_signal:
+            print(
+                f"[dlgp run] no publisher of {', '.join(missing)} seen after {waited:.1f} s: "
+                "starting the simulator anyway",
+                file=out,
+                flush=True,
+            )
+        if all(p.alive() for p in processes.values()) and not stop_signal:
+            processes[clock.name] = start_node(clock, domain, folder)
         print(
             f"[dlgp run] {problem.name}: {', '.join(processes)} started in ROS_DOMAIN_ID {domain} "
-            f"(logs in {folder})",
+            f"(the simulator after {waited:.1f} s of discovery; logs in {folder})",
             file=out,
             flush=True,
         )
