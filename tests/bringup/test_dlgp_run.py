@@ -329,6 +329,11 @@ def test_ctrl_c_stops_every_node_and_writes_the_report_and_a_complete_bag(tmp_pa
     assert counted == metadata["message_count"] == len(messages) > 0
     topics = {m.topic for m in messages}
     assert {"/clock", "/joint_states", "/sim/effort_command", "/dlgp/action"} <= topics, topics
+    # the planner's first action is in the bag: the simulator starts once the bag's subscriptions
+    # have matched the planner (it had missed the planner's first documents of two recordings)
+    first = json.loads(next(m for m in messages if m.topic == "/dlgp/action").msg.data)
+    logged = re.search(r"first documents at ([0-9.]+) s", (out / "planner.log").read_text())
+    assert logged and first["seq"] == 0 and abs(first["stamp"] - float(logged[1])) < 1e-3, (first, logged)
     last = max(s.message_end_ns for s in summaries if s is not None) * 1e-9
     assert abs(last - report["sim_time_s"]) < 1.0, (last, report["sim_time_s"])  # recorded to the end
     print(

@@ -5,7 +5,8 @@
 ``dlgp-plan/1`` document with a ``plan_id``) and its current action (``/dlgp/action``, a
 ``dlgp-action/1`` document, as the planner node will); it moves to the next action when
 ``/dlgp/action_status`` reports the current one done, and publishes no action once all are done. It
-never re-plans: a disturbance that breaks the plan is not repaired.
+never re-plans: a disturbance that breaks the plan is not repaired. It logs the sim time of its first
+documents (``first documents at T s``: its clock starts at the first ``/clock`` it receives).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ class ScriptedPlanner(Node):
         doc, self.actions = load_plan(str(self.get_parameter("plan").value))
         self.plan_doc: dict[str, Any] = {**doc, "plan_id": PLAN_ID}
         self.next = 0
+        self.published = False
         self.pub_plan = self.create_publisher(String, "/dlgp/plan", 10)
         self.pub_action = self.create_publisher(String, "/dlgp/action", 10)
         self.create_subscription(String, "/dlgp/action_status", self._on_status, 10)
@@ -50,6 +52,9 @@ class ScriptedPlanner(Node):
 
     def _publish(self) -> None:
         stamp = self.get_clock().now().nanoseconds * 1e-9
+        if not self.published:
+            self.published = True
+            self.get_logger().info(f"first documents at {stamp:.3f} s")
         self.pub_plan.publish(String(data=json.dumps(self.plan_doc)))
         if self.next < len(self.actions):
             command = make_action_command(PLAN_ID, self.next, stamp, self.actions[self.next], self.problem)

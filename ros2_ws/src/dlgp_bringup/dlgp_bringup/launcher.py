@@ -164,8 +164,15 @@ def parameter_file(package: str, node: str) -> Path | None:
     return None
 
 
-#: The topic whose publisher tells the launcher that a node (by its run name) is in the graph.
-OUTPUT_TOPIC = {"perception": "/dlgp/block_poses", "control": "/dlgp/action_status", "planner": "/dlgp/plan"}
+#: The topics whose publishers the launcher waits for before it starts the simulator, by run name.
+OUTPUT_TOPICS = {
+    "perception": ("/dlgp/block_poses",),
+    "control": ("/dlgp/action_status",),
+    "planner": ("/dlgp/plan", "/dlgp/action"),
+}
+
+#: Wall time (s) the launcher waits after its subscriptions have matched those publishers.
+MATCH_GRACE = 0.5
 
 
 def node_specs(settings: RunSettings) -> list[NodeSpec]:
@@ -338,6 +345,8 @@ class RunObserver:
         self._window_open = False
         self._next_window = 0.0
         self._publishers: dict[str, Any] = {}
+        self.subscriptions: dict[str, Any] = {}
+        """The observer's subscription of each topic it always listens to."""
         kinds = self._kinds()
         if record is not None:
             from dlgp_bringup.bag import BagWriter
@@ -347,7 +356,7 @@ class RunObserver:
         for topic in RECORDED_TOPICS:
             if topic in HIGH_RATE and topic not in recorded:
                 continue  # windows
-            self._subscribe_raw(topic, kinds[topic])
+            self.subscriptions[topic] = self._subscribe_raw(topic, kinds[topic])
         self.always_high_rate = self._bag is not None
 
     @staticmethod
@@ -450,14 +459,19 @@ class RunObserver:
     def wait_for_publishers(
         self, topics: Sequence[str], seconds: float, alive: Callable[[], bool]
     ) -> tuple[list[str], float]:
-        """Process callbacks until every topic of ``topics`` has a publisher in the graph this node sees,
-        for at most ``seconds`` of wall time, or until ``alive()`` turns false; (the topics still
-        without one, the wall time waited in s)."""
+        """Process callbacks until this node's subscription of every topic of ``topics`` has matched a
+        publisher, then ``MATCH_GRACE`` s more (the publisher's side of the match comes from the same
+        discovery, not at the same instant), for at most ``seconds`` of wall time, or until ``alive()``
+        turns false; (the topics still without one, the wall time waited in s). A publisher in the
+        graph (``count_publishers``) is not enough: the graph's news can come before the match, and a
+        bag then missed the first second of the planner's documents."""
         start = time.monotonic()
         missing = list(topics)
         while missing and alive() and time.monotonic() - start < seconds:
             self.spin(0.05)
-            missing = [t for t in missing if self.node.count_publishers(t) == 0]
+            missing = [t for t in missing if self.subscriptions[t].get_publisher_count() == 0]
+        if not missing and alive():
+            self.spin(MATCH_GRACE)
         return missing, time.monotonic() - start
 
     def spin(self, seconds: float) -> None:
@@ -533,7 +547,7 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
         clock, rest = specs[0], specs[1:]
         for spec in rest:
             processes[spec.name] = start_node(spec, domain, folder)
-        topics = [OUTPUT_TOPIC[s.name] for s in rest if s.name in OUTPUT_TOPIC]
+        topics = [t for s in rest for t in OUTPUT_TOPICS.get(s.name, ())]
         missing, waited = observer.wait_for_publishers(
             topics,
             settings.discovery_timeout,
