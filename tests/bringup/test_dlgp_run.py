@@ -262,6 +262,31 @@ def _cheap_run(out: Path, planner_module: str, problem: Path | str = "fig3") -> 
     ]
 
 
+def test_a_planner_never_seen_is_named_and_the_simulator_started_anyway(tmp_path: Path) -> None:
+    """The simulator starts once the launcher has matched the other nodes' publishers; a planner that
+    publishes nothing is named after ``--discovery-timeout`` and the run goes on (here to its budget)."""
+    out = tmp_path / "run"
+    command = [*_cheap_run(out, "support.silent_planner"), "--discovery-timeout", "3", "--budget", "1"]
+    result = subprocess.run(command, env=env_in(next_domain()), capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1, result.stderr
+    assert "no publisher of /dlgp/plan, /dlgp/action seen after 3." in result.stderr, result.stderr
+    report = json.loads((out / "report.json").read_text())
+    assert report["outcome"] == "budget exhausted" and report["sim_time_s"] >= 1.0
+    assert set(report["nodes"]) == {"planner", "control", "sim"}
+
+
+def test_a_bad_discovery_timeout_is_refused(tmp_path: Path) -> None:
+    result = subprocess.run(
+        [*_cheap_run(tmp_path / "run", "support.silent_planner"), "--discovery-timeout", "nan"],
+        env=env_in(next_domain()),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 2 and "--discovery-timeout must be a finite number >= 0" in result.stderr
+    assert not (tmp_path / "run").exists()
+
+
 def test_a_node_that_dies_stops_the_run_cleanly(tmp_path: Path) -> None:
     out = tmp_path / "run"
     result = subprocess.run(

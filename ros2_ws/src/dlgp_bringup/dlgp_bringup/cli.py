@@ -81,7 +81,12 @@ def _run(args: argparse.Namespace) -> int:
     except (FileNotFoundError, DocumentError) as exc:
         print(f"dlgp run: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    for name, value in (("--budget", args.budget), ("--rtf", args.rtf), ("--timeout", args.timeout)):
+    for name, value in (
+        ("--budget", args.budget),
+        ("--rtf", args.rtf),
+        ("--timeout", args.timeout),
+        ("--discovery-timeout", args.discovery_timeout),
+    ):
         if value is not None and not (value >= 0.0 and value < float("inf")):
             print(f"dlgp run: {name} must be a finite number >= 0, got {value}", file=sys.stderr)
             return EXIT_BAD_INPUT
@@ -123,6 +128,7 @@ def _run(args: argparse.Namespace) -> int:
         record=record,
         video=video,
         timeout=args.timeout,
+        discovery_timeout=args.discovery_timeout,
         sim_params=tuple(_params(args.sim_param)),
         control_params=tuple(_params(args.control_param)),
         perception_params=tuple(_params(args.perception_param)),
@@ -339,6 +345,12 @@ def parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--budget", type=float, default=300.0, help="sim-time budget (s, default 300)")
     r.add_argument("--timeout", type=float, help="wall-time limit (s; default none)")
+    r.add_argument(
+        "--discovery-timeout",
+        type=float,
+        default=30.0,
+        help="wall s to wait for the other nodes' publishers before the simulator starts (default 30)",
+    )
     poses = r.add_mutually_exclusive_group()
     poses.add_argument(
         "--perception", action="store_true", default=True, help="block poses from perception (default)"
