@@ -264,12 +264,20 @@ def _cheap_run(out: Path, planner_module: str, problem: Path | str = "fig3") -> 
 
 def test_a_planner_never_seen_is_named_and_the_simulator_started_anyway(tmp_path: Path) -> None:
     """The simulator starts once the launcher has matched the other nodes' publishers; a planner that
-    publishes nothing is named after ``--discovery-timeout`` and the run goes on (here to its budget)."""
+    publishes nothing (the stand-in without a plan) is named after ``--discovery-timeout`` and the run
+    goes on (here to its budget)."""
     out = tmp_path / "run"
-    command = [*_cheap_run(out, "support.silent_planner"), "--discovery-timeout", "3", "--budget", "1"]
+    command = [*_cheap_run(out, "support.scripted_planner"), "--discovery-timeout", "8", "--budget", "1"]
     result = subprocess.run(command, env=env_in(next_domain()), capture_output=True, text=True, timeout=120)
     assert result.returncode == 1, result.stderr
-    assert "no publisher of /dlgp/plan, /dlgp/action seen after 3." in result.stderr, result.stderr
+    # (on a loaded machine control_node, importing Pinocchio, can be named too)
+    named = re.search(
+        r"no publisher of (.+) seen after 8\.\d s: starting the simulator anyway", result.stderr
+    )
+    assert named and {"/dlgp/plan", "/dlgp/action"} <= set(named[1].split(", ")), result.stderr
+    # the launcher's own rclpy does not parse its command line (``camera_enabled:=false`` was read as
+    # a remap rule of the observer's, with rcl's deprecation warning)
+    assert "Found remap rule" not in result.stderr, result.stderr
     report = json.loads((out / "report.json").read_text())
     assert report["outcome"] == "budget exhausted" and report["sim_time_s"] >= 1.0
     assert set(report["nodes"]) == {"planner", "control", "sim"}
@@ -277,7 +285,7 @@ def test_a_planner_never_seen_is_named_and_the_simulator_started_anyway(tmp_path
 
 def test_a_bad_discovery_timeout_is_refused(tmp_path: Path) -> None:
     result = subprocess.run(
-        [*_cheap_run(tmp_path / "run", "support.silent_planner"), "--discovery-timeout", "nan"],
+        [*_cheap_run(tmp_path / "run", "support.scripted_planner"), "--discovery-timeout", "nan"],
         env=env_in(next_domain()),
         capture_output=True,
         text=True,

@@ -6,7 +6,8 @@
 ``dlgp-action/1`` document, as the planner node will); it moves to the next action when
 ``/dlgp/action_status`` reports the current one done, and publishes no action once all are done. It
 never re-plans: a disturbance that breaks the plan is not repaired. It logs the sim time of its first
-documents (``first documents at T s``: its clock starts at the first ``/clock`` it receives).
+documents (``first documents at T s``: its clock starts at the first ``/clock`` it receives). Without
+a ``plan`` it publishes nothing (a planner the launcher never sees).
 """
 
 from __future__ import annotations
@@ -33,7 +34,11 @@ class ScriptedPlanner(Node):
         self.declare_parameter("problem", "fig3")
         self.declare_parameter("plan", "")
         self.problem = resolve_problem(str(self.get_parameter("problem").value))
-        doc, self.actions = load_plan(str(self.get_parameter("plan").value))
+        plan = str(self.get_parameter("plan").value)
+        if not plan:  # silent: a planner that never publishes (the launcher's wait for it)
+            self.get_logger().info(f"no plan for {self.problem.name}: publishing nothing")
+            return
+        doc, self.actions = load_plan(plan)
         self.plan_doc: dict[str, Any] = {**doc, "plan_id": PLAN_ID}
         self.next = 0
         self.published = False

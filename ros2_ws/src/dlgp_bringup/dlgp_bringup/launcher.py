@@ -328,7 +328,7 @@ class RunObserver:
         self._rclpy = rclpy
         self._io = ros_io
         self.context = Context()
-        rclpy.init(context=self.context, domain_id=domain)
+        rclpy.init(args=[], context=self.context, domain_id=domain)  # not sys.argv: the CLI's own
         self.node = Node("dlgp_run", context=self.context)
         self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -547,24 +547,24 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
         clock, rest = specs[0], specs[1:]
         for spec in rest:
             processes[spec.name] = start_node(spec, domain, folder)
+
+        def going() -> bool:
+            return all(p.alive() for p in processes.values()) and not stop_signal
+
         topics = [t for s in rest for t in OUTPUT_TOPICS.get(s.name, ())]
-        missing, waited = observer.wait_for_publishers(
-            topics,
-            settings.discovery_timeout,
-            lambda: all(p.alive() for p in processes.values()) and not stop_signal,
-        )
-        if missing and all(p.alive() for p in processes.values()) and not stop_signal:
-            print(
-                f"[dlgp run] no publisher of {', '.join(missing)} seen after {waited:.1f} s: "
-                "starting the simulator anyway",
-                file=out,
-                flush=True,
-            )
-        if all(p.alive() for p in processes.values()) and not stop_signal:
+        missing, waited = observer.wait_for_publishers(topics, settings.discovery_timeout, going)
+        if going():
+            if missing:
+                print(
+                    f"[dlgp run] no publisher of {', '.join(missing)} seen after {waited:.1f} s: "
+                    "starting the simulator anyway",
+                    file=out,
+                    flush=True,
+                )
             processes[clock.name] = start_node(clock, domain, folder)
         print(
             f"[dlgp run] {problem.name}: {', '.join(processes)} started in ROS_DOMAIN_ID {domain} "
-            f"(the simulator after {waited:.1f} s of discovery; logs in {folder})",
+            f"({waited:.1f} s of discovery before the simulator; logs in {folder})",
             file=out,
             flush=True,
         )

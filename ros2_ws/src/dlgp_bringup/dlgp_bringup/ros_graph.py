@@ -56,7 +56,7 @@ class RosGraph:
 
     def __init__(self, domain: int, name: str = "dlgp_observer") -> None:
         self.context = Context()
-        rclpy.init(context=self.context, domain_id=domain)
+        rclpy.init(args=[], context=self.context, domain_id=domain)  # not sys.argv: the CLI's own
         self.node = Node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)

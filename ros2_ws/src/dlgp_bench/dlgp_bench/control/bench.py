@@ -272,7 +272,7 @@ def executor_cost(seconds: float = 5.0) -> list[str]:
 
     _, domain, sim = _start_sim(1.0)
     context = Context()
-    rclpy.init(context=context, domain_id=domain)
+    rclpy.init(args=[], context=context, domain_id=domain)
     lines = ["| executor | use_sim_time | messages/s | CPU per message |", "|---|---|---|---|"]
     try:
         for name in ("SingleThreadedExecutor", "EventsExecutor"):
