@@ -14,8 +14,9 @@ real planner node at their recorded sim times and collects the node's plans and 
   made in a cycle cannot come before it).
 - **lock-step**: before each clock that starts a new cycle (crosses a multiple of ``1 / rate``), the
   replay lets the inputs already published settle (``settle`` s of wall time), publishes the clock,
-  and waits (up to ``cycle_timeout`` s, the clock published again each second) for the plan that
-  cycle publishes. So each cycle sees the inputs due before its stamp and none due later (the
+  and waits (up to ``cycle_timeout`` s, 60 by default, the clock published again each second) for
+  the plan that cycle publishes (20 s was too short once, with 15 closed-loop episodes sharing the
+  two cores: a cap on a wait, not a timed assertion). So each cycle sees the inputs due before its stamp and none due later (the
   settle is a margin: the inputs were sent to the node's process before the clock, and the node's
   timer fires only after its clock callback).
 - **plan ids**: the recorded statuses name the recorded plans (``p-XXXXXX-N``, a random prefix per
@@ -143,7 +144,7 @@ class LockstepReplay:
         fixture: Fixture,
         rate: float = 10.0,
         settle: float = 0.05,
-        cycle_timeout: float = 20.0,
+        cycle_timeout: float = 60.0,
     ) -> None:
         self.graph, self.fixture = graph, fixture
         self.rate, self.settle, self.cycle_timeout = rate, settle, cycle_timeout
