@@ -347,7 +347,8 @@ class PlanMonitor:
             if base.support[name] != TABLE or perceived.support[name] != TABLE:
                 return False
             px, py, _ = perceived.pose[name]
-            turn = _turn(perceived.seated_yaw(name), yaw)
+            seated = perceived.seated_yaw(name)
+            turn = _turn(seated, yaw)
             if math.hypot(px - x, py - y) > tol.landing_position or turn > math.radians(tol.landing_yaw_deg):
                 return False
             for block in base.column(name):
@@ -355,8 +356,7 @@ class PlanMonitor:
                     return False
                 # where it is seen, its own yaw kept (the rules' yaw, which a table target of it keeps)
                 state.pose[block] = (px, py, base.pose[block][2])
-            seated, own = perceived.seated_yaw(name), base.pose[name][2]
-            if _turn(seated, own) > 1e-9:
+            if _turn(seated, base.pose[name][2]) > 1e-9:
                 state.turned[name] = seated  # turned on the table: the hand grasps it as seen
             else:
                 state.turned.pop(name, None)
