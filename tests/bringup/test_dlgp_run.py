@@ -312,6 +312,7 @@ def test_a_node_that_dies_stops_the_run_cleanly(tmp_path: Path) -> None:
     # start-up, a node may exit with an error of its own: control_node -2 when SIGINT hits its imports);
     # the simulator, started once the others are seen, never started
     assert set(report["nodes"]) == {"planner", "control"}
+    assert "the simulator not started" in result.stderr
     assert all(isinstance(node["exit_status"], int) for node in report["nodes"].values())
 
 

@@ -564,7 +564,9 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
             processes[clock.name] = start_node(clock, domain, folder)
         print(
             f"[dlgp run] {problem.name}: {', '.join(processes)} started in ROS_DOMAIN_ID {domain} "
-            f"({waited:.1f} s of discovery before the simulator; logs in {folder})",
+            f"({waited:.1f} s of discovery"
+            + (" before the simulator" if clock.name in processes else "; the simulator not started")
+            + f"; logs in {folder})",
             file=out,
             flush=True,
         )
