@@ -16,9 +16,9 @@ real planner node at their recorded sim times and collects the node's plans and 
   replay lets the inputs already published settle (``settle`` s of wall time), publishes the clock,
   and waits (up to ``cycle_timeout`` s, 60 by default, the clock published again each second) for
   the plan that cycle publishes (20 s was too short once, with 15 closed-loop episodes sharing the
-  two cores: a cap on a wait, not a timed assertion). So each cycle sees the inputs due before its stamp and none due later (the
-  settle is a margin: the inputs were sent to the node's process before the clock, and the node's
-  timer fires only after its clock callback).
+  two cores: a cap on a wait, not a timed assertion). So each cycle sees the inputs due before its
+  stamp and none due later (the settle is a margin: the inputs were sent to the node's process
+  before the clock, and the node's timer fires only after its clock callback).
 - **plan ids**: the recorded statuses name the recorded plans (``p-XXXXXX-N``, a random prefix per
   node start); their prefix is rewritten to the replayed node's, so the N-th plan the controller
   reported on is the N-th plan of the replay.
