@@ -171,8 +171,7 @@ def test_a_state_that_blows_up_again_is_restored_from_further_back(sim: Simulati
 
 def test_a_failed_render_recovers_on_the_next_call(sim: Simulation) -> None:
     sim.render()
-    renderer = sim._renderer
-    assert renderer is not None
+    renderer = next(iter(sim._renderers.values()))
 
     def broken(*_: object, **__: object) -> None:
         raise mujoco.FatalError("simulated GL failure")

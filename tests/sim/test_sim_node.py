@@ -21,7 +21,7 @@ from dlgp_bench.sim.scripted_pick import (
 from dlgp_bringup.ros_graph import RosGraph, sim_rate, stamp_s
 from dlgp_description.panda import ARM_JOINTS, JOINT_NAMES
 from dlgp_interfaces.block_poses import from_marker_array
-from dlgp_interfaces.camera import camera_from_problem
+from dlgp_interfaces.camera import camera_from_problem, side_camera
 from dlgp_interfaces.problem import resolve_problem
 from dlgp_sim.kinematics import tcp_pose
 from dlgp_sim.scene_builder import build_scene
@@ -246,3 +246,31 @@ def test_camera_recorded_to_mp4(sim_process: type[SimProcess], ros_domain: int, 
     frames = list(iio.imiter(video))
     assert len(frames) >= 60 and frames[0].shape == (480, 640, 3)
     assert f"video: {len(frames)} frames" in node.output()
+
+
+def test_the_side_camera_at_its_rate_with_main_frames_of_the_same_stamp(
+    sim_process: type[SimProcess], ros_domain: int
+) -> None:
+    node = sim_process("fig3", side_camera="true", real_time_factor=0.5)
+    graph = _listen(ros_domain)
+    graph.subscribe("/camera_side/image_raw", Image, depth=30)
+    graph.subscribe("/camera_side/camera_info", CameraInfo, depth=100)
+    try:
+        _wait_ready(graph, node)
+        for messages in graph.messages.values():
+            messages.clear()
+        graph.spin_for(4.0)
+        side_info = graph.messages["/camera_side/camera_info"]
+        assert 8.0 <= sim_rate(side_info) <= 12.0, sim_rate(side_info)  # side_camera_rate: 10 Hz
+        main_stamps = {stamp_s(m) for m in graph.messages["/camera/camera_info"]}
+        window = [stamp_s(m) for m in side_info if min(main_stamps) <= stamp_s(m) <= max(main_stamps)]
+        assert window and all(t in main_stamps for t in window)  # taken with a main camera frame
+        image = graph.messages["/camera_side/image_raw"][-1]
+        assert image.header.frame_id == side_info[-1].header.frame_id == "side_camera_optical_frame"
+        assert (image.width, image.height, image.encoding) == (640, 480, "rgb8")
+        camera = side_camera(resolve_problem("fig3"))
+        assert np.allclose(side_info[-1].k, camera.k_matrix().ravel())
+        assert "side camera at" in node.output()
+    finally:
+        graph.close()
+    assert node.stop() == 0

@@ -183,3 +183,15 @@ def test_render_gives_an_rgb_image(sim: Simulation) -> None:
     image = sim.render()
     assert image.shape == (480, 640, 3) and image.dtype == np.uint8 and image.std() > 5
     sim.close()
+
+
+def test_the_side_camera_renders_its_own_view_of_the_same_instant(sim: Simulation) -> None:
+    main, side = sim.render(), sim.render("side")
+    assert side.shape == (480, 640, 3) and side.std() > 5
+    assert np.abs(main.astype(int) - side.astype(int)).mean() > 10  # another viewpoint
+    assert len(sim._renderers) == 1  # both 640 x 480: one renderer, one GL context
+    # the side camera in the model is where dlgp_interfaces.camera.side_camera puts it
+    cam = sim.model.camera(sim.index.side_camera)
+    assert np.allclose(sim.data.cam_xpos[cam.id], sim.side_camera.position)
+    assert np.allclose(sim.data.cam_xmat[cam.id].reshape(3, 3), sim.side_camera.camera_axes(), atol=1e-6)
+    sim.close()

@@ -21,6 +21,11 @@ from dlgp_interfaces.problem import Problem
 DEFAULT_FOVY_DEG = 45.0
 VIEW_MARGIN = 0.05
 """Extra border (m) seen around the workspace by the default camera."""
+SIDE_CAMERA_FOVY_DEG = 45.0
+"""Vertical field of view (deg) of :func:`side_camera`."""
+SIDE_CAMERA_OFFSET = (0.25, 1.0)
+"""Where :func:`side_camera` stands (m): this far beyond the workspace's -y edge, this high above the
+table, over the workspace's middle in x."""
 
 
 @dataclass(frozen=True)
@@ -106,6 +111,24 @@ def default_camera(
     z = max(half_x / tan_v, half_y / tan_h)
     cx, cy = (x0 + x1) / 2.0, (y0 + y1) / 2.0
     return CameraConfig((cx, cy, z), (cx, cy, 0.0), fovy_deg, width, height)
+
+
+def side_camera(problem: Problem, width: int = 640, height: int = 480) -> CameraConfig:
+    """The second camera: beyond the workspace's -y edge (the robot's right), over the middle of its
+    x range, 1 m up, looking at the workspace centre (:data:`SIDE_CAMERA_OFFSET`,
+    :data:`SIDE_CAMERA_FOVY_DEG`): about 50 deg below the horizontal.
+
+    From above, :func:`default_camera` loses what lies under the arm, a band from the robot's base to
+    the hand; from the side, this camera sees the table under that band, below the links. It does not
+    see all of the workspace well (markers on the far side are small): it fills the main camera's gaps.
+    Chosen by ``python -m dlgp_bench.perception.side_view`` among five candidate poses (results in
+    docs/perception.md, "The side camera").
+    """
+    x0, x1 = problem.workspace_x
+    y0, y1 = problem.workspace_y
+    beyond, z = SIDE_CAMERA_OFFSET
+    cx, cy = (x0 + x1) / 2.0, (y0 + y1) / 2.0
+    return CameraConfig((cx, y0 - beyond, z), (cx, cy, 0.0), SIDE_CAMERA_FOVY_DEG, width, height)
 
 
 def camera_from_problem(

@@ -13,6 +13,8 @@ sim_node:
     ground_truth_rate: 30.0      # /sim/ground_truth rate (Hz of sim time), 0.1 .. 1000
     camera_enabled: true         # render and publish /camera/image_raw and /camera/camera_info
     camera_rate: 30.0            # camera frame rate (Hz of sim time), 0.1 .. 1000
+    side_camera: false           # also the second camera (dlgp_interfaces.camera.side_camera): /camera_side/*
+    side_camera_rate: 10.0       # its frame rate (Hz of sim time, taken with main frames), 0.1 .. 1000
     # Optional, unset unless given: each replaces that field of the problem's camera.
     # camera_position: [0.5, 0.0, 1.2]   # camera position in world (m)
     # camera_lookat: [0.5, 0.0, 0.0]     # point in world the camera looks at (m)

@@ -6,7 +6,8 @@ Names in the model (used by teleports, wrenches and :mod:`dlgp_sim.scene_index`)
 - each block is a free body named as in the problem file, one box geom ``<name>`` textured with its
   marker (:mod:`dlgp_sim.aruco_texture`); a block ``on`` another sits centred on it with its yaw;
 - the tool is a free body named ``tool.name`` (:mod:`dlgp_sim.hook`), its holder ``tool_holder``;
-- the table is the world geom ``table``; the camera is ``camera``; the TCP site is ``tcp``;
+- the table is the world geom ``table``; the camera is ``camera``, the second camera
+  (:func:`dlgp_interfaces.camera.side_camera`) ``side_camera``; the TCP site is ``tcp``;
 - actuators: torque motors ``panda_joint1..7`` (ctrl = torque, N·m, clipped to 87/12) and the
   gripper servo ``gripper`` (:mod:`dlgp_sim.gripper`).
 """
@@ -18,7 +19,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 from dlgp_description.panda import ARM_JOINTS, TAU_MAX, TCP_FRAME
-from dlgp_interfaces.camera import CameraConfig, camera_from_problem
+from dlgp_interfaces.camera import CameraConfig, camera_from_problem, side_camera
 from dlgp_interfaces.hook import HookGeometry
 from dlgp_interfaces.marker_board import BOARD_THICKNESS, MarkerBoard, default_board
 from dlgp_interfaces.markers import MARKER_FRACTION, tool_marker_id
@@ -31,6 +32,7 @@ from dlgp_sim.hook import HOLDER_BODY, add_holder, add_hook
 from dlgp_sim.panda_model import panda_spec
 
 CAMERA = "camera"
+SIDE_CAMERA = "side_camera"
 TABLE = "table"
 TCP_SITE = "tcp"
 TOOL_TEXTURE = "tool_marker"
@@ -88,7 +90,7 @@ def _add_marker_material(
 
 
 def _check_names(problem: Problem, spec: mujoco.MjSpec) -> None:
-    taken = {body.name for body in spec.bodies} | {TABLE, HOLDER_BODY, CAMERA}
+    taken = {body.name for body in spec.bodies} | {TABLE, HOLDER_BODY, CAMERA, SIDE_CAMERA}
     names = list(problem.block_names) + ([problem.tool.name] if problem.tool else [])
     for name in names:
         if name in taken:
@@ -127,10 +129,10 @@ def _add_board(spec: mujoco.MjSpec, board: MarkerBoard, config: SceneConfig) -> 
         )
 
 
-def _add_camera(spec: mujoco.MjSpec, camera: CameraConfig) -> None:
+def _add_camera(spec: mujoco.MjSpec, camera: CameraConfig, name: str = CAMERA) -> None:
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, camera.camera_axes().ravel())
-    spec.worldbody.add_camera(name=CAMERA, pos=list(camera.position), quat=list(quat), fovy=camera.fovy_deg)
+    spec.worldbody.add_camera(name=name, pos=list(camera.position), quat=list(quat), fovy=camera.fovy_deg)
     spec.visual.global_.offwidth = max(spec.visual.global_.offwidth, camera.width)
     spec.visual.global_.offheight = max(spec.visual.global_.offheight, camera.height)
 
@@ -205,6 +207,7 @@ def build_scene_spec(
     if config.marker_board:
         _add_board(spec, default_board(camera_from_problem(problem)), config)
     _add_camera(spec, view)
+    _add_camera(spec, side_camera(problem), SIDE_CAMERA)
     return spec
 
 

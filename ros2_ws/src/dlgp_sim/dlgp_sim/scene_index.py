@@ -16,7 +16,7 @@ from dlgp_interfaces.problem import Problem
 from numpy.typing import NDArray
 
 from dlgp_sim.gripper import GRIPPER
-from dlgp_sim.scene_builder import CAMERA, TCP_SITE
+from dlgp_sim.scene_builder import CAMERA, SIDE_CAMERA, TCP_SITE
 
 
 @dataclass(frozen=True)
@@ -41,6 +41,7 @@ class SceneIndex:
     gripper_actuator: int
     tcp_site: int
     camera: int
+    side_camera: int
     blocks: dict[str, FreeBody]
     tool: FreeBody | None
 
@@ -58,6 +59,7 @@ class SceneIndex:
             gripper_actuator=model.actuator(GRIPPER).id,
             tcp_site=model.site(TCP_SITE).id,
             camera=model.camera(CAMERA).id,
+            side_camera=model.camera(SIDE_CAMERA).id,
             blocks={name: free_body(model, name) for name in problem.block_names},
             tool=free_body(model, problem.tool.name) if problem.tool is not None else None,
         )

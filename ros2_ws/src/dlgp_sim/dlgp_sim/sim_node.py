@@ -5,8 +5,10 @@ as fast as it can with 0); the rclpy executor runs in a background thread and on
 arrives, which the physics loop applies between two steps. Every stamp is sim time.
 
 Publishes: ``/clock`` (every ``clock_every`` steps), ``/joint_states`` (``joint_state_rate``),
-``/camera/image_raw`` rgb8 + ``/camera/camera_info`` (``camera_rate``), ``/sim/ground_truth``
-(``ground_truth_rate``, MarkerArray of :mod:`dlgp_interfaces.block_poses`).
+``/camera/image_raw`` rgb8 + ``/camera/camera_info`` (``camera_rate``; with ``side_camera:=true`` also
+the second camera's ``/camera_side/image_raw`` + ``/camera_side/camera_info`` at ``side_camera_rate``,
+each at the instant of a main camera frame),
+``/sim/ground_truth`` (``ground_truth_rate``, MarkerArray of :mod:`dlgp_interfaces.block_poses`).
 Subscribes: ``/sim/effort_command`` (JointState: ``name`` panda_joint1..7, ``effort`` N·m, stamp =
 command time), ``/sim/gripper_command`` (Float64, opening in m), ``/sim/teleport``
 (TransformStamped, ``header.frame_id`` world, ``child_frame_id`` block or tool name) and
@@ -17,7 +19,8 @@ Bad messages are logged (throttled per topic and reason) and ignored; so are dis
 skipped. MuJoCo's own warnings go to this node's log. ``/diagnostics`` (``diagnostic_msgs/
 DiagnosticArray``, 1 Hz of wall time): ``sim_node: physics`` (blow-ups, restores, the last cause),
 ``sim_node: inputs`` (rejected messages by topic and reason), ``sim_node: outputs`` (wall-time rates
-of /joint_states, /camera/image_raw and /sim/ground_truth, frames that failed to render).
+of /joint_states, /camera/image_raw, /camera_side/image_raw and /sim/ground_truth, frames that failed to
+render).
 
 Parameters: :data:`PARAMETERS` (descriptions, units and ranges; ``config/sim_node.yaml`` holds the
 defaults), all read-only. A bad value stops the node at start-up with exit status 2 and a FATAL line
@@ -35,7 +38,9 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import replace
 
+import numpy as np
 import rclpy
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from dlgp_description.panda import ARM_JOINTS
 from dlgp_interfaces.block_poses import WORLD_FRAME, seconds_to_stamp, stamp_to_seconds, to_marker_array
@@ -66,6 +71,7 @@ from geometry_msgs.msg import TransformStamped, WrenchStamped
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64
@@ -78,6 +84,7 @@ from dlgp_sim.simulation import ARM_STARTS, ArmStart, SimConfig, SimInputError, 
 from dlgp_sim.video import VideoRecorder
 
 OPTICAL_FRAME = "camera_optical_frame"
+SIDE_OPTICAL_FRAME = "side_camera_optical_frame"
 #: Wall time (s) a blow-up keeps ``sim_node: physics`` at ERROR (WARN afterwards).
 BLOWUP_ERROR_S = 5.0
 
@@ -128,6 +135,19 @@ PARAMETERS = (
     ParameterSpec("ground_truth_rate", 30.0, "/sim/ground_truth rate (Hz of sim time)", (0.1, 1000.0)),
     ParameterSpec("camera_enabled", True, "render and publish /camera/image_raw and /camera/camera_info"),
     ParameterSpec("camera_rate", 30.0, "camera frame rate (Hz of sim time)", (0.1, 1000.0)),
+    ParameterSpec(
+        "side_camera",
+        False,
+        "also render the second camera (dlgp_interfaces.camera.side_camera) and publish "
+        "/camera_side/image_raw and /camera_side/camera_info at side_camera_rate, with a main camera frame",
+    ),
+    ParameterSpec(
+        "side_camera_rate",
+        10.0,
+        "the second camera's frame rate (Hz of sim time; its frames are taken with main camera frames, "
+        "so at most camera_rate)",
+        (0.1, 1000.0),
+    ),
     *CAMERA_OVERRIDES,
     ParameterSpec(
         "effort_timeout",
@@ -192,7 +212,10 @@ class SimNode(Node):
         self.js_every = max(1, round(rate / params.get_float("joint_state_rate")))
         self.gt_period = 1.0 / params.get_float("ground_truth_rate")
         self.camera_enabled = params.get_bool("camera_enabled")
+        self.side_enabled = self.camera_enabled and params.get_bool("side_camera")
         self.camera_period = 1.0 / params.get_float("camera_rate")
+        self.side_period = max(1.0 / params.get_float("side_camera_rate"), self.camera_period)
+        self._next_side = -math.inf
         self.stats_period = params.get_float("stats_period")
         self.lockstep_timeout = params.get_float("lockstep_timeout")
         self.stop_requested = threading.Event()
@@ -208,13 +231,17 @@ class SimNode(Node):
         self.pub_joints = self.create_publisher(JointState, "/joint_states", 10)
         self.pub_image = self.create_publisher(Image, "/camera/image_raw", 5)
         self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", 5)
+        if self.side_enabled:
+            self.pub_side_image = self.create_publisher(Image, "/camera_side/image_raw", 5)
+            self.pub_side_info = self.create_publisher(CameraInfo, "/camera_side/camera_info", 5)
         self.pub_truth = self.create_publisher(MarkerArray, "/sim/ground_truth", 10)
         self.create_subscription(JointState, "/sim/effort_command", self._on_effort, 10)
         self.create_subscription(Float64, "/sim/gripper_command", self._on_gripper, 10)
         self.create_subscription(TransformStamped, "/sim/teleport", self._on_teleport, 10)
         self.create_subscription(WrenchStamped, "/sim/wrench", self._on_wrench, 10)
         self._inbox: deque[tuple[str, Callable[[], None]]] = deque()
-        self._info = self._camera_info()
+        self._info = self._camera_info(self.camera, OPTICAL_FRAME)
+        self._side_info = self._camera_info(self.sim.side_camera, SIDE_OPTICAL_FRAME)
         self._mujoco_log = ThrottledLog(self.get_logger())
         route_mujoco_warnings(lambda text: self._mujoco_log.warning(reason_key(text), text))
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
@@ -232,6 +259,9 @@ class SimNode(Node):
             "/camera/image_raw": 1.0 / self.camera_period,
             "/sim/ground_truth": 1.0 / self.gt_period,
         }
+        if self.side_enabled:
+            self.meters["/camera_side/image_raw"] = RateMeter()
+            self.expected_hz["/camera_side/image_raw"] = 1.0 / self.side_period
         self.render_failures = 0
         self._blowups_seen = 0
         self._last_blowup_wall = -math.inf
@@ -240,6 +270,7 @@ class SimNode(Node):
             f"problem {self.problem.name}: {len(self.problem.blocks)} blocks, physics {rate:.0f} Hz, "
             f"real-time factor {self.rtf or 'unpaced'}, camera {self.camera.width}x{self.camera.height} "
             f"at {self.camera.position} fovy {self.camera.fovy_deg:.1f} deg"
+            + (f", side camera at {self.sim.side_camera.position}" if self.side_enabled else "")
         )
 
     # -- parameters -------------------------------------------------------------------------------
@@ -258,15 +289,16 @@ class SimNode(Node):
             given = [s.name for s in CAMERA_OVERRIDES if params.is_given(s.name)]
             raise ParameterError(", ".join(given) or "problem", str(exc)) from None
 
-    def _camera_info(self) -> CameraInfo:
+    @staticmethod
+    def _camera_info(camera: CameraConfig, frame_id: str) -> CameraInfo:
         info = CameraInfo()
-        info.header.frame_id = OPTICAL_FRAME
-        info.width, info.height = self.camera.width, self.camera.height
+        info.header.frame_id = frame_id
+        info.width, info.height = camera.width, camera.height
         info.distortion_model = "plumb_bob"
         info.d = [0.0] * 5
-        info.k = [float(v) for v in self.camera.k_matrix().ravel()]
+        info.k = [float(v) for v in camera.k_matrix().ravel()]
         info.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
-        info.p = [float(v) for v in self.camera.p_matrix().ravel()]
+        info.p = [float(v) for v in camera.p_matrix().ravel()]
         return info
 
     # -- inputs (executor thread: check, then queue for the physics loop) -------------------------
@@ -370,7 +402,7 @@ class SimNode(Node):
         outputs = Health(f"{node}: outputs", node)
         for topic, meter in self.meters.items():
             if topic == "/camera/image_raw" and not self.camera_enabled:
-                continue
+                continue  # (the side camera's meter exists only when it renders)
             if self.rtf > 0.0:
                 rate_check(outputs, topic, meter, self.expected_hz[topic] * self.rtf)
             else:
@@ -384,22 +416,44 @@ class SimNode(Node):
         self.pub_diagnostics.publish(diagnostic_array(self.health(), seconds_to_stamp(self.sim.time)))
 
     def _publish_camera(self) -> float:
+        """Render and publish the main camera's frame (and the side camera's, when it is on and one is
+        due); returns the wall time (s) the rendering took."""
         start = time.perf_counter()
         frame = self.sim.render()
         rendered = time.perf_counter() - start
         stamp = seconds_to_stamp(self.sim.time)
+        self._publish_frame(frame, stamp, OPTICAL_FRAME, self._info, self.pub_image, self.pub_info)
+        self.meters["/camera/image_raw"].tick()
+        if self.video is not None:
+            self.video.write(frame)
+        if self.side_enabled and self.sim.time >= self._next_side - 0.5 * self.sim.timestep:
+            self._next_side = max(self._next_side + self.side_period, self.sim.time)
+            start = time.perf_counter()
+            side = self.sim.render("side")
+            rendered += time.perf_counter() - start
+            self._publish_frame(
+                side, stamp, SIDE_OPTICAL_FRAME, self._side_info, self.pub_side_image, self.pub_side_info
+            )
+            self.meters["/camera_side/image_raw"].tick()
+        return rendered
+
+    @staticmethod
+    def _publish_frame(
+        frame: np.ndarray,
+        stamp: Time,
+        frame_id: str,
+        info: CameraInfo,
+        pub_image: Publisher,
+        pub_info: Publisher,
+    ) -> None:
         image = Image(height=frame.shape[0], width=frame.shape[1], encoding="rgb8", is_bigendian=0)
         image.step = frame.shape[1] * 3
         image.data = frame.tobytes()
         image.header.stamp = stamp
-        image.header.frame_id = OPTICAL_FRAME
-        self._info.header.stamp = stamp
-        self.pub_image.publish(image)
-        self.pub_info.publish(self._info)
-        self.meters["/camera/image_raw"].tick()
-        if self.video is not None:
-            self.video.write(frame)
-        return rendered
+        image.header.frame_id = frame_id
+        info.header.stamp = stamp
+        pub_image.publish(image)
+        pub_info.publish(info)
 
     # -- physics loop -----------------------------------------------------------------------------
     def run(self) -> None:

@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 from dlgp_description.panda import ARM_JOINTS, HOME_Q, JOINT_NAMES, TAU_MAX
 from dlgp_interfaces.block_poses import TOOL_ID, BlockPose, Kind
-from dlgp_interfaces.camera import CameraConfig, camera_from_problem
+from dlgp_interfaces.camera import CameraConfig, camera_from_problem, side_camera
 from dlgp_interfaces.hook import tool_scale
 from dlgp_interfaces.problem import Problem
 from numpy.typing import ArrayLike, NDArray
@@ -48,6 +48,8 @@ from dlgp_sim.scene_index import SceneIndex, free_pose, set_free_pose
 #: The arm's start poses of :attr:`SimConfig.arm_start`.
 ArmStart = Literal["above_ee_home", "ready"]
 ARM_STARTS: tuple[ArmStart, ...] = ("above_ee_home", "ready")
+#: The scene's cameras, as :meth:`Simulation.render` names them.
+View = Literal["main", "side"]
 
 
 class SimInputError(ValueError):
@@ -101,6 +103,8 @@ class Simulation:
         self.problem = problem
         self.config = config
         self.camera = camera if camera is not None else camera_from_problem(problem)
+        self.side_camera = side_camera(problem)
+        """The second camera (:func:`dlgp_interfaces.camera.side_camera`), rendered by :meth:`render`."""
         self.model: mujoco.MjModel = build_scene(problem, self.camera, config.scene)
         self.data = mujoco.MjData(self.model)
         self.index = SceneIndex.of(self.model, problem)
@@ -118,7 +122,7 @@ class Simulation:
         self._effort_stamp = -math.inf
         self._gripper = float(np.clip(config.initial_opening, 0.0, MAX_OPENING))
         self._wrench_until: dict[int, float] = {}
-        self._renderer: mujoco.Renderer | None = None
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         q0 = self._start_configuration()
         self.data.qpos[self.index.arm_qpos] = q0
         self.data.qpos[self.index.finger_qpos] = self._gripper / 2.0
@@ -399,20 +403,26 @@ class Simulation:
         self.blowup_count += 1
 
     # -- camera -----------------------------------------------------------------------------------
-    def render(self) -> NDArray[np.uint8]:
-        """The camera image now, ``height x width x 3`` RGB (needs an OpenGL context: MUJOCO_GL=egl)."""
-        if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, self.camera.height, self.camera.width)
+    def render(self, view: View = "main") -> NDArray[np.uint8]:
+        """The image of the camera ``view`` now (``main``: :attr:`camera`, ``side``: :attr:`side_camera`),
+        ``height x width x 3`` RGB (needs an OpenGL context: MUJOCO_GL=egl)."""
+        camera, index = (
+            (self.camera, self.index.camera) if view == "main" else (self.side_camera, self.index.side_camera)
+        )
+        size = (camera.height, camera.width)
+        renderer = self._renderers.get(size)
+        if renderer is None:
+            renderer = self._renderers[size] = mujoco.Renderer(self.model, *size)
         try:
-            self._renderer.update_scene(self.data, camera=self.index.camera)
-            image: NDArray[np.uint8] = self._renderer.render()
+            renderer.update_scene(self.data, camera=index)
+            image: NDArray[np.uint8] = renderer.render()
         except Exception:
             self.close()  # the next call starts from a new renderer
             raise
         return image
 
     def close(self) -> None:
-        """Release the renderer's OpenGL context."""
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        """Release the renderers' OpenGL contexts."""
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
