@@ -180,3 +180,41 @@ def test_extrinsics_from_the_board_when_the_camera_is_not_where_the_problem_says
         listener.close()
         perception.stop()
         sim.stop()
+
+
+def test_the_side_camera_measures_what_the_main_camera_cannot_see(tmp_path: Path) -> None:
+    """The main camera turned away from the table (sim and perception told alike) sees no block; with
+    ``side_camera:=true`` on both nodes the blocks are published from the side camera's frames, fresh
+    and within 3 mm of the ground truth, and the node's log names both cameras."""
+    domain = _DOMAINS()
+    problem = tmp_path / "op-6-s1.json"
+    save_problem(generate("op", 6, seed=1), problem)
+    common = {"problem": str(problem), "use_sim_time": "true", "side_camera": "true"}
+    away = {"camera_position": "[-1.5, 0.0, 1.0]", "camera_lookat": "[-3.0, 0.0, 1.0]"}
+    sim_params = {**common, **away, "stats_period": 0.0, "real_time_factor": 0.3}
+    sim = NodeProcess("dlgp_sim.sim_node", domain, tmp_path / "sim.log", params(**sim_params))
+    perception = NodeProcess(
+        "dlgp_perception.perception_node", domain, tmp_path / "perception.log", params(**common, **away)
+    )
+    listener = RosGraph(domain, "perception_side_test")
+    listener.subscribe("/dlgp/block_poses", MarkerArray)
+    listener.subscribe("/sim/ground_truth", MarkerArray)
+    try:
+        poses, truths = listener.messages["/dlgp/block_poses"], listener.messages["/sim/ground_truth"]
+        assert listener.spin_until(lambda: len(poses) >= 30 and len(truths) >= 5, timeout=120.0), (
+            perception.output()
+        )
+        log = perception.output()
+        assert "side camera at" in log and "estimating from it too" in log, log
+        truth = _records(truths[-1])
+        last = poses[-1]
+        newest = _frame_time(last)
+        fresh = {n: r for n, r in _records(last).items() if newest - r.stamp < 0.2 and r.stamp > 0.0}
+        blocks = {n for n, r in truth.items() if r.kind == "block"}
+        assert len(fresh.keys() & blocks) >= 4, (sorted(fresh), log)
+        for name, rec in fresh.items():
+            assert math.dist(rec.position, truth[name].position) < 0.003, (name, rec, truth[name])
+    finally:
+        listener.close()
+        perception.stop()
+        sim.stop()

@@ -117,3 +117,34 @@ def test_a_teleported_block_is_seen_at_its_new_place_within_two_frames(evaluator
         errors.append(math.dist((pose.x, pose.y, pose.z), there))
     assert errors[-1] < 0.002, errors
     assert abs(math.remainder(evaluator.estimator.tracker.block(name).pose.yaw - yaw, 2 * math.pi)) < 0.02
+
+
+@pytest.mark.parametrize("name", ["op-12", "tower-8", "stack3"])
+def test_the_side_cameras_measurements_rest_on_the_right_support_to_a_millimetre(name: str) -> None:
+    """The second camera (oblique, far: a height from a marker's size is centimetres off) with its
+    settings (:func:`side_config`: supports found along the markers' rays, no free heights): what it
+    measures is within 2 mm of the truth, stacked blocks included (tower-8 seed 0: H on G, which a
+    support found from H's size alone put on the table 46 mm away); with the main camera's settings the
+    same frames put op-12 seed 0's O11 27 mm off."""
+    from dlgp_perception.camera_merge import side_config
+    from dlgp_perception.estimator import EstimatorConfig
+
+    if name == "stack3":
+        problem = _stack_of_three()
+    else:
+        family, x = name.rsplit("-", 1)
+        problem = generate(family, int(x), seed=0)
+    sim = Simulation(problem)
+    sim.step(100)
+    ev = SimEvaluator(sim, config=side_config(EstimatorConfig()), view="side")
+    measured: set[str] = set()
+    for _ in range(5):
+        frame = ev.frame()
+        for obj in frame.objects:
+            if obj.measured:
+                assert obj.position_error < 0.002, (obj, frame.result.fits[obj.name])
+                measured.add(obj.name)
+        sim.step(FRAME_STEPS)
+    ev.close()
+    sim.close()
+    assert len(measured) >= (4 if name == "op-12" else 2), measured

@@ -14,6 +14,9 @@ perception_node:
     # camera_lookat: [0.5, 0.0, 0.0]                     # point in world the camera looks at (m)
     image_topic: /camera/image_raw     # sensor_msgs/Image in
     camera_info_topic: /camera/camera_info  # sensor_msgs/CameraInfo in
+    side_camera: false                 # also the second camera (sim_node side_camera:=true), merged per object
+    side_image_topic: /camera_side/image_raw  # the second camera's sensor_msgs/Image in
+    side_camera_info_topic: /camera_side/camera_info  # the second camera's sensor_msgs/CameraInfo in
     output_topic: /dlgp/block_poses    # visualization_msgs/MarkerArray out
     snap_tolerance: 0.02               # largest measured-vs-support centre height difference to rest there (m), >= 0
     max_reprojection_px: 1.5           # largest RMS reprojection error of an accepted fit (px), >= 0

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,7 +44,13 @@ from dlgp_perception.pose_estimation import (
     observe_marker,
 )
 from dlgp_perception.scene import MarkedObject, PerceptionScene
-from dlgp_perception.stacking import StackedBlock, snap_to_support, support_candidates
+from dlgp_perception.stacking import (
+    TABLE,
+    StackedBlock,
+    SupportCandidate,
+    snap_to_support,
+    support_candidates,
+)
 from dlgp_perception.tracker import Measurement, TrackedBlock, Tracker, TrackerConfig
 
 #: Supported top markers whose true range is remembered to learn the depth scale, and its bounds.
@@ -53,6 +60,9 @@ DEPTH_SCALE_LIMITS = (0.97, 1.03)
 #: A face assignment without a top marker must explain the detections better than the best one with a
 #: top marker by this much (px RMS) to be chosen: top markers are what the camera sees most of the time.
 SIDE_PREFERENCE_PX = 0.1
+#: How far (m) two blocks side by side on the table may be measured into each other before a support
+#: hypothesis that puts them so is ruled out (:meth:`BlockPoseEstimator._support_along_ray`).
+TOUCH_SLACK = 0.005
 
 
 @dataclass(frozen=True)
@@ -66,7 +76,14 @@ class EstimatorConfig:
     looks down (its corners, hence its depth, are poor when it is foreshortened); ``refinement``: corner
     refinement of the detector; ``sides_with_top``: fit side markers together with a seen top marker
     (off by default: seen from above, side markers are foreshortened and their corners less accurate
-    than the top marker's, so they are used only for objects whose top marker is not seen).
+    than the top marker's, so they are used only for objects whose top marker is not seen);
+    ``free_height``: fit an object resting on nothing known (in the gripper) with its height free from
+    its top marker (off for a camera too far or too oblique for that depth: the second camera of
+    :mod:`dlgp_perception.camera_merge`, whose free heights were 2-3 cm off along the viewing ray);
+    ``supports_along_ray``: find what a top marker's object rests on from where its corners' rays meet
+    each support's plane rather than from its size-based height (:meth:`BlockPoseEstimator._support_along_ray`;
+    for the second camera), ``ray_tolerance`` the largest relative difference of that place's distance
+    from the size-based one.
     """
 
     snap_tolerance_m: float = 0.02
@@ -75,6 +92,9 @@ class EstimatorConfig:
     min_side_marker_px: float = 12.0
     refinement: str = "edges"
     sides_with_top: bool = False
+    free_height: bool = True
+    supports_along_ray: bool = False
+    ray_tolerance: float = 0.1
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
 
 
@@ -123,6 +143,7 @@ class BlockPoseEstimator:
         )
         self.tracker = Tracker([_initial_track(o) for o in scene.objects], self.config.tracker)
         self._faces = {o.name: scene.layout.faces(o.size, o.height) for o in scene.objects}
+        self._sizes = {o.name: o.size for o in scene.objects}
         self._depth_ratios: deque[float] = deque(maxlen=DEPTH_SCALE_SAMPLES)
         self.depth_scale = 1.0
 
@@ -150,8 +171,14 @@ class BlockPoseEstimator:
         """Use new intrinsics/extrinsics from the next frame on."""
         self.camera = camera
 
-    def process(self, grey: np.ndarray, stamp: float) -> FrameResult:
-        """Run one frame (a grey uint8 image of the camera's size) taken at ``stamp`` (s)."""
+    def process(
+        self, grey: np.ndarray, stamp: float, beliefs: Mapping[str, StackedBlock] | None = None
+    ) -> FrameResult:
+        """Run one frame (a grey uint8 image of the camera's size) taken at ``stamp`` (s).
+
+        ``beliefs``: where the objects are believed to be before this frame, for what a measured object
+        rests on (by name; default: this estimator's own tracks; a node with two cameras passes the
+        merged belief, :mod:`dlgp_perception.camera_merge`). Objects missing from it are not supports."""
         t0, c0 = time.perf_counter(), time.process_time()
         intr = self.camera.intrinsics
         if grey.shape != (intr.height, intr.width) or grey.dtype != np.uint8:
@@ -175,17 +202,23 @@ class BlockPoseEstimator:
                 continue
             seen.append((obj, faces, init))
         seen.sort(key=lambda item: item[2].z)  # from the lowest up: supports before what rests on them
-        believed = self.tracker.stacked()
+        believed = self.tracker.stacked() if beliefs is None else dict(beliefs)
         fits: dict[str, ObjectFit] = {}
         for obj, faces, raw in seen:
             on_top = faces[0].face.name == TOP
             init = self._rescaled(raw, obj.height / 2.0 if on_top else 0.0)
             others = {k: v for k, v in believed.items() if k != obj.name}
-            cands = support_candidates(init.x, init.y, obj.size, others)
-            snap = snap_to_support(init.z, obj.height, cands, self.config.snap_tolerance_m)
-            if snap is None and len(self._depth_ratios) < DEPTH_SCALE_MIN_SAMPLES:
-                # Depth scale not learnt yet: the table, the commonest support, is looked for twice as far.
-                snap = snap_to_support(init.z, obj.height, cands[:1], 2.0 * self.config.snap_tolerance_m)
+            snap: tuple[SupportCandidate, float] | None
+            if self.config.supports_along_ray and on_top:
+                along = self._support_along_ray(obj, faces[0], init, others)
+                snap = None if along is None else (along[0], along[1].z)
+                init = init if along is None else along[1]
+            else:
+                cands = support_candidates(init.x, init.y, obj.size, others)
+                snap = snap_to_support(init.z, obj.height, cands, self.config.snap_tolerance_m)
+                if snap is None and len(self._depth_ratios) < DEPTH_SCALE_MIN_SAMPLES:
+                    # Depth scale not learnt yet: the table, the commonest support, is looked for twice as far.
+                    snap = snap_to_support(init.z, obj.height, cands[:1], 2.0 * self.config.snap_tolerance_m)
             support: str | None = None
             if snap is not None:
                 fit = fit_flat_block(faces, self.camera, init, fixed_z=snap[1])
@@ -194,6 +227,9 @@ class BlockPoseEstimator:
                     self._learn_depth_scale(raw, fit.pose, obj.height / 2.0)
             elif faces[0].face.name != TOP:
                 rejected[obj.name] = "side markers only, and resting on nothing known"
+                continue
+            elif not self.config.free_height:
+                rejected[obj.name] = "resting on nothing known (this camera's fits need a support)"
                 continue
             else:
                 fit = fit_flat_block(faces, self.camera, init)
@@ -212,6 +248,60 @@ class BlockPoseEstimator:
         )
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         return FrameResult(stamp, self.tracker.blocks, detections, fits, rejected, wall, cpu)
+
+    def _support_along_ray(
+        self, obj: MarkedObject, top: FaceCorners, init: FlatPose, others: Mapping[str, StackedBlock]
+    ) -> tuple[SupportCandidate, FlatPose] | None:
+        """What ``obj`` rests on, for a camera whose depth from a marker's size is poor (far, oblique).
+
+        Each support it may rest on (the table, every other believed block) puts its top marker in one
+        horizontal plane; the rays through the marker's corners meet that plane where the block would
+        be. A block is a possible support if that place is over it (centres within half the size); the
+        table is, unless the block would overlap one believed on the table (centres closer than half
+        their sizes' sum, less :data:`TOUCH_SLACK`). Of the possible ones, the support
+        whose place is nearest along the ray to the size-based first pose ``init`` is taken, if within
+        :attr:`EstimatorConfig.ray_tolerance` of its distance; returns it and the block's pose there
+        (``init``'s yaw), else None.
+        """
+        c = self.camera.center
+        d_cam = np.column_stack([top.normalized, np.ones(4)])
+        rays = d_cam @ self.camera.pose.R_world_cam.T
+        if np.any(rays[:, 2] >= 0.0):
+            return None  # a ray that does not go down meets no support plane in front of the camera
+        d_init = float(np.linalg.norm(np.array([init.x, init.y, init.z + obj.height / 2.0]) - c))
+        half = 0.5 * obj.size
+        on_table = [
+            (b, 0.5 * (obj.size + self._sizes.get(n, obj.size)) - TOUCH_SLACK)
+            for n, b in others.items()
+            if abs(b.z - b.height / 2.0) < 0.01
+        ]
+        best: tuple[float, SupportCandidate, np.ndarray] | None = None
+        candidates = [
+            SupportCandidate(TABLE, 0.0),
+            *(SupportCandidate(n, b.top_z) for n, b in others.items()),
+        ]
+        for cand in candidates:
+            z_top = cand.top_z + obj.height
+            s = (z_top - c[2]) / rays[:, 2]
+            if np.any(s <= 0.0):
+                continue
+            p = (c + s[:, None] * rays).mean(axis=0)
+            if cand.name == TABLE:
+                # two blocks on the table whose centres are closer than half their sizes' sum overlap
+                # (their inscribed circles do), whatever their yaws
+                if any(math.hypot(b.x - p[0], b.y - p[1]) < apart for b, apart in on_table):
+                    continue
+            else:
+                b = others[cand.name]
+                if math.hypot(b.x - p[0], b.y - p[1]) > half:
+                    continue
+            err = abs(float(np.linalg.norm(p - c)) - d_init)
+            if best is None or err < best[0]:
+                best = (err, cand, p)
+        if best is None or best[0] > self.config.ray_tolerance * d_init:
+            return None
+        _, cand, p = best
+        return cand, FlatPose(float(p[0]), float(p[1]), cand.top_z + obj.height / 2.0, init.yaw)
 
     def _faces_of(
         self, obj: MarkedObject, dets: list[MarkerDetection]

@@ -41,8 +41,9 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from dlgp_interfaces.block_poses import TOOL_ID, BlockPose, stamp_to_seconds, to_marker_array
-from dlgp_interfaces.camera import camera_from_problem
+from dlgp_interfaces.camera import camera_from_problem, side_camera
 from dlgp_interfaces.marker_board import default_board
+from dlgp_interfaces.problem import Problem
 from dlgp_interfaces.ros.diagnostics import (
     DIAGNOSTICS_PERIOD_S,
     DIAGNOSTICS_TOPIC,
@@ -73,11 +74,12 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image
 from visualization_msgs.msg import MarkerArray
 
+from dlgp_perception.camera_merge import freshest, side_config, stacked_beliefs
 from dlgp_perception.camera_model import CameraIntrinsics, CameraModel, CameraModelError, CameraPose
 from dlgp_perception.estimator import BlockPoseEstimator, EstimatorConfig
 from dlgp_perception.extrinsics import BoardExtrinsics, BoardPose, ExtrinsicsError
 from dlgp_perception.image_input import ImageError, decode_image
-from dlgp_perception.scene import TOOL, MarkedObject, scene_from_problem
+from dlgp_perception.scene import TOOL, MarkedObject, PerceptionScene, scene_from_problem
 from dlgp_perception.tracker import TrackedBlock, TrackerConfig
 from dlgp_perception.visibility_watch import VisibilityWatch
 
@@ -112,6 +114,16 @@ PARAMETERS = (
     ),
     ParameterSpec("image_topic", "/camera/image_raw", "image topic (sensor_msgs/Image)"),
     ParameterSpec("camera_info_topic", "/camera/camera_info", "intrinsics topic (sensor_msgs/CameraInfo)"),
+    ParameterSpec(
+        "side_camera",
+        False,
+        "also estimate from the second camera (dlgp_interfaces.camera.side_camera, as sim_node's "
+        "side_camera:=true renders it); each object published from the camera that measured it last",
+    ),
+    ParameterSpec("side_image_topic", "/camera_side/image_raw", "the second camera's image topic"),
+    ParameterSpec(
+        "side_camera_info_topic", "/camera_side/camera_info", "the second camera's intrinsics topic"
+    ),
     ParameterSpec("output_topic", "/dlgp/block_poses", "block poses topic (visualization_msgs/MarkerArray)"),
     ParameterSpec(
         "snap_tolerance",
@@ -155,6 +167,47 @@ PARAMETERS = (
         (1, 1000),
     ),
 )
+
+
+class _SideCamera:
+    """The second camera's input: its pose (:func:`side_camera` of the problem), its intrinsics once
+    its camera_info came, its estimator, its image rate and its visibility watch."""
+
+    def __init__(self, problem: Problem, image_topic: str, info_topic: str) -> None:
+        cfg = side_camera(problem)
+        self.pose = CameraPose(cfg.optical_rotation(), np.asarray(cfg.position, dtype=float))
+        self.image_topic = image_topic
+        self.info_topic = info_topic
+        self.intrinsics: CameraIntrinsics | None = None
+        self.estimator: BlockPoseEstimator | None = None
+        self.info_key: tuple[Any, ...] | None = None
+        self.last_stamp = -math.inf
+        self.image_meter = RateMeter()
+        self.visibility: VisibilityWatch | None = None
+
+    def position_text(self) -> str:
+        c = self.pose.t_world_cam
+        return f"({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m"
+
+    def on_info(self, msg: CameraInfo, scene: PerceptionScene, config: EstimatorConfig) -> bool:
+        """New intrinsics (CameraModelError if bad); True when this starts the estimator."""
+        key = (tuple(msg.k), tuple(msg.d), msg.width, msg.height)
+        if key == self.info_key:
+            return False
+        self.intrinsics = CameraIntrinsics.from_camera_info(list(msg.k), list(msg.d), msg.width, msg.height)
+        self.info_key = key
+        camera = CameraModel(self.intrinsics, self.pose)
+        if self.estimator is None:
+            self.estimator = BlockPoseEstimator(scene, camera, side_config(config))
+            return True
+        self.estimator.set_camera(camera)
+        return False
+
+    def reset(self, scene: PerceptionScene, config: EstimatorConfig) -> None:
+        """Start the tracks again (the clock went back)."""
+        if self.estimator is not None:
+            self.estimator = BlockPoseEstimator(scene, self.estimator.camera, side_config(config))
+        self.last_stamp = -math.inf
 
 
 class PerceptionNode(Node):
@@ -212,6 +265,17 @@ class PerceptionNode(Node):
             DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
 
+        self.side = (
+            _SideCamera(
+                self.problem, params.get_str("side_image_topic"), params.get_str("side_camera_info_topic")
+            )
+            if params.get_bool("side_camera")
+            else None
+        )
+        if self.side is not None:
+            self.side.visibility = VisibilityWatch(
+                {o.name: o.marker_id for o in self.scene.objects}, self.config.min_side_px
+            )
         self.pub = self.create_publisher(MarkerArray, params.get_str("output_topic"), 10)
         self.create_subscription(CameraInfo, params.get_str("camera_info_topic"), self._on_info, 10)
         # A short queue: images that come in bursts are all processed, and a node that falls behind for
@@ -219,6 +283,11 @@ class PerceptionNode(Node):
         self.create_subscription(
             Image, params.get_str("image_topic"), self._on_image, QoSProfile(depth=IMAGE_QUEUE)
         )
+        if self.side is not None:
+            self.create_subscription(CameraInfo, self.side.info_topic, self._on_side_info, 10)
+            self.create_subscription(
+                Image, self.side.image_topic, self._on_side_image, QoSProfile(depth=IMAGE_QUEUE)
+            )
         # a /clock message that is no time: rejected (counted with the others), not the node's end
         guard_clock(self, RejectionLog(self.get_logger(), counter=self.rejected))
         count_received(self, self.rejected)
@@ -226,6 +295,7 @@ class PerceptionNode(Node):
         self.get_logger().info(
             f"problem {self.problem.name}: {len(self.scene.objects)} marked objects, dictionary "
             f"{self.scene.dictionary}; camera at ({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m"
+            + ("" if self.side is None else f", side camera at {self.side.position_text()}")
         )
 
     def _camera_pose(self, params: NodeParameters) -> CameraPose:
@@ -296,22 +366,36 @@ class PerceptionNode(Node):
             f"{math.degrees(math.acos(turn)):.3f} deg from the problem's camera; estimating"
         )
 
-    def _on_image(self, msg: Image) -> None:
-        self.image_meter.tick()
-        intr = self._intrinsics
+    def _decode(self, msg: Image, intr: CameraIntrinsics | None, topic: str) -> np.ndarray | None:
+        """The grey image of ``msg``, or None (dropped with a throttled log line and counted)."""
         if intr is None:
-            self._warnings.warning("no_info", "image dropped: no valid camera_info yet")
-            self.rejected.add(self.image_topic, "no valid camera_info yet")
+            self._warnings.warning(f"no_info {topic}", f"image dropped ({topic}): no valid camera_info yet")
+            self.rejected.add(topic, "no valid camera_info yet")
             self._dropped += 1
-            return
+            return None
         try:
-            grey = decode_image(
+            return decode_image(
                 msg.width, msg.height, msg.encoding, msg.step, msg.data, (intr.width, intr.height)
             )
         except ImageError as exc:
-            self._warnings.warning("image", f"image dropped: {exc}")
-            self.rejected.add(self.image_topic, str(exc)[:300])
+            self._warnings.warning(f"image {topic}", f"image dropped ({topic}): {exc}")
+            self.rejected.add(topic, str(exc)[:300])
             self._dropped += 1
+            return None
+
+    def _merged(self) -> list[TrackedBlock] | None:
+        """The tracks of both cameras as one (:func:`freshest`), None before the main camera's estimator."""
+        if self.estimator is None:
+            return None
+        main = self.estimator.tracker.blocks
+        side = self.side.estimator if self.side is not None else None
+        return main if side is None else freshest(main, side.tracker.blocks)
+
+    def _on_image(self, msg: Image) -> None:
+        self.image_meter.tick()
+        intr = self._intrinsics
+        grey = self._decode(msg, intr, self.image_topic)
+        if grey is None or intr is None:
             return
         if self.estimator is None:
             self._calibrate(grey, intr)
@@ -322,21 +406,68 @@ class PerceptionNode(Node):
                 f"image time went back from {self._last_stamp:.3f} to {stamp:.3f} s: reset"
             )
             self.estimator = BlockPoseEstimator(self.scene, self.estimator.camera, self.config)
+            if self.side is not None:
+                self.side.reset(self.scene, self.config)
         self._last_stamp = stamp
+        merged = self._merged() if self.side is not None else None
+        beliefs = stacked_beliefs(merged) if merged is not None else None
         try:
-            result = self.estimator.process(grey, stamp)
+            result = self.estimator.process(grey, stamp, beliefs)
         except Exception as exc:  # a frame must never take the node down
             self._warnings.warning("process", f"frame at {stamp:.3f} s dropped: {type(exc).__name__}: {exc}")
             self.rejected.add(self.image_topic, f"{type(exc).__name__}: {exc}"[:300])
             self._dropped += 1
             return
-        self.pub.publish(to_marker_array([self._record(t) for t in result.tracks]))
+        tracks = self._merged() if self.side is not None else result.tracks
+        assert tracks is not None
+        self.pub.publish(to_marker_array([self._record(t) for t in tracks]))
+        prefix = "" if self.side is None else "main camera: "
         for line in self.visibility.update(result):
-            self.get_logger().info(line)
+            self.get_logger().info(prefix + line)
         self.output_meter.tick()
         self._frames += 1
         self._busy_s += result.processing_s
         self._stats()
+
+    def _on_side_info(self, msg: CameraInfo) -> None:
+        side = self.side
+        assert side is not None
+        try:
+            started = side.on_info(msg, self.scene, self.config)
+        except CameraModelError as exc:
+            self._warnings.warning("side info", f"side camera_info rejected: {exc}")
+            self.rejected.add(side.info_topic, str(exc))
+            return
+        if started:
+            self.get_logger().info(f"side camera_info {msg.width}x{msg.height}: estimating from it too")
+
+    def _on_side_image(self, msg: Image) -> None:
+        """A frame of the second camera: its estimator's tracks move on; nothing is published (the main
+        camera's frames publish the merged belief)."""
+        side = self.side
+        assert side is not None
+        side.image_meter.tick()
+        grey = self._decode(msg, side.intrinsics, side.image_topic)
+        if grey is None or side.estimator is None:
+            return
+        stamp = stamp_to_seconds(msg.header.stamp)
+        if stamp < side.last_stamp - CLOCK_RESET_S:
+            side.reset(self.scene, self.config)
+        side.last_stamp = stamp
+        merged = self._merged()
+        try:
+            result = side.estimator.process(grey, stamp, stacked_beliefs(merged) if merged else None)
+        except Exception as exc:  # a frame must never take the node down
+            self._warnings.warning(
+                "side process", f"side frame at {stamp:.3f} s dropped: {type(exc).__name__}: {exc}"
+            )
+            self.rejected.add(side.image_topic, f"{type(exc).__name__}: {exc}"[:300])
+            self._dropped += 1
+            return
+        if side.visibility is not None:
+            for line in side.visibility.update(result):
+                self.get_logger().info("side camera: " + line)
+        self._busy_s += result.processing_s
 
     def _record(self, track: TrackedBlock) -> BlockPose:
         obj: MarkedObject = self._objects[track.name]
@@ -360,6 +491,9 @@ class PerceptionNode(Node):
         age = self.image_meter.age()
         inputs.put("last image age (s)", -1.0 if age is None else age)
         inputs.put("camera_info", "received" if self._intrinsics is not None else "none yet")
+        if self.side is not None:
+            rate_check(inputs, self.side.image_topic, self.side.image_meter, 5.0)
+            inputs.put("side camera_info", "received" if self.side.intrinsics is not None else "none yet")
         self.rejected.report(inputs)
         output = Health(f"{node}: output", node)
         rate_check(output, self.output_topic, self.output_meter, 5.0)
