@@ -1,7 +1,7 @@
 """``dlgp``: run the stack, disturb it, record and play bags (docs/launcher.md).
 
     dlgp run PROBLEM [--disturb SCHEDULE] [--record BAG] [--video FILE] [--rtf R] [--budget SIM_S]
-                     [--perception | --ground-truth-poses] [--out DIR]
+                     [--perception | --ground-truth-poses] [--cameras 1|2] [--out DIR]
     dlgp disturb teleport BODY X Y [YAW]      # in world (m, rad), resting on the table
     dlgp disturb push BODY FX FY [--duration S]
     dlgp disturb knock BODY                   # teleport beside its column
@@ -123,6 +123,7 @@ def _run(args: argparse.Namespace) -> int:
         rtf=args.rtf,
         lockstep_timeout=args.lockstep_timeout,
         perception=not args.ground_truth_poses,
+        side_camera=args.cameras == 2,
         planner=planner,
         schedule=schedule,
         record=record,
@@ -357,6 +358,14 @@ def parser() -> argparse.ArgumentParser:
     )
     poses.add_argument(
         "--ground-truth-poses", action="store_true", help="ground truth stands in for perception"
+    )
+    r.add_argument(
+        "--cameras",
+        type=int,
+        choices=(1, 2),
+        default=2,
+        help="cameras perception uses: 2 (default) the main one above and the side one "
+        "(dlgp_interfaces.camera.side_camera), 1 the main one alone",
     )
     r.add_argument("--out", help="folder of the report and the logs (default runs/PROBLEM-TIME)")
     r.add_argument("--planner", default="dlgp_planner/planner_node", help="planner executable as PKG/EXE")

@@ -54,10 +54,12 @@ from dlgp_bringup.run_report import (
 )
 from dlgp_bringup.schedule import ScheduleClock, ScheduleEntry
 
-#: Topics a ``--record`` bag holds: the contract's, plus ground truth, status, camera info, the
-#: controller's other outputs and the disturbances.
+#: The second camera's topics, listened to and recorded in runs that have it (``side_camera``).
+SIDE_CAMERA_TOPICS: tuple[str, ...] = ("/camera_side/image_raw", "/camera_side/camera_info")
+#: Topics a ``--record`` bag holds: the contract's (the side camera's only with it), plus ground truth,
+#: status, camera info, the controller's other outputs and the disturbances.
 RECORDED_TOPICS: tuple[str, ...] = (
-    *CONTRACT,
+    *(t for t in CONTRACT if t not in SIDE_CAMERA_TOPICS),
     "/camera/camera_info",
     "/sim/ground_truth",
     "/dlgp/action_status",
@@ -101,6 +103,9 @@ class RunSettings:
     lockstep_rtf: float = 1.0
     perception: bool = True
     """False: ground truth stands in for perception (``/dlgp/block_poses`` remapped to ``/sim/ground_truth``)."""
+    side_camera: bool = True
+    """With perception: the simulator renders the second camera too and perception merges both
+    (``side_camera:=true`` on both nodes); False: the main camera alone."""
     planner: NodeSpec = NodeSpec("planner", "dlgp_planner", "planner_node")
     schedule: tuple[ScheduleEntry, ...] = ()
     record: Path | None = None
@@ -189,11 +194,16 @@ def node_specs(settings: RunSettings) -> list[NodeSpec]:
     remap = [] if settings.perception else ["-r", "/dlgp/block_poses:=/sim/ground_truth"]
     # the arm starts at the Panda's ready pose, where it hides no block from the default camera
     start = params(arm_start="ready")
-    specs = [NodeSpec("sim", "dlgp_sim", "sim_node", (*common, *timing, *start, *settings.sim_params))]
+    # the second camera sees the table under the arm, which the main camera (above) cannot
+    side = params(side_camera="true") if settings.perception and settings.side_camera else []
+    specs = [NodeSpec("sim", "dlgp_sim", "sim_node", (*common, *timing, *start, *side, *settings.sim_params))]
     if settings.perception:
         specs.append(
             NodeSpec(
-                "perception", "dlgp_perception", "perception_node", (*common, *settings.perception_params)
+                "perception",
+                "dlgp_perception",
+                "perception_node",
+                (*common, *side, *settings.perception_params),
             )
         )
     specs.append(
@@ -316,7 +326,9 @@ class RunObserver:
     disturbances and the ``--record`` bag. Its own context and an EventsExecutor; :meth:`spin` for a
     while, then read its fields."""
 
-    def __init__(self, domain: int, record: Path | None, window: tuple[float, float]) -> None:
+    def __init__(
+        self, domain: int, record: Path | None, window: tuple[float, float], side_camera: bool = False
+    ) -> None:
         import rclpy
         from rclpy.context import Context
         from rclpy.experimental import EventsExecutor
@@ -348,12 +360,14 @@ class RunObserver:
         self.subscriptions: dict[str, Any] = {}
         """The observer's subscription of each topic it always listens to."""
         kinds = self._kinds()
+        self.topics = (*RECORDED_TOPICS, *(SIDE_CAMERA_TOPICS if side_camera else ()))
+        """What the observer listens to (the 1 kHz ones in windows unless recorded) and records."""
         if record is not None:
             from dlgp_bringup.bag import BagWriter
 
-            self._bag = BagWriter(record, {t: kinds[t] for t in RECORDED_TOPICS})
-        recorded = set(RECORDED_TOPICS) if self._bag is not None else set()
-        for topic in RECORDED_TOPICS:
+            self._bag = BagWriter(record, {t: kinds[t] for t in self.topics})
+        recorded = set(self.topics) if self._bag is not None else set()
+        for topic in self.topics:
             if topic in HIGH_RATE and topic not in recorded:
                 continue  # windows
             self.subscriptions[topic] = self._subscribe_raw(topic, kinds[topic])
@@ -373,6 +387,8 @@ class RunObserver:
             "/sim/effort_command": JointState,
             "/camera/image_raw": Image,
             "/camera/camera_info": CameraInfo,
+            "/camera_side/image_raw": Image,
+            "/camera_side/camera_info": CameraInfo,
             "/dlgp/block_poses": MarkerArray,
             "/dlgp/plan": String,
             "/dlgp/action": String,
@@ -499,7 +515,9 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
     domain = ros_environment()
     folder = settings.out
     folder.mkdir(parents=True, exist_ok=True)
-    observer = RunObserver(domain, settings.record, settings.window)
+    observer = RunObserver(
+        domain, settings.record, settings.window, settings.perception and settings.side_camera
+    )
     observer.tracker.problem = problem.name
     from dlgp_bringup.ros_io import DisturbanceSender
 
@@ -626,7 +644,7 @@ def run(settings: RunSettings, problem: Problem, out: TextIO = sys.stderr) -> Ru
         sim_time=sim_time,
         wall_time=wall,
         settings=_settings_summary(settings),
-        rates=topic_rates(observer.meter),
+        rates=topic_rates(observer.meter, [t for t in CONTRACT if t in observer.topics]),
         actions_done=observer.tracker.done,
         actions_failed=observer.tracker.failed,
         plan_ids=observer.tracker.plan_ids,
@@ -657,6 +675,7 @@ def _settings_summary(settings: RunSettings) -> dict[str, Any]:
     return {
         "timing": timing,
         "block_poses": "perception" if settings.perception else "ground truth",
+        "cameras": (2 if settings.side_camera else 1) if settings.perception else 0,
         "budget_s": settings.budget,
         "planner": planner,
         "record": None if settings.record is None else str(settings.record),

@@ -27,13 +27,14 @@ class TopicContract:
 
 #: The contract's rates (docs/spec/ros-graph.md, Topics) and the least accepted in a run: /clock and
 #: /joint_states as the sim tests demand (> 800 Hz, >= 500 Hz), one effort command per joint state
-#: (>= 500 Hz), the camera, its block poses, plan and action at 80 % of nominal (an observer can lose
-#: a few 0.9 MB images in transport).
+#: (>= 500 Hz), the cameras (the side camera's only in runs that have it), the block poses, plan and
+#: action at 80 % of nominal (an observer can lose a few 0.9 MB images in transport).
 CONTRACT: dict[str, TopicContract] = {
     "/clock": TopicContract(1000.0, 800.0),
     "/joint_states": TopicContract(1000.0, 500.0),
     "/sim/effort_command": TopicContract(1000.0, 500.0),
     "/camera/image_raw": TopicContract(30.0, 24.0),
+    "/camera_side/image_raw": TopicContract(10.0, 8.0),
     "/dlgp/block_poses": TopicContract(30.0, 24.0),
     "/dlgp/plan": TopicContract(10.0, 8.0),
     "/dlgp/action": TopicContract(10.0, 8.0),

@@ -5,7 +5,8 @@ each with its package's installed YAML parameter file (``share/PKG/config/NODE.y
 ``use_sim_time``; the arm starting at its ready pose; the simulator in lock-step with the controller by default (``lockstep_timeout``).
 Arguments: ``problem`` (path or packaged name), ``lockstep_timeout`` (wall s, 0 = free-running),
 ``real_time_factor``, ``ground_truth_poses`` (true: no perception, ground truth remapped onto
-``/dlgp/block_poses``), ``planner_executable``.
+``/dlgp/block_poses``), ``side_camera`` (true by default: the simulator renders the second camera and
+perception merges both, as ``dlgp run`` does; false: the main camera alone), ``planner_executable``.
 
 Needs a full ROS 2 Jazzy install (``ros2 launch``, ``launch_ros``, a colcon install of the workspace);
 it cannot run on the pip-only machine of this project, where ``dlgp run`` does the same job. It does
@@ -51,6 +52,11 @@ def generate_launch_description() -> LaunchDescription:
                 default_value="false",
                 description="true: ground truth instead of perception",
             ),
+            DeclareLaunchArgument(
+                "side_camera",
+                default_value="true",
+                description="true: the second camera too (sim renders it, perception merges both)",
+            ),
             DeclareLaunchArgument("planner_executable", default_value="planner_node"),
             Node(
                 package="dlgp_sim",
@@ -62,6 +68,7 @@ def generate_launch_description() -> LaunchDescription:
                         "lockstep_timeout": LaunchConfiguration("lockstep_timeout"),
                         "real_time_factor": LaunchConfiguration("real_time_factor"),
                         "arm_start": "ready",  # hides no block from the default camera
+                        "side_camera": LaunchConfiguration("side_camera"),
                     },
                 ],
                 output="screen",
@@ -69,7 +76,11 @@ def generate_launch_description() -> LaunchDescription:
             Node(
                 package="dlgp_perception",
                 executable="perception_node",
-                parameters=[_config("dlgp_perception", "perception_node"), common],
+                parameters=[
+                    _config("dlgp_perception", "perception_node"),
+                    common,
+                    {"side_camera": LaunchConfiguration("side_camera")},
+                ],
                 condition=UnlessCondition(ground_truth),
                 output="screen",
             ),
