@@ -18,7 +18,7 @@ from dlgp_perception.estimator import BlockPoseEstimator, EstimatorConfig, Frame
 from dlgp_perception.fusion import FlatPose
 from dlgp_perception.image_input import decode_image
 from dlgp_perception.scene import TOOL, camera_of_config, scene_from_problem
-from dlgp_sim.simulation import Simulation
+from dlgp_sim.simulation import Simulation, View
 
 from dlgp_bench.perception.sim_visibility import VisibilityOracle
 
@@ -59,14 +59,19 @@ def flat_pose_of(truth: BlockPose) -> FlatPose:
 
 
 class SimEvaluator:
-    """The estimator of a simulation's problem and camera, scored against its ground truth."""
+    """The estimator of a simulation's problem and one of its cameras (``view``: ``main``, the problem's
+    camera, or ``side``, :attr:`Simulation.side_camera`), scored against its ground truth."""
 
-    def __init__(self, sim: Simulation, config: EstimatorConfig | None = None) -> None:
+    def __init__(self, sim: Simulation, config: EstimatorConfig | None = None, view: View = "main") -> None:
         self.sim = sim
+        self.view: View = view
         self.scene = scene_from_problem(sim.problem)
-        self.camera = camera_of_config(sim.camera)
+        cfg, index = (
+            (sim.camera, sim.index.camera) if view == "main" else (sim.side_camera, sim.index.side_camera)
+        )
+        self.camera = camera_of_config(cfg)
         self.estimator = BlockPoseEstimator(self.scene, self.camera, config)
-        self.oracle = VisibilityOracle(sim.model, sim.index.camera, sim.camera.width, sim.camera.height)
+        self.oracle = VisibilityOracle(sim.model, index, cfg.width, cfg.height)
         self._objects = {o.name: o for o in self.scene.objects}
 
     def truth(self) -> dict[str, FlatPose]:
@@ -85,7 +90,7 @@ class SimEvaluator:
 
     def frame(self) -> FrameScore:
         """Render, estimate and score one frame at the simulation's current time."""
-        rgb = self.sim.render()
+        rgb = self.sim.render(self.view)
         h, w = rgb.shape[:2]
         grey = decode_image(w, h, "rgb8", 3 * w, rgb.tobytes(), (self.camera.intrinsics.width, h))
         return self.score_image(grey, self.sim.time)
