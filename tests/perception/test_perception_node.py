@@ -214,6 +214,27 @@ def test_the_side_camera_measures_what_the_main_camera_cannot_see(tmp_path: Path
         assert len(fresh.keys() & blocks) >= 4, (sorted(fresh), log)
         for name, rec in fresh.items():
             assert math.dist(rec.position, truth[name].position) < 0.003, (name, rec, truth[name])
+
+        # Hostile input on the side camera's topics: dropped with a logged reason, the node goes on.
+        bad = Image()
+        bad.width, bad.height, bad.encoding, bad.step = 640, 480, "rgb8", 1920
+        bad.data = bytes(100)  # short data
+        zero = CameraInfo()
+        zero.width, zero.height = 640, 480
+        for _ in range(3):
+            listener.publish("/camera_side/image_raw", bad)
+            listener.publish("/camera_side/camera_info", zero)
+        n_before = len(poses)
+        assert listener.spin_until(lambda: len(poses) >= n_before + 15, timeout=60.0)
+        assert perception.alive()
+        assert listener.spin_until(
+            lambda: (
+                "image dropped (/camera_side/image_raw)" in perception.output()
+                and "side camera_info rejected" in perception.output()
+            ),
+            timeout=10.0,
+        ), perception.output()
+        assert perception.stop() == 0
     finally:
         listener.close()
         perception.stop()

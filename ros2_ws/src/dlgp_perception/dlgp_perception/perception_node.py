@@ -492,7 +492,7 @@ class PerceptionNode(Node):
         inputs.put("last image age (s)", -1.0 if age is None else age)
         inputs.put("camera_info", "received" if self._intrinsics is not None else "none yet")
         if self.side is not None:
-            rate_check(inputs, self.side.image_topic, self.side.image_meter, 5.0)
+            rate_check(inputs, self.side.image_topic, self.side.image_meter, 2.0)  # 10 Hz of sim time
             inputs.put("side camera_info", "received" if self.side.intrinsics is not None else "none yet")
         self.rejected.report(inputs)
         output = Health(f"{node}: output", node)
