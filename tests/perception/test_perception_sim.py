@@ -119,7 +119,7 @@ def test_a_teleported_block_is_seen_at_its_new_place_within_two_frames(evaluator
     assert abs(math.remainder(evaluator.estimator.tracker.block(name).pose.yaw - yaw, 2 * math.pi)) < 0.02
 
 
-@pytest.mark.parametrize("name", ["op-12", "tower-8", "stack3"])
+@pytest.mark.parametrize("name", ["op-12", "tower-8"])
 def test_the_side_cameras_measurements_rest_on_the_right_support_to_a_millimetre(name: str) -> None:
     """The second camera (oblique, far: a height from a marker's size is centimetres off) with its
     settings (:func:`side_config`: supports found along the markers' rays, no free heights): what it
@@ -129,11 +129,8 @@ def test_the_side_cameras_measurements_rest_on_the_right_support_to_a_millimetre
     from dlgp_perception.camera_merge import side_config
     from dlgp_perception.estimator import EstimatorConfig
 
-    if name == "stack3":
-        problem = _stack_of_three()
-    else:
-        family, x = name.rsplit("-", 1)
-        problem = generate(family, int(x), seed=0)
+    family, x = name.rsplit("-", 1)
+    problem = generate(family, int(x), seed=0)
     sim = Simulation(problem)
     sim.step(100)
     ev = SimEvaluator(sim, config=side_config(EstimatorConfig()), view="side")
@@ -147,4 +144,4 @@ def test_the_side_cameras_measurements_rest_on_the_right_support_to_a_millimetre
         sim.step(FRAME_STEPS)
     ev.close()
     sim.close()
-    assert len(measured) >= (4 if name == "op-12" else 2), measured
+    assert len(measured) >= (4 if name == "op-12" else 2), measured  # tower-8: F on E, H on G

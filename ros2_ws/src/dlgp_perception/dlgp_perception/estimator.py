@@ -81,7 +81,8 @@ class EstimatorConfig:
     its top marker (off for a camera too far or too oblique for that depth: the second camera of
     :mod:`dlgp_perception.camera_merge`, whose free heights were 2-3 cm off along the viewing ray);
     ``supports_along_ray``: find what a top marker's object rests on from where its corners' rays meet
-    each support's plane rather than from its size-based height (:meth:`BlockPoseEstimator._support_along_ray`;
+    each support's plane rather than from its size-based height, and measure no object from side
+    markers alone (:meth:`BlockPoseEstimator._support_along_ray`;
     for the second camera), ``ray_tolerance`` the largest relative difference of that place's distance
     from the size-based one.
     """
@@ -209,7 +210,11 @@ class BlockPoseEstimator:
             init = self._rescaled(raw, obj.height / 2.0 if on_top else 0.0)
             others = {k: v for k, v in believed.items() if k != obj.name}
             snap: tuple[SupportCandidate, float] | None
-            if self.config.supports_along_ray and on_top:
+            if self.config.supports_along_ray and not on_top:
+                # side markers give a support only through their size-based depth, which this camera lacks
+                rejected[obj.name] = "side markers only (this camera needs the top marker)"
+                continue
+            if self.config.supports_along_ray:
                 along = self._support_along_ray(obj, faces[0], init, others)
                 snap = None if along is None else (along[0], along[1].z)
                 init = init if along is None else along[1]

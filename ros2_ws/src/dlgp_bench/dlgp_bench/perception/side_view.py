@@ -5,13 +5,15 @@
 Each problem (``FAMILY:X:SEED`` of ``dlgp-gen``) is planned by DTS under the Panda's rules and its plan
 carried out by the controller in MuJoCo (:class:`dlgp_bench.control.sim_runner.ClosedLoop`, ground
 truth standing in for perception). ``rate`` times a second of sim time, every camera renders the
-scene and its own estimator (the perception node's: the main camera with the default
-:class:`~dlgp_perception.estimator.EstimatorConfig`, every other with
-:func:`~dlgp_perception.camera_merge.side_config`) measures what it can. Counted are the free block
+scene; the main camera's image goes to an estimator of its own (the main camera alone), and each
+second camera is paired with the main camera as perception_node pairs them (a main estimator with
+the default :class:`~dlgp_perception.estimator.EstimatorConfig` and one with
+:func:`~dlgp_perception.camera_merge.side_config`, both reading the merged belief). Counted are the free block
 tops (nothing stacked on the block) farther than :data:`NEAR_HAND` from the TCP in xy (the block the
 hand works on is hidden from every camera): the share of them a camera did not measure in that frame,
-and for each second camera the share that neither it nor the main camera measured; and the position
-errors against the ground truth of every block a camera measured (held blocks included). The candidates:
+and for each second camera the share that neither it nor the main camera measured; the position
+errors against the ground truth of every block a camera measured, and of every pose the pair would
+publish that was measured in that frame, apart for the blocks near the hand (held, being set down). The candidates:
 :func:`dlgp_interfaces.camera.side_camera` (``side``, the one the stack uses) and four other poses,
 all 640 x 480, looking at the workspace centre. Prints a Markdown table.
 """
@@ -27,15 +29,17 @@ import mujoco
 import numpy as np
 from dlgp_interfaces.camera import CameraConfig, side_camera
 from dlgp_interfaces.problem import Problem
-from dlgp_perception.camera_merge import side_config
+from dlgp_perception.camera_merge import freshest, side_config, stacked_beliefs
 from dlgp_perception.estimator import BlockPoseEstimator, EstimatorConfig
 from dlgp_perception.image_input import decode_image
 from dlgp_perception.scene import camera_of_config, scene_from_problem
+from dlgp_perception.tracker import TrackedBlock
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.generators import generate
 
 from dlgp_bench.control.sim_runner import ClosedLoop
 
+Point = tuple[float, float, float]
 #: Blocks this close (m, xy) to the TCP are not counted: the hand hides them from every camera.
 NEAR_HAND = 0.08
 PROBLEMS = (
@@ -64,10 +68,10 @@ def candidates(problem: Problem) -> dict[str, CameraConfig]:
     }
 
 
-class _View:
-    """One camera: a free MuJoCo camera at its pose, a renderer and an estimator."""
+class _Render:
+    """One camera's images: a free MuJoCo camera at its pose and a renderer."""
 
-    def __init__(self, loop: ClosedLoop, cfg: CameraConfig, config: EstimatorConfig) -> None:
+    def __init__(self, loop: ClosedLoop, cfg: CameraConfig) -> None:
         self.cfg = cfg
         self.model = loop.sim.model
         self.renderer = mujoco.Renderer(loop.sim.model, cfg.height, cfg.width)
@@ -80,20 +84,38 @@ class _View:
         self.camera.distance = distance
         self.camera.azimuth = math.degrees(math.atan2(forward[1], forward[0]))
         self.camera.elevation = math.degrees(math.asin(forward[2]))
-        self.estimator = BlockPoseEstimator(scene_from_problem(loop.problem), camera_of_config(cfg), config)
 
-    def measured(self, data: mujoco.MjData, stamp: float) -> dict[str, tuple[float, float, float]]:
-        """The blocks this frame measured and their centres (world, m)."""
+    def grey(self, data: mujoco.MjData) -> np.ndarray:
         self.model.vis.global_.fovy = self.cfg.fovy_deg  # a free camera's field of view
         self.renderer.update_scene(data, camera=self.camera)
         rgb = self.renderer.render()
         w, h = self.cfg.width, self.cfg.height
-        grey = decode_image(w, h, "rgb8", 3 * w, rgb.tobytes(), (w, h))
-        fits = self.estimator.process(grey, stamp).fits
-        return {n: (f.pose.x, f.pose.y, f.pose.z) for n, f in fits.items()}
+        return decode_image(w, h, "rgb8", 3 * w, rgb.tobytes(), (w, h))
 
     def close(self) -> None:
         self.renderer.close()
+
+
+class _Pair:
+    """The main camera's estimator and a second camera's, run as perception_node runs them: each frame
+    with the merged belief (:func:`freshest`) for the supports; :meth:`frame` returns what each measured
+    and what the node would publish."""
+
+    def __init__(self, problem: Problem, main: CameraConfig, side: CameraConfig) -> None:
+        scene = scene_from_problem(problem)
+        self.main = BlockPoseEstimator(scene, camera_of_config(main), EstimatorConfig())
+        self.side = BlockPoseEstimator(scene, camera_of_config(side), side_config(EstimatorConfig()))
+
+    def merged(self) -> list[TrackedBlock]:
+        return freshest(self.main.tracker.blocks, self.side.tracker.blocks)
+
+    def frame(
+        self, main_grey: np.ndarray, side_grey: np.ndarray, stamp: float
+    ) -> tuple[set[str], dict[str, Point], list[TrackedBlock]]:
+        main = self.main.process(main_grey, stamp, stacked_beliefs(self.merged()))
+        side = self.side.process(side_grey, stamp, stacked_beliefs(self.merged()))
+        fits = {n: (f.pose.x, f.pose.y, f.pose.z) for n, f in side.fits.items()}
+        return set(main.fits), fits, self.merged()
 
 
 def measure(
@@ -103,8 +125,9 @@ def measure(
     errors: dict[str, list[float]],
     log: Callable[[str], None],
 ) -> None:
-    """Add the frames of problem ``spec`` (``FAMILY:X:SEED``) to ``counts`` and the position errors (m)
-    of every block each camera measured (counted or not) to ``errors``."""
+    """Add the frames of problem ``spec`` (``FAMILY:X:SEED``) to ``counts`` and, per camera, the
+    position errors (m) of every block it measured and (key ``published KEY``) of every block whose
+    merged pose was measured in that frame to ``errors``."""
     family, x, seed = spec.split(":")
     problem = generate(family, int(x), int(seed))
     plan = dynamic_tree_search(problem, timeout=60.0, clock=time.process_time)
@@ -113,38 +136,56 @@ def measure(
         return
     loop = ClosedLoop(problem)
     sim = loop.sim
-    main_cfg = sim.camera
-    views = {"main": _View(loop, main_cfg, EstimatorConfig())}
-    for name, cfg in candidates(problem).items():
-        views[name] = _View(loop, cfg, side_config(EstimatorConfig()))
+    cams = candidates(problem)
+    renders = {"main": _Render(loop, sim.camera), **{k: _Render(loop, c) for k, c in cams.items()}}
+    alone = BlockPoseEstimator(scene_from_problem(problem), camera_of_config(sim.camera), EstimatorConfig())
+    pairs = {k: _Pair(problem, sim.camera, c) for k, c in cams.items()}
     names = [b.name for b in problem.blocks]
     next_frame = 0.0
+
+    def add(key: str, n: int = 1) -> None:
+        counts[key] = counts.get(key, 0) + n
 
     def on_step() -> bool:
         nonlocal next_frame
         if loop.time >= next_frame:
             next_frame += 1.0 / rate
-            seen = {k: v.measured(sim.data, loop.time) for k, v in views.items()}
-            truth = {t.name: t.position for t in sim.ground_truth()}
-            for k, fits in seen.items():
-                errors.setdefault(k, []).extend(
-                    math.dist(p, truth[n]) for n, p in fits.items() if n in truth and n in names
-                )
+            t = loop.time
+            greys = {k: r.grey(sim.data) for k, r in renders.items()}
+            truth = {r.name: r.position for r in sim.ground_truth()}
             tcp = loop.tcp_position()
+            near = {n for n in names if math.hypot(tcp[0] - truth[n][0], tcp[1] - truth[n][1]) < NEAR_HAND}
+
+            def record(key: str, poses: dict[str, Point]) -> None:
+                for n, p in poses.items():
+                    if n in names:
+                        where = " near hand" if n in near else ""
+                        errors.setdefault(key + where, []).append(math.dist(p, truth[n]))
+
+            main_alone = alone.process(greys["main"], t)
+            seen = {"main": set(main_alone.fits)}
+            record("main", {n: (f.pose.x, f.pose.y, f.pose.z) for n, f in main_alone.fits.items()})
+            either: dict[str, set[str]] = {}
+            for k, pair in pairs.items():
+                main_seen, side_fits, merged = pair.frame(greys["main"], greys[k], t)
+                seen[k] = set(side_fits)
+                either[k] = main_seen | seen[k]
+                record(k, side_fits)
+                fresh = {m.name: (m.pose.x, m.pose.y, m.pose.z) for m in merged if m.last_seen == t}
+                record(f"published {k}", fresh)
             for n in names:
                 px, py, pz = truth[n]
                 covered = any(
                     o != n and math.hypot(truth[o][0] - px, truth[o][1] - py) < 0.02 and truth[o][2] > pz
                     for o in names
                 )
-                if covered or math.hypot(tcp[0] - px, tcp[1] - py) < NEAR_HAND:
+                if covered or n in near:
                     continue
-                counts["tops"] = counts.get("tops", 0) + 1
-                for k in views:
-                    counts[k] = counts.get(k, 0) + (n not in seen[k])
-                    if k != "main":
-                        both = n not in seen[k] and n not in seen["main"]
-                        counts[f"main+{k}"] = counts.get(f"main+{k}", 0) + both
+                add("tops")
+                add("main", n not in seen["main"])
+                for k in pairs:
+                    add(k, n not in seen[k])
+                    add(f"main+{k}", n not in either[k])
         return loop.controller.executor.finished
 
     try:
@@ -156,8 +197,8 @@ def measure(
                 log(f"{spec}: action {action} not done; counted up to there")
                 break
     finally:
-        for view in views.values():
-            view.close()
+        for render in renders.values():
+            render.close()
         sim.close()
     log(f"{spec}: {counts.get('tops', 0)} block tops counted so far")
 
@@ -179,14 +220,16 @@ def table(problems: Sequence[str], rate: float, log: Callable[[str], None]) -> l
         f"{rate:g} frames per s of sim time.",
         "",
         "| camera | not measured by it | by neither it nor the main camera | position error of its "
-        "measurements, median / 99th percentile / max (mm) |",
-        "|---|---|---|---|",
-        f"| main (above) | {100 * counts.get('main', 0) / n:.1f} % | - | {error('main')} |",
+        "measurements away from the hand, median / 99th percentile / max (mm) | of the poses published "
+        "with it (measured in that frame), away from the hand | the same, near the hand |",
+        "|---|---|---|---|---|---|",
+        f"| main (above), alone | {100 * counts.get('main', 0) / n:.1f} % | - | {error('main')} | "
+        f"{error('main')} | {error('main near hand')} |",
     ]
     for k in names:
         lines.append(
             f"| {k} | {100 * counts.get(k, 0) / n:.1f} % | {100 * counts.get(f'main+{k}', 0) / n:.1f} % | "
-            f"{error(k)} |"
+            f"{error(k)} | {error(f'published {k}')} | {error(f'published {k} near hand')} |"
         )
     return lines
 
