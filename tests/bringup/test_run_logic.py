@@ -417,3 +417,19 @@ def test_the_tracker_records_each_change_of_the_commanded_action_with_its_sim_ti
         {"sim_time": 5.0, "plan_id": "a", "seq": 1},  # a plan id that comes back is kept
     ]
     assert tracker.plan_ids == ["a", "b"]
+
+
+def test_both_cameras_by_default_and_the_side_one_only_with_perception() -> None:
+    """node_specs: side_camera:=true on sim_node and perception_node unless --cameras 1 or ground-truth
+    poses (then no perception node, and the simulator renders the main camera alone)."""
+    from dlgp_bringup.launcher import RunSettings, node_specs
+
+    def side_flags(settings: RunSettings) -> dict[str, bool]:
+        return {spec.name: "side_camera:=true" in spec.args for spec in node_specs(settings)}
+
+    base = RunSettings(problem="fig3", out=Path("out"))
+    assert side_flags(base) == {"sim": True, "perception": True, "control": False, "planner": False}
+    one = RunSettings(problem="fig3", out=Path("out"), side_camera=False)
+    assert not any(side_flags(one).values())
+    truth = RunSettings(problem="fig3", out=Path("out"), perception=False)
+    assert side_flags(truth) == {"sim": False, "control": False, "planner": False}
