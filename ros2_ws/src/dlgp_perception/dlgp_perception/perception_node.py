@@ -465,8 +465,11 @@ class PerceptionNode(Node):
             self._dropped += 1
             return
         if side.visibility is not None:
+            # the side camera does not see much of the table: only what the main camera misses too
+            both = self.visibility.unmeasured()
             for line in side.visibility.update(result):
-                self.get_logger().info("side camera: " + line)
+                if line.split(" ", 1)[0] in both:
+                    self.get_logger().info("side camera: " + line)
         self._busy_s += result.processing_s
 
     def _record(self, track: TrackedBlock) -> BlockPose:
