@@ -419,17 +419,17 @@ def test_the_tracker_records_each_change_of_the_commanded_action_with_its_sim_ti
     assert tracker.plan_ids == ["a", "b"]
 
 
-def test_both_cameras_by_default_and_the_side_one_only_with_perception() -> None:
-    """node_specs: side_camera:=true on sim_node and perception_node unless --cameras 1 or ground-truth
-    poses (then no perception node, and the simulator renders the main camera alone)."""
+def test_the_main_camera_alone_by_default_and_the_side_one_only_when_asked_with_perception() -> None:
+    """node_specs: side_camera:=true on sim_node and perception_node only with --cameras 2 and
+    perception (with ground-truth poses there is no perception node and no side camera)."""
     from dlgp_bringup.launcher import RunSettings, node_specs
 
     def side_flags(settings: RunSettings) -> dict[str, bool]:
         return {spec.name: "side_camera:=true" in spec.args for spec in node_specs(settings)}
 
     base = RunSettings(problem="fig3", out=Path("out"))
-    assert side_flags(base) == {"sim": True, "perception": True, "control": False, "planner": False}
-    one = RunSettings(problem="fig3", out=Path("out"), side_camera=False)
-    assert not any(side_flags(one).values())
-    truth = RunSettings(problem="fig3", out=Path("out"), perception=False)
+    assert not any(side_flags(base).values())
+    two = RunSettings(problem="fig3", out=Path("out"), side_camera=True)
+    assert side_flags(two) == {"sim": True, "perception": True, "control": False, "planner": False}
+    truth = RunSettings(problem="fig3", out=Path("out"), perception=False, side_camera=True)
     assert side_flags(truth) == {"sim": False, "control": False, "planner": False}

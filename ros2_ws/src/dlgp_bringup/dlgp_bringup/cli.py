@@ -363,9 +363,9 @@ def parser() -> argparse.ArgumentParser:
         "--cameras",
         type=int,
         choices=(1, 2),
-        default=2,
-        help="cameras perception uses: 2 (default) the main one above and the side one "
-        "(dlgp_interfaces.camera.side_camera), 1 the main one alone",
+        default=1,
+        help="cameras perception uses: 1 (default) the main one above, 2 also the side one "
+        "(dlgp_interfaces.camera.side_camera; not the default yet: docs/closed-loop-bench.md)",
     )
     r.add_argument("--out", help="folder of the report and the logs (default runs/PROBLEM-TIME)")
     r.add_argument("--planner", default="dlgp_planner/planner_node", help="planner executable as PKG/EXE")

@@ -103,9 +103,10 @@ class RunSettings:
     lockstep_rtf: float = 1.0
     perception: bool = True
     """False: ground truth stands in for perception (``/dlgp/block_poses`` remapped to ``/sim/ground_truth``)."""
-    side_camera: bool = True
+    side_camera: bool = False
     """With perception: the simulator renders the second camera too and perception merges both
-    (``side_camera:=true`` on both nodes); False: the main camera alone."""
+    (``side_camera:=true`` on both nodes, ``--cameras 2``); False (the default): the main camera alone
+    (docs/closed-loop-bench.md, "The side camera, tried": two of twelve episodes failed with it)."""
     planner: NodeSpec = NodeSpec("planner", "dlgp_planner", "planner_node")
     schedule: tuple[ScheduleEntry, ...] = ()
     record: Path | None = None

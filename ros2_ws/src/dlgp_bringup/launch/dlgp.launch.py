@@ -5,8 +5,8 @@ each with its package's installed YAML parameter file (``share/PKG/config/NODE.y
 ``use_sim_time``; the arm starting at its ready pose; the simulator in lock-step with the controller by default (``lockstep_timeout``).
 Arguments: ``problem`` (path or packaged name), ``lockstep_timeout`` (wall s, 0 = free-running),
 ``real_time_factor``, ``ground_truth_poses`` (true: no perception, ground truth remapped onto
-``/dlgp/block_poses``), ``side_camera`` (true by default: the simulator renders the second camera and
-perception merges both, as ``dlgp run`` does; false: the main camera alone), ``planner_executable``.
+``/dlgp/block_poses``), ``side_camera`` (false by default, as ``dlgp run``; true: the simulator renders
+the second camera and perception merges both, as ``dlgp run --cameras 2``), ``planner_executable``.
 
 Needs a full ROS 2 Jazzy install (``ros2 launch``, ``launch_ros``, a colcon install of the workspace);
 it cannot run on the pip-only machine of this project, where ``dlgp run`` does the same job. It does
@@ -54,7 +54,7 @@ def generate_launch_description() -> LaunchDescription:
             ),
             DeclareLaunchArgument(
                 "side_camera",
-                default_value="true",
+                default_value="false",
                 description="true: the second camera too (sim renders it, perception merges both)",
             ),
             DeclareLaunchArgument("planner_executable", default_value="planner_node"),
