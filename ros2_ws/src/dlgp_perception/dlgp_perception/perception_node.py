@@ -5,7 +5,10 @@ bgr8, rgba8, bgra8 or mono8); for every image publishes ``/dlgp/block_poses``
 (``visualization_msgs/MarkerArray`` of :mod:`dlgp_interfaces.block_poses`, one marker per block and for the
 tool), each marker stamped with the time its object was last seen: the image's stamp for what this
 image measured, the stamp of an earlier image for what is hidden now, 0 for what has never been seen
-(pose from the problem file). Every stamp is the camera's (sim) time.
+(pose from the problem file). Every stamp is the camera's (sim) time. With ``side_camera:=true`` the
+second camera's frames (``/camera_side/*``) go to an estimator of their own, and each published marker
+is the main camera's pose, confirmed (restamped) or corrected by the side camera's later measurement
+(:mod:`dlgp_perception.camera_merge`); the output still comes once per main camera image.
 
 Camera extrinsics: ``camera_pose`` (x y z qx qy qz qw of the optical frame in ``world``) if given, else
 the problem's camera (its ``"camera"`` field or the simulator's default) with ``camera_position`` /
@@ -118,7 +121,8 @@ PARAMETERS = (
         "side_camera",
         False,
         "also estimate from the second camera (dlgp_interfaces.camera.side_camera, as sim_node's "
-        "side_camera:=true renders it); each object published from the camera that measured it last",
+        "side_camera:=true renders it), which confirms or corrects the main camera's poses "
+        "(dlgp_perception.camera_merge)",
     ),
     ParameterSpec("side_image_topic", "/camera_side/image_raw", "the second camera's image topic"),
     ParameterSpec(
