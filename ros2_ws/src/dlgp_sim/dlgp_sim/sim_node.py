@@ -427,7 +427,10 @@ class SimNode(Node):
         if self.video is not None:
             self.video.write(frame)
         if self.side_enabled and self.sim.time >= self._next_side - 0.5 * self.sim.timestep:
-            self._next_side = max(self._next_side + self.side_period, self.sim.time)
+            start_at = self._next_side if math.isfinite(self._next_side) else self.sim.time
+            self._next_side = start_at + self.side_period
+            if self._next_side <= self.sim.time:  # fell behind (a skipped frame): from now on
+                self._next_side = self.sim.time + self.side_period
             start = time.perf_counter()
             side = self.sim.render("side")
             rendered += time.perf_counter() - start
