@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 from collections.abc import Iterator
@@ -132,10 +133,36 @@ def test_block_poses_at_the_camera_rate_match_the_ground_truth(
     assert perception.stop() == 0
 
 
+@contextlib.contextmanager
+def _two_nodes(
+    tmp_path: Path, name: str, sim_params: dict[str, object], perception_params: dict[str, object]
+) -> Iterator[tuple[RosGraph, NodeProcess, NodeProcess, list[MarkerArray], list[MarkerArray]]]:
+    """sim_node and perception_node with these parameters, a listener of /dlgp/block_poses and
+    /sim/ground_truth; yields them once both topics have flowed (20 poses, 5 truths), stops all."""
+    domain = _DOMAINS()
+    sim = NodeProcess("dlgp_sim.sim_node", domain, tmp_path / "sim.log", params(**sim_params))
+    perception = NodeProcess(
+        "dlgp_perception.perception_node", domain, tmp_path / "perception.log", params(**perception_params)
+    )
+    listener = RosGraph(domain, name)
+    listener.subscribe("/dlgp/block_poses", MarkerArray)
+    listener.subscribe("/sim/ground_truth", MarkerArray)
+    try:
+        poses, truths = listener.messages["/dlgp/block_poses"], listener.messages["/sim/ground_truth"]
+        # Both topics: discovery of the two publishers may complete at different times.
+        assert listener.spin_until(lambda: len(poses) >= 20 and len(truths) >= 5, timeout=120.0), (
+            perception.output()
+        )
+        yield listener, sim, perception, poses, truths
+    finally:
+        listener.close()
+        perception.stop()
+        sim.stop()
+
+
 def test_extrinsics_from_the_board_when_the_camera_is_not_where_the_problem_says(tmp_path: Path) -> None:
     """sim_node's camera 4 cm off and tilted from the problem's, the board printed on the table;
     perception_node with ``extrinsics:=board`` measures the real pose and its block poses are right."""
-    domain = _DOMAINS()
     problem = tmp_path / "op-6-s0.json"
     save_problem(generate("op", 6, seed=0), problem)
     common = {"problem": str(problem), "use_sim_time": "true"}
@@ -147,22 +174,14 @@ def test_extrinsics_from_the_board_when_the_camera_is_not_where_the_problem_says
         "camera_position": "[0.54, 0.03, 1.15]",
         "camera_lookat": "[0.52, -0.02, 0.0]",
     }
-    sim = NodeProcess("dlgp_sim.sim_node", domain, tmp_path / "sim.log", params(**sim_params))
-    perception = NodeProcess(
-        "dlgp_perception.perception_node",
-        domain,
-        tmp_path / "perception.log",
-        params(**common, extrinsics="board", board_frames=3),
-    )
-    listener = RosGraph(domain, "perception_board_test")
-    listener.subscribe("/dlgp/block_poses", MarkerArray)
-    listener.subscribe("/sim/ground_truth", MarkerArray)
-    try:
-        poses, truths = listener.messages["/dlgp/block_poses"], listener.messages["/sim/ground_truth"]
-        # Both topics: discovery of the two publishers may complete at different times.
-        assert listener.spin_until(lambda: len(poses) >= 20 and len(truths) >= 5, timeout=120.0), (
-            perception.output()
-        )
+    board = {**common, "extrinsics": "board", "board_frames": 3}
+    with _two_nodes(tmp_path, "perception_board_test", sim_params, board) as (
+        _,
+        _,
+        perception,
+        poses,
+        truths,
+    ):
         log = perception.output()
         assert "camera pose from the board" in log and "camera_pose:=[" in log, log
         moved_mm = float(log.split(" mm and ")[0].rsplit(" ", 1)[-1])
@@ -176,34 +195,20 @@ def test_extrinsics_from_the_board_when_the_camera_is_not_where_the_problem_says
                     assert math.dist(rec.position, truth[name].position) < 0.003, (name, rec, truth[name])
                     checked += 1
         assert checked >= 5 * 15
-    finally:
-        listener.close()
-        perception.stop()
-        sim.stop()
 
 
 def test_the_side_camera_measures_what_the_main_camera_cannot_see(tmp_path: Path) -> None:
     """The main camera turned away from the table (sim and perception told alike) sees no block; with
     ``side_camera:=true`` on both nodes the blocks are published from the side camera's frames, fresh
     and within 3 mm of the ground truth, and the node's log names both cameras."""
-    domain = _DOMAINS()
     problem = tmp_path / "op-6-s1.json"
     save_problem(generate("op", 6, seed=1), problem)
     common = {"problem": str(problem), "use_sim_time": "true", "side_camera": "true"}
     away = {"camera_position": "[-1.5, 0.0, 1.0]", "camera_lookat": "[-3.0, 0.0, 1.0]"}
     sim_params = {**common, **away, "stats_period": 0.0, "real_time_factor": 0.3}
-    sim = NodeProcess("dlgp_sim.sim_node", domain, tmp_path / "sim.log", params(**sim_params))
-    perception = NodeProcess(
-        "dlgp_perception.perception_node", domain, tmp_path / "perception.log", params(**common, **away)
-    )
-    listener = RosGraph(domain, "perception_side_test")
-    listener.subscribe("/dlgp/block_poses", MarkerArray)
-    listener.subscribe("/sim/ground_truth", MarkerArray)
-    try:
-        poses, truths = listener.messages["/dlgp/block_poses"], listener.messages["/sim/ground_truth"]
-        assert listener.spin_until(lambda: len(poses) >= 30 and len(truths) >= 5, timeout=120.0), (
-            perception.output()
-        )
+    nodes = _two_nodes(tmp_path, "perception_side_test", sim_params, {**common, **away})
+    with nodes as (listener, _, perception, poses, truths):
+        assert listener.spin_until(lambda: len(poses) >= 30, timeout=120.0), perception.output()
         log = perception.output()
         assert "side camera at" in log and "estimating from it too" in log, log
         truth = _records(truths[-1])
@@ -235,7 +240,3 @@ def test_the_side_camera_measures_what_the_main_camera_cannot_see(tmp_path: Path
             timeout=10.0,
         ), perception.output()
         assert perception.stop() == 0
-    finally:
-        listener.close()
-        perception.stop()
-        sim.stop()
