@@ -34,8 +34,7 @@ from dataclasses import replace
 from dlgp_interfaces.transforms import wrap_angle
 
 from dlgp_perception.estimator import EstimatorConfig
-from dlgp_perception.stacking import StackedBlock
-from dlgp_perception.tracker import TrackedBlock
+from dlgp_perception.tracker import TrackedBlock, stacked_beliefs
 
 #: The second camera's track counts only when it was measured this much later (s of image time) than
 #: the main camera's: more than one frame at 30 Hz, less than a planner cycle.
@@ -90,11 +89,6 @@ def side_config(config: EstimatorConfig) -> EstimatorConfig:
     """The second camera's estimator settings: ``config`` without free-height fits, supports found
     along the markers' rays, no object from side markers alone."""
     return replace(config, free_height=False, supports_along_ray=True)
-
-
-def stacked_beliefs(tracks: Sequence[TrackedBlock]) -> dict[str, StackedBlock]:
-    """The believed boxes of ``tracks`` (centre in world, m; height, m), for stack inference."""
-    return {t.name: StackedBlock(t.pose.x, t.pose.y, t.pose.z, t.height) for t in tracks}
 
 
 __all__ = ["SIDE_AGREE_M", "SIDE_AGREE_RAD", "SIDE_GRACE_S", "freshest", "side_config", "stacked_beliefs"]

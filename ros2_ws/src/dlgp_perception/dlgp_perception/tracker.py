@@ -75,6 +75,11 @@ class TrackerConfig:
     average_window: int = 15
 
 
+def stacked_beliefs(tracks: Iterable[TrackedBlock]) -> dict[str, StackedBlock]:
+    """The believed boxes of ``tracks`` (centre in world, m; height, m), for stack inference."""
+    return {t.name: StackedBlock(t.pose.x, t.pose.y, t.pose.z, t.height) for t in tracks}
+
+
 def _close(a: FlatPose, b: FlatPose, tol_m: float, tol_rad: float) -> bool:
     d = math.dist((a.x, a.y, a.z), (b.x, b.y, b.z))
     return d <= tol_m and abs(wrap_angle(a.yaw - b.yaw)) <= tol_rad
@@ -106,11 +111,7 @@ class Tracker:
 
     def stacked(self, exclude: str | None = None) -> dict[str, StackedBlock]:
         """The believed boxes of all blocks but ``exclude``, for stack inference."""
-        return {
-            name: StackedBlock(t.state.pose.x, t.state.pose.y, t.state.pose.z, t.state.height)
-            for name, t in self._tracks.items()
-            if name != exclude
-        }
+        return stacked_beliefs(t.state for name, t in self._tracks.items() if name != exclude)
 
     def accept_measurement(self, name: str, stamp: float, m: Measurement) -> bool:
         """Fold one block's measurement of the frame at ``stamp`` (s); False if held back as a jump."""
