@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import imageio.v2 as imageio
 import numpy as np
 import pytest
 from dlgp_perception.detector import DetectorError, MarkerDetector
@@ -109,3 +112,36 @@ def test_bad_frames_raise_image_error(
 ) -> None:
     with pytest.raises(ImageError, match=reason):
         decode_image(width, height, encoding, step, bytes(size), expected)
+
+
+FRAME = Path(__file__).resolve().parents[1] / "support" / "data" / "frames" / "tower-8-s1-parked.png"
+"""A main-camera frame of a closed-loop run (Tower-8 seed 1, drop on the base, sim t = 44.6 s, the arm
+parked at the ready pose): four top markers in view, A (id 0) on the tower, B (id 1) alone on the
+table at the image's left edge, D (3) and H (7)."""
+
+
+def test_a_marker_that_arucos_whole_image_pass_rejects_is_read_in_a_second_look() -> None:
+    grey = imageio.imread(FRAME)
+    assert grey.shape == (480, 640) and grey.dtype == np.uint8
+    found = {d.marker_id: d.corners.mean(axis=0) for d in MarkerDetector(ids=range(8)).detect(grey)}
+    assert set(found) == {0, 1, 3, 7}, sorted(found)
+    # B's top marker where a detection in a crop around it alone puts it
+    crop = np.ascontiguousarray(grey[240:400, 0:200])
+    alone = {d.marker_id: d.corners.mean(axis=0) for d in MarkerDetector(ids=range(8)).detect(crop)}
+    assert set(alone) == {1}, sorted(alone)
+    assert np.linalg.norm(found[1] - (alone[1] + [0.0, 240.0])) < 0.05
+
+
+def test_rejected_candidates_at_a_found_marker_get_no_second_look() -> None:
+    grey = imageio.imread(FRAME)
+    detector = MarkerDetector(ids=range(8))
+    corners, ids, rejected = detector._detector.detectMarkers(grey)
+    found = np.asarray(corners, dtype=float).reshape(-1, 4, 2)
+    looks = detector._second_looks(grey, found, rejected)
+    # of the 14 rejected candidates, only B's lie away from every found marker: B is read once, in one
+    # crop (the candidates around A, D and H are their margins and second contours, not looked at)
+    read = [(int(i), q.mean(axis=0)) for quads, ids_ in looks for q, i in zip(quads, ids_, strict=True)]
+    assert [i for i, _ in read] == [1], read
+    # with no marker found, every group is looked at again and A, D and H are read in their crops too
+    everything = detector._second_looks(grey, np.zeros((0, 4, 2)), rejected)
+    assert {int(i) for _, ids_ in everything for i in ids_} >= {0, 1, 3, 7}

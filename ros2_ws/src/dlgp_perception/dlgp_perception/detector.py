@@ -1,5 +1,12 @@
 """ArUco marker detection in one grey image (OpenCV >= 4.7 ``cv2.aruco.ArucoDetector`` API).
 
+A second look: OpenCV's detector (5.1 here) can reject a marker in the whole image that it reads in
+a crop around it, depending on what else the image holds (closed loop, Tower-8 seed 1: B's top marker,
+alone on the table at the image's edge, was read until A's marker came into view on the tower, 0.4 m
+away, and never again; the pixels around B did not change). So every group of rejected candidates
+that lies away from the markers found is looked at again in a crop around it
+(:meth:`MarkerDetector.detect`, :data:`SECOND_LOOKS` at most, largest first).
+
 Corners are in px (OpenCV convention: origin at the centre of the top-left pixel), in the order of the
 marker's own picture: top-left, top-right, bottom-right, bottom-left. In the marker frame (x right, y up
 in the picture, z out of the printed face) they are (-s/2, s/2), (s/2, s/2), (s/2, -s/2), (-s/2, -s/2), the
@@ -8,13 +15,23 @@ order that ``SOLVEPNP_IPPE_SQUARE`` expects.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 from dlgp_perception.corner_refinement import refine_quads
+
+
+SECOND_LOOKS = 8
+"""At most this many crops around rejected candidates are searched again per image."""
+SECOND_LOOK_MARGIN = 1.0
+"""A crop reaches this many candidate sides beyond the candidate's centre, each way (at least
+:data:`SECOND_LOOK_MIN_PX`)."""
+SECOND_LOOK_MIN_PX = 24
+"""Least half-size (px) of a second-look crop."""
 
 
 class DetectorError(ValueError):
@@ -112,16 +129,57 @@ class MarkerDetector:
         self._detector = cv2.aruco.ArucoDetector(dictionary_obj, params)
 
     def detect(self, grey: np.ndarray) -> list[MarkerDetection]:
-        """All markers in a 2-D uint8 image, sorted by id (an id may appear on several faces of a block)."""
+        """All markers in a 2-D uint8 image, sorted by id (an id may appear on several faces of a block),
+        with a second look around the rejected candidates (see the module docstring)."""
         if grey.ndim != 2 or grey.dtype != np.uint8:
             raise ValueError(f"detect() needs a 2-D uint8 image, got {grey.dtype} {grey.shape}")
-        corners, ids, _ = self._detector.detectMarkers(grey)
-        if ids is None or len(ids) == 0:
+        corners, ids, rejected = self._detector.detectMarkers(grey)
+        found = [np.asarray(corners, dtype=float).reshape(-1, 4, 2)] if ids is not None and len(ids) else []
+        found_ids = [np.asarray(ids).reshape(-1)] if found else []
+        for quads, crop_ids in self._second_looks(grey, found[0] if found else np.zeros((0, 4, 2)), rejected):
+            found.append(quads)
+            found_ids.append(crop_ids)
+        if not found:
             return []
-        quads = np.asarray(corners, dtype=float).reshape(-1, 4, 2)
-        marker_ids = np.asarray(ids).reshape(-1)
+        quads = np.concatenate(found)
+        marker_ids = np.concatenate(found_ids)
         keep = distinct_markers(quads, marker_ids, self.ids)
         quads, marker_ids = quads[keep], marker_ids[keep]
         if self.refinement == "edges" and len(quads):
             quads = refine_quads(grey, quads, cells=self.cells, margin_cells=self.margin_cells)
         return [MarkerDetection(int(m), q) for q, m in zip(quads, marker_ids, strict=True)]
+
+    def _second_looks(
+        self, grey: np.ndarray, found: np.ndarray, rejected: Sequence[np.ndarray]
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The markers (quads in the image's px, ids) read in crops around the groups of ``rejected``
+        candidates whose centre is farther than a side from every marker ``found`` (a rejected
+        candidate next to a found marker is its white margin or a second contour of it)."""
+        if not len(rejected):
+            return []
+        cands = np.asarray(rejected, dtype=float).reshape(-1, 4, 2)
+        centres = cands.mean(axis=1)
+        sides = np.linalg.norm(cands - np.roll(cands, -1, axis=1), axis=2).mean(axis=1)
+        found_centres = found.mean(axis=1) if len(found) else np.zeros((0, 2))
+        groups: list[tuple[np.ndarray, float]] = []
+        for i in np.argsort(-sides):
+            c, side = centres[i], float(sides[i])
+            if len(found_centres) and np.min(np.linalg.norm(found_centres - c, axis=1)) <= side:
+                continue
+            if any(np.linalg.norm(g - c) <= max(gs, side) for g, gs in groups):
+                continue
+            groups.append((c, side))
+        out = []
+        h, w = grey.shape
+        for centre, side in groups[:SECOND_LOOKS]:
+            half = max(SECOND_LOOK_MIN_PX, int(math.ceil(side * (0.5 + SECOND_LOOK_MARGIN))))
+            x0, y0 = max(0, int(centre[0]) - half), max(0, int(centre[1]) - half)
+            x1, y1 = min(w, int(centre[0]) + half + 1), min(h, int(centre[1]) + half + 1)
+            corners, ids, _ = self._detector.detectMarkers(np.ascontiguousarray(grey[y0:y1, x0:x1]))
+            if ids is None or not len(ids):
+                continue
+            quads = np.asarray(corners, dtype=float).reshape(-1, 4, 2) + np.array([x0, y0], dtype=float)
+            near = np.linalg.norm(quads.mean(axis=1) - centre, axis=1) <= side
+            if np.any(near):
+                out.append((quads[near], np.asarray(ids).reshape(-1)[near]))
+        return out
