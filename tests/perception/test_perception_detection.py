@@ -135,7 +135,7 @@ def test_a_marker_that_arucos_whole_image_pass_rejects_is_read_in_a_second_look(
 def test_rejected_candidates_at_a_found_marker_get_no_second_look() -> None:
     grey = imageio.imread(FRAME)
     detector = MarkerDetector(ids=range(8))
-    corners, ids, rejected = detector._detector.detectMarkers(grey)
+    corners, _ids, rejected = detector._detector.detectMarkers(grey)
     found = np.asarray(corners, dtype=float).reshape(-1, 4, 2)
     looks = detector._second_looks(grey, found, rejected)
     # of the 14 rejected candidates, only B's lie away from every found marker: B is read once, in one

@@ -24,7 +24,6 @@ import numpy as np
 
 from dlgp_perception.corner_refinement import refine_quads
 
-
 SECOND_LOOKS = 8
 """At most this many crops around rejected candidates are searched again per image."""
 SECOND_LOOK_MARGIN = 1.0
@@ -172,7 +171,7 @@ class MarkerDetector:
         out = []
         h, w = grey.shape
         for centre, side in groups[:SECOND_LOOKS]:
-            half = max(SECOND_LOOK_MIN_PX, int(math.ceil(side * (0.5 + SECOND_LOOK_MARGIN))))
+            half = max(SECOND_LOOK_MIN_PX, math.ceil(side * (0.5 + SECOND_LOOK_MARGIN)))
             x0, y0 = max(0, int(centre[0]) - half), max(0, int(centre[1]) - half)
             x1, y1 = min(w, int(centre[0]) + half + 1), min(h, int(centre[1]) + half + 1)
             corners, ids, _ = self._detector.detectMarkers(np.ascontiguousarray(grey[y0:y1, x0:x1]))
