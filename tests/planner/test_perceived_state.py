@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
 from dlgp_interfaces.block_poses import BlockPose
+from dlgp_interfaces.camera import camera_from_problem
 from dlgp_interfaces.transforms import yaw_quaternion
 from dlgp_planner.perceived_state import (
+    ArmView,
     PerceptionTolerances,
     arm_shadow_distance,
     latest_poses,
@@ -281,6 +283,27 @@ def test_a_stale_pose_under_the_arm_is_kept_and_elsewhere_unknown() -> None:
     assert arm_shadow_distance(0.45, 0.25, (0.9, 0.5)) == pytest.approx(0.0, abs=1e-12)  # under the arm
     assert arm_shadow_distance(0.6, 0.0, (0.5, 0.0)) == pytest.approx(0.1)  # beyond the TCP
     assert arm_shadow_distance(-0.1, 0.0, (0.5, 0.0)) == pytest.approx(0.1)  # behind the base
+
+
+def test_a_stale_pose_the_arm_hides_from_the_camera_is_kept_with_a_view_of_them() -> None:
+    """A, 0.2 m from the arm seen from above (base to TCP), lies in the shadow of the high wrist and
+    forearm seen from the camera above the workspace's centre: kept with the camera and the TCP
+    (an :class:`ArmView`), unknown with the TCP's xy alone; the same stale pose far from the arm's
+    shadow is unknown either way."""
+    problem = problem_of("fig3")  # A alone at (0.45, 0.25)
+    poses = true_poses(WorldState.initial(problem), 1.0)
+    poses["A"] = _restamped(poses["A"], 0.0)
+    camera = camera_from_problem(problem).position
+    tcp = (0.5, 0.05, 0.3)
+    assert arm_shadow_distance(0.45, 0.25, tcp[:2]) > 0.15
+    assert not perceive_state(problem, poses, now=1.4, hand_xy=tcp[:2]).known
+    seen = perceive_state(problem, poses, now=1.4, hand_xy=tcp[:2], view=ArmView(camera, tcp))
+    assert seen.state is not None and seen.state.pose["A"][:2] == poses["A"].position[:2]
+    freshness = pose_freshness(problem, poses, 1.4, hand_xy=tcp[:2], view=ArmView(camera, tcp))
+    assert freshness.shadowed == ("A",) and freshness.unseen == ()
+    away = (0.45, -0.3, 0.05)  # the arm over the other side of the table
+    far = perceive_state(problem, poses, now=1.4, hand_xy=away[:2], view=ArmView(camera, away))
+    assert not far.known and "pose of 'A' is 1.40 s old" in far.reason
 
 
 def test_a_stale_pose_beyond_the_tcp_is_kept_while_the_hand_holds_the_hook() -> None:

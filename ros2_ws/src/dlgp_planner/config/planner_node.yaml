@@ -13,6 +13,7 @@ planner_node:
     max_tilt_deg: 10.0           # largest lean of a block from vertical to rest flat (deg), 0 .. 90
     holder_tolerance: 0.03       # largest xy distance of the tool from its holder to be there (m), 0 .. 1
     occlusion_radius: 0.15       # a stale pose this close to the arm seen from above is kept (m), 0 .. 1
+    camera_occlusion: true       # a stale pose the arm's links hide from the problem's camera is kept too
     position_tolerance: 0.02     # the plan is kept while blocks are this close to where it expects them (m), 0 .. 1
     yaw_tolerance_deg: 5.0       # ... and their yaw this close, modulo 90 deg (deg), 0 .. 45
     landing_tolerance: 0.05      # a block the last action done left this far from the plan's place keeps the plan if the rest holds (m), 0 .. 1

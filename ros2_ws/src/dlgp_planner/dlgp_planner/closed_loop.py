@@ -56,6 +56,7 @@ import numpy as np
 from dlgp_interfaces.action_command import ActionCommand, make_action_command
 from dlgp_interfaces.action_status import State
 from dlgp_interfaces.block_poses import BlockPose
+from dlgp_interfaces.camera import camera_from_problem
 from dlgp_interfaces.plan import PlanResult
 from dlgp_interfaces.problem import Problem
 
@@ -63,6 +64,7 @@ from dlgp_planner.controller_status import ControllerStatus
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.full_optimization import FullOptResult
 from dlgp_planner.perceived_state import (
+    ArmView,
     PerceptionTolerances,
     perceive_state,
     pose_freshness,
@@ -94,6 +96,13 @@ class LoopConfig:
     """Sim time (s) the loop waits before it sends again an action that has just failed, doubled at each
     further failure of the same action (up to :data:`MAX_BACKOFF`): a controller that refuses an action
     at once would otherwise be sent it again, under a new plan id, at every cycle."""
+    camera_position: tuple[float, float, float] | None = None
+    """The camera's optical centre (world, m) from which the arm's links may hide a stale pose
+    (:mod:`~dlgp_planner.arm_occlusion`); None: the problem's camera (its ``"camera"`` field or the
+    default one above the workspace, :func:`~dlgp_interfaces.camera.camera_from_problem`)."""
+    camera_occlusion: bool = True
+    """Whether a stale pose the arm hides from the camera is kept (False: only the arm seen from
+    straight above, ``occlusion_radius``, counts)."""
 
 
 @dataclass(frozen=True)
@@ -105,6 +114,20 @@ class CycleOutput:
     verdict: str
     reason: str
     cycle_s: float
+
+
+def _camera_position(problem: Problem, config: LoopConfig) -> tuple[float, float, float] | None:
+    """The camera position :attr:`LoopConfig.camera_position` names, else the problem's (None when
+    :attr:`LoopConfig.camera_occlusion` is off, or the problem's camera is not valid: the planner then
+    keeps only the poses under the arm seen from above, and perception reports the bad camera)."""
+    if not config.camera_occlusion:
+        return None
+    if config.camera_position is not None:
+        return config.camera_position
+    try:
+        return camera_from_problem(problem).position
+    except ValueError:
+        return None
 
 
 class ClosedLoopPlanner:
@@ -133,6 +156,8 @@ class ClosedLoopPlanner:
         self.cycle_times: deque[float] = deque(maxlen=CYCLE_WINDOW)
         self.last_failure: PlanResult | None = None
         self.replans = 0
+        self.camera = _camera_position(problem, self.config)
+        """The camera's optical centre (world, m) for the arm's occlusion; None: not used."""
         self.improver = improver
         self._improved: tuple[str, FullOptResult] | None = None
         self.improvements = 0
@@ -209,13 +234,22 @@ class ClosedLoopPlanner:
         doc = self._document(now, verdict, reason, elapsed, plan if verdict != "wait" else None)
         return CycleOutput(doc, action, verdict, reason, elapsed)
 
+    def _arm_view(self) -> ArmView | None:
+        """The camera and the TCP of the latest status (None: either is not known)."""
+        status = self.status
+        if self.camera is None or status is None or status.ee is None:
+            return None
+        return ArmView(self.camera, status.ee)
+
     def _decide(self, now: float) -> tuple[str, str]:
         status = self.status
         holds = status.holds_after_gripper if status is not None else None
         hand_xy = None if status is None or status.ee is None else (status.ee[0], status.ee[1])
         self._believe_done()
         poses = self.believed_poses()
-        perceived = perceive_state(self.problem, poses, now, holds, self.config.perception, hand_xy)
+        perceived = perceive_state(
+            self.problem, poses, now, holds, self.config.perception, hand_xy, self._arm_view()
+        )
         monitor = self.monitor
         if perceived.state is None:
             if monitor.in_progress(self.status):
@@ -350,6 +384,7 @@ class ClosedLoopPlanner:
             status.holds_after_gripper if status is not None else None,
             self.config.perception,
             None if status is None or status.ee is None else (status.ee[0], status.ee[1]),
+            self._arm_view(),
         )
         doc.update(
             plan_id=None if plan is None else plan.plan_id,

@@ -19,6 +19,9 @@ Rules, in order (tolerances in :class:`PerceptionTolerances`):
    segment from the robot's base (the world origin) to the TCP (the status's ``ee``), continued by the
    hook's reach when the hand holds the hook: the arm hides it from a camera above (after a place, the
    arm hovers over the block and its neighbours; during a pull the hook covers the block it drags).
+   With an :class:`ArmView` (the camera's position and the TCP's), so is one whose top the arm's links
+   hide from that camera (:func:`~dlgp_planner.arm_occlusion.arm_hides`: seen from above the
+   workspace's centre, the high wrist and forearm hide blocks far from the arm's footprint).
 3. **Not flat**: a block (not held) whose z axis leans more than ``max_tilt_deg`` (10 deg) from the
    vertical is tilted: no state. One whose centre is below the table top (z < 0) fell off the table:
    no state. One whose centre is above the table top but lower than ``height / 2`` would stand inside
@@ -56,6 +59,7 @@ from dlgp_interfaces.problem import Problem
 from dlgp_interfaces.seating import SEAT_TOLERANCE, STACK_XY_TOLERANCE, inside_each_other
 from dlgp_interfaces.transforms import yaw_quaternion
 
+from dlgp_planner.arm_occlusion import arm_hides
 from dlgp_planner.state import HAND, TABLE, WorldState
 
 
@@ -88,6 +92,15 @@ class PerceivedState:
     @property
     def known(self) -> bool:
         return self.state is not None
+
+
+@dataclass(frozen=True)
+class ArmView:
+    """What a cycle knows of the camera and the arm for telling which stale poses the arm hides: the
+    camera's optical centre and the TCP (world, m), the TCP's from the controller's status (``ee``)."""
+
+    camera: tuple[float, float, float]
+    tcp: tuple[float, float, float]
 
 
 def interpenetrating(
@@ -133,16 +146,33 @@ def in_arm_shadow(
     holds: str | None,
     hand_xy: tuple[float, float] | None,
     tolerances: PerceptionTolerances,
+    view: ArmView | None = None,
 ) -> bool:
-    """Whether ``pose`` lies within ``occlusion_radius`` of the arm seen from above, the TCP at
-    ``hand_xy`` (None: not known, nothing is) and the hook's reach beyond it when the hand ``holds``
-    the tool: the band in which a stale pose is taken as hidden by the arm."""
-    if hand_xy is None:
+    """Whether a stale ``pose`` is taken as hidden by the arm: within ``occlusion_radius`` of the arm
+    seen from above, the TCP at ``hand_xy`` (None: not known, nothing is), continued by the hook's reach
+    when the hand ``holds`` the tool; or, with a ``view`` (the camera's position and the TCP's), its
+    top hidden from the camera by the arm's links (:func:`~dlgp_planner.arm_occlusion.arm_hides`)."""
+    if hand_xy is None and view is None:
         return False
     tool = problem.tool
-    beyond = tool.hook_reach if tool is not None and holds == tool.name else 0.0
-    distance = arm_shadow_distance(pose.position[0], pose.position[1], hand_xy, beyond)
-    return distance <= tolerances.occlusion_radius
+    holds_tool = tool is not None and holds == tool.name
+    if hand_xy is not None:
+        beyond = tool.hook_reach if tool is not None and holds_tool else 0.0
+        if (
+            arm_shadow_distance(pose.position[0], pose.position[1], hand_xy, beyond)
+            <= tolerances.occlusion_radius
+        ):
+            return True
+    if view is None:
+        return False
+    if tool is not None and pose.name == tool.name:
+        point, half = pose.position, 0.0
+    else:
+        block = problem.block(pose.name)
+        x, y, z = pose.position
+        point, half = (x, y, z + block.height / 2.0), block.size / math.sqrt(2.0)
+    reach = tool.hook_reach if tool is not None and holds_tool else None
+    return arm_hides(view.camera, view.tcp, point, half, reach)
 
 
 def latest_poses(poses: Iterable[BlockPose]) -> dict[str, BlockPose]:
@@ -162,16 +192,18 @@ def perceive_state(
     holds: str | None = None,
     tolerances: PerceptionTolerances | None = None,
     hand_xy: tuple[float, float] | None = None,
+    view: ArmView | None = None,
 ) -> PerceivedState:
     """The WorldState of ``problem`` that ``poses`` (by name) show at sim time ``now`` (s), with the hand
     holding ``holds`` (a block, the tool, or None) and its TCP at ``hand_xy`` (world, m; None: not
-    known, then no pose counts as hidden by the arm); see the module docstring for the rules."""
+    known, then no pose counts as hidden by the arm seen from above) and, with ``view``, the camera
+    and the TCP for the arm's links; see the module docstring for the rules."""
     tol = tolerances if tolerances is not None else PerceptionTolerances()
 
     tool = problem.tool
 
     def hidden_by_hand(pose: BlockPose) -> bool:
-        return in_arm_shadow(problem, pose, holds, hand_xy, tol)
+        return in_arm_shadow(problem, pose, holds, hand_xy, tol, view)
 
     names = problem.block_names
     if holds is not None and holds not in names and (tool is None or holds != tool.name):
@@ -297,8 +329,8 @@ class PoseFreshness:
     """Which of the problem's blocks have no pose younger than ``max_age`` at a cycle: ``stale`` (all of
     them, never seen included) and ``unseen``, those of them a camera above should see: not in the
     hand, no other block's last pose above them (the top of a stack is visible, what is under it is
-    not), and not in the arm's shadow (within ``occlusion_radius`` of the arm seen from above, as
-    :func:`perceive_state` keeps such poses). A block in ``unseen`` is one the camera should have seen
+    not), and not in the arm's shadow (:func:`in_arm_shadow`, as :func:`perceive_state` keeps such
+    poses). A block in ``unseen`` is one the camera should have seen
     and did not: out of its view, or hidden by something the rules do not know."""
 
     stale: tuple[str, ...]
@@ -314,10 +346,12 @@ def pose_freshness(
     holds: str | None = None,
     tolerances: PerceptionTolerances | None = None,
     hand_xy: tuple[float, float] | None = None,
+    view: ArmView | None = None,
 ) -> PoseFreshness:
     """:class:`PoseFreshness` of ``poses`` (the latest record of each block, as perception sent them)
     at sim time ``now`` (s), the hand holding ``holds`` with its TCP at ``hand_xy`` (world, m; None: not
-    known, then no block is in the arm's shadow)."""
+    known, then no block is in the arm's shadow seen from above) and, with ``view``, the camera and the
+    TCP for the arm's links (:func:`in_arm_shadow`)."""
     tol = tolerances if tolerances is not None else PerceptionTolerances()
     stale = [b for b in problem.block_names if b not in poses or now - poses[b].stamp > tol.max_age]
 
@@ -333,7 +367,9 @@ def pose_freshness(
         )
 
     visible = [b for b in stale if b != holds and (b not in poses or not covered(b))]
-    in_shadow = [b for b in visible if b in poses and in_arm_shadow(problem, poses[b], holds, hand_xy, tol)]
+    in_shadow = [
+        b for b in visible if b in poses and in_arm_shadow(problem, poses[b], holds, hand_xy, tol, view)
+    ]
     unseen = [b for b in visible if b not in in_shadow]
     return PoseFreshness(tuple(stale), tuple(unseen), tuple(in_shadow))
 

@@ -130,6 +130,12 @@ PARAMETERS = (
         (0.0, 1.0),
     ),
     ParameterSpec(
+        "camera_occlusion",
+        True,
+        "a stale pose whose top the arm's links hide from the problem's camera (its camera field, else the "
+        "default one) is kept too: the camera's lines of sight against the arm's capsules at the status's TCP",
+    ),
+    ParameterSpec(
         "position_tolerance",
         MonitorTolerances.position,
         "the plan is kept while every block is within this xy distance of where it expects it (m)",
@@ -220,6 +226,7 @@ class PlannerNode(Node):
             ),
             dts_timeout=params.get_float("dts_timeout"),
             rules=params.get_str("rules"),
+            camera_occlusion=params.get_bool("camera_occlusion"),
         )
         improver = None
         if params.get_bool("full_opt"):

@@ -1,0 +1,158 @@
+"""Which block tops the main camera misses while the arm works, and which of them the planner's rules
+call hidden by the arm (bench only).
+
+    python -m dlgp_bench.perception.arm_shadow [--problems tower:8:3 op:6:1 ...] [--rate 5]
+
+Each problem (``FAMILY:X:SEED`` of ``dlgp-gen``) is planned by DTS under the Panda's rules and its plan
+carried out by the controller in MuJoCo (:class:`dlgp_bench.control.sim_runner.ClosedLoop`, ground
+truth standing in for perception). ``rate`` times a second of sim time, the main camera's image goes
+to an estimator (:class:`~dlgp_perception.estimator.BlockPoseEstimator`, as perception_node runs it
+with one camera). Counted are the free block tops (no block on them, not in the hand): measured in
+that frame or not, and whether the planner's rule keeps a stale pose there (its true pose, which is
+the last one seen for a block at rest): the arm seen from straight above (``occlusion_radius`` of the
+segment from the base to the TCP, :func:`~dlgp_planner.perceived_state.arm_shadow_distance`), and that
+or the camera's lines of sight against the arm's links (:func:`~dlgp_planner.arm_occlusion.arm_hides`,
+planner_node's ``camera_occlusion``). A top not measured that no rule keeps leaves the planner without a
+world state once its pose is older than ``pose_max_age``. Prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from dlgp_interfaces.camera import camera_from_problem
+from dlgp_interfaces.problem import Problem
+from dlgp_perception.estimator import BlockPoseEstimator, EstimatorConfig
+from dlgp_perception.scene import camera_of_config, scene_from_problem
+from dlgp_planner.arm_occlusion import arm_hides
+from dlgp_planner.dts import dynamic_tree_search
+from dlgp_planner.generators import generate
+from dlgp_planner.perceived_state import PerceptionTolerances, arm_shadow_distance
+
+from dlgp_bench.control.sim_runner import ClosedLoop
+from dlgp_bench.perception.side_view import PROBLEMS
+
+RULES = ("above", "camera")
+"""The rules compared: the arm seen from above alone, and that or the camera's lines of sight."""
+
+
+def _kept(
+    problem: Problem,
+    camera: tuple[float, float, float],
+    rule: str,
+    tcp: np.ndarray,
+    holds: str | None,
+    top: tuple[float, float, float],
+    size: float,
+) -> bool:
+    """Whether ``rule`` keeps a stale pose of a top centred at ``top`` (side ``size``) with the TCP at
+    ``tcp`` and the hand holding ``holds`` (world, m)."""
+    tool = problem.tool
+    with_hook = tool is not None and holds == tool.name
+    beyond = tool.hook_reach if tool is not None and with_hook else 0.0
+    above = (
+        arm_shadow_distance(top[0], top[1], (float(tcp[0]), float(tcp[1])), beyond)
+        <= PerceptionTolerances.occlusion_radius
+    )
+    if rule == "above" or above:
+        return above
+    reach = tool.hook_reach if tool is not None and with_hook else None
+    return arm_hides(camera, (float(tcp[0]), float(tcp[1]), float(tcp[2])), top, size / math.sqrt(2.0), reach)
+
+
+def measure(spec: str, rate: float, counts: dict[str, int], log: Callable[[str], None]) -> None:
+    """Add the frames of problem ``spec`` (``FAMILY:X:SEED``) to ``counts``."""
+    family, x, seed = spec.split(":")
+    problem = generate(family, int(x), int(seed))
+    plan = dynamic_tree_search(problem, timeout=60.0, clock=time.process_time)
+    if plan.status != "solved":
+        log(f"{spec}: no plan ({plan.status}), not counted")
+        return
+    loop = ClosedLoop(problem)
+    sim = loop.sim
+    estimator = BlockPoseEstimator(
+        scene_from_problem(problem), camera_of_config(sim.camera), EstimatorConfig()
+    )
+    names = [b.name for b in problem.blocks]
+    camera = camera_from_problem(problem).position
+    next_frame = 0.0
+
+    def add(key: str, n: int = 1) -> None:
+        counts[key] = counts.get(key, 0) + n
+
+    def on_step() -> bool:
+        nonlocal next_frame
+        if loop.time >= next_frame:
+            next_frame += 1.0 / rate
+            img = sim.render()
+            grey = (0.299 * img[..., 0] + 0.587 * img[..., 1] + 0.114 * img[..., 2]).astype(np.uint8)
+            seen = set(estimator.process(grey, loop.time).fits)
+            truth = {r.name: r.position for r in sim.ground_truth()}
+            tcp = loop.tcp_position()
+            holds = (loop.controller.status() or {}).get("hand", {}).get("holds")
+            for n in names:
+                px, py, pz = truth[n]
+                covered = any(
+                    o != n and math.hypot(truth[o][0] - px, truth[o][1] - py) < 0.02 and truth[o][2] > pz
+                    for o in names
+                )
+                if covered or n == holds:
+                    continue
+                block = problem.block(n)
+                top = (float(px), float(py), float(pz) + block.height / 2.0)
+                measured = "measured" if n in seen else "missed"
+                add(measured)
+                for rule in RULES:
+                    add(f"{measured} {rule}", _kept(problem, camera, rule, tcp, holds, top, block.size))
+        return loop.controller.executor.finished
+
+    try:
+        for action in plan.actions:
+            loop.command(action)
+            loop.step()
+            loop.run(40.0, on_step)
+            if (loop.controller.status() or {}).get("state") != "done":
+                log(f"{spec}: action {action} not done; counted up to there")
+                break
+    finally:
+        sim.close()
+    log(f"{spec}: {counts.get('measured', 0) + counts.get('missed', 0)} block tops counted so far")
+
+
+def table(problems: Sequence[str], rate: float, log: Callable[[str], None]) -> list[str]:
+    counts: dict[str, int] = {}
+    for spec in problems:
+        measure(spec, rate, counts, log)
+    missed, measured = counts.get("missed", 0), counts.get("measured", 0)
+
+    def share(key: str, of: int) -> str:
+        return f"{100 * counts.get(key, 0) / max(of, 1):.1f} %"
+
+    return [
+        f"{missed + measured} free block tops over {len(problems)} problems ({', '.join(problems)}), "
+        f"{rate:g} frames per s of sim time; {missed} not measured by the main camera "
+        f"({100 * missed / max(missed + measured, 1):.1f} %).",
+        "",
+        "| rule that keeps a stale pose | of the tops not measured, kept | of the tops measured, would be kept |",
+        "|---|---|---|",
+        f"| the arm seen from above (occlusion_radius 0.15 m) | {share('missed above', missed)} | "
+        f"{share('measured above', measured)} |",
+        f"| that, or the camera's lines of sight against the arm's links | {share('missed camera', missed)} | "
+        f"{share('measured camera', measured)} |",
+    ]
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
+    parser.add_argument("--problems", nargs="+", default=list(PROBLEMS), help="FAMILY:X:SEED ...")
+    parser.add_argument("--rate", type=float, default=5.0, help="frames per s of sim time (default 5)")
+    args = parser.parse_args(argv)
+    print("\n".join(table(args.problems, args.rate, lambda line: print(line, flush=True))))
+
+
+if __name__ == "__main__":
+    main()
