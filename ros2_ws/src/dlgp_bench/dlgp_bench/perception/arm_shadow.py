@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -29,11 +28,10 @@ from dlgp_interfaces.problem import Problem
 from dlgp_perception.estimator import BlockPoseEstimator, EstimatorConfig
 from dlgp_perception.scene import camera_of_config, scene_from_problem
 from dlgp_planner.arm_occlusion import arm_hides
-from dlgp_planner.dts import dynamic_tree_search
-from dlgp_planner.generators import generate
 from dlgp_planner.perceived_state import PerceptionTolerances, arm_shadow_distance
 
 from dlgp_bench.control.sim_runner import ClosedLoop
+from dlgp_bench.perception.planned_runs import carry_out, covered, planned
 from dlgp_bench.perception.side_view import PROBLEMS
 
 RULES = ("above", "camera")
@@ -66,12 +64,10 @@ def _kept(
 
 def measure(spec: str, rate: float, counts: dict[str, int], log: Callable[[str], None]) -> None:
     """Add the frames of problem ``spec`` (``FAMILY:X:SEED``) to ``counts``."""
-    family, x, seed = spec.split(":")
-    problem = generate(family, int(x), int(seed))
-    plan = dynamic_tree_search(problem, timeout=60.0, clock=time.process_time)
-    if plan.status != "solved":
-        log(f"{spec}: no plan ({plan.status}), not counted")
+    found = planned(spec, log)
+    if found is None:
         return
+    problem, actions = found
     loop = ClosedLoop(problem)
     sim = loop.sim
     estimator = BlockPoseEstimator(
@@ -95,14 +91,10 @@ def measure(spec: str, rate: float, counts: dict[str, int], log: Callable[[str],
             tcp = loop.tcp_position()
             holds = (loop.controller.status() or {}).get("hand", {}).get("holds")
             for n in names:
-                px, py, pz = truth[n]
-                covered = any(
-                    o != n and math.hypot(truth[o][0] - px, truth[o][1] - py) < 0.02 and truth[o][2] > pz
-                    for o in names
-                )
-                if covered or n == holds:
+                if covered(truth, names, n) or n == holds:
                     continue
                 block = problem.block(n)
+                px, py, pz = truth[n]
                 top = (float(px), float(py), float(pz) + block.height / 2.0)
                 measured = "measured" if n in seen else "missed"
                 add(measured)
@@ -111,13 +103,7 @@ def measure(spec: str, rate: float, counts: dict[str, int], log: Callable[[str],
         return loop.controller.executor.finished
 
     try:
-        for action in plan.actions:
-            loop.command(action)
-            loop.step()
-            loop.run(40.0, on_step)
-            if (loop.controller.status() or {}).get("state") != "done":
-                log(f"{spec}: action {action} not done; counted up to there")
-                break
+        carry_out(loop, actions, on_step, spec, log)
     finally:
         sim.close()
     log(f"{spec}: {counts.get('measured', 0) + counts.get('missed', 0)} block tops counted so far")

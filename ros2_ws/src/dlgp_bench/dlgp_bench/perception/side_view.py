@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from collections.abc import Callable, Sequence
 
 import mujoco
@@ -34,10 +33,10 @@ from dlgp_perception.estimator import BlockPoseEstimator, EstimatorConfig
 from dlgp_perception.image_input import decode_image
 from dlgp_perception.scene import camera_of_config, scene_from_problem
 from dlgp_perception.tracker import TrackedBlock
-from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.generators import generate
 
 from dlgp_bench.control.sim_runner import ClosedLoop
+from dlgp_bench.perception.planned_runs import carry_out, covered, planned
 
 Point = tuple[float, float, float]
 #: Blocks this close (m, xy) to the TCP are not counted: the hand hides them from every camera.
@@ -128,12 +127,10 @@ def measure(
     """Add the frames of problem ``spec`` (``FAMILY:X:SEED``) to ``counts`` and, per camera, the
     position errors (m) of every block it measured and (key ``published KEY``) of every block whose
     merged pose was measured in that frame to ``errors``."""
-    family, x, seed = spec.split(":")
-    problem = generate(family, int(x), int(seed))
-    plan = dynamic_tree_search(problem, timeout=60.0, clock=time.process_time)
-    if plan.status != "solved":
-        log(f"{spec}: no plan ({plan.status}), not counted")
+    found = planned(spec, log)
+    if found is None:
         return
+    problem, actions = found
     loop = ClosedLoop(problem)
     sim = loop.sim
     cams = candidates(problem)
@@ -174,12 +171,7 @@ def measure(
                 fresh = {m.name: (m.pose.x, m.pose.y, m.pose.z) for m in merged if m.last_seen == t}
                 record(f"published {k}", fresh)
             for n in names:
-                px, py, pz = truth[n]
-                covered = any(
-                    o != n and math.hypot(truth[o][0] - px, truth[o][1] - py) < 0.02 and truth[o][2] > pz
-                    for o in names
-                )
-                if covered or n in near:
+                if covered(truth, names, n) or n in near:
                     continue
                 add("tops")
                 add("main", n not in seen["main"])
@@ -189,13 +181,7 @@ def measure(
         return loop.controller.executor.finished
 
     try:
-        for action in plan.actions:
-            loop.command(action)
-            loop.step()
-            loop.run(40.0, on_step)
-            if (loop.controller.status() or {}).get("state") != "done":
-                log(f"{spec}: action {action} not done; counted up to there")
-                break
+        carry_out(loop, actions, on_step, spec, log)
     finally:
         for render in renders.values():
             render.close()
