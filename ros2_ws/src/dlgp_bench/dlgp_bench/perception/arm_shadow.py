@@ -18,7 +18,6 @@ world state once its pose is older than ``pose_max_age``. Prints a Markdown tabl
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Callable, Sequence
 
@@ -30,9 +29,7 @@ from dlgp_perception.scene import camera_of_config, scene_from_problem
 from dlgp_planner.arm_occlusion import arm_hides
 from dlgp_planner.perceived_state import PerceptionTolerances, arm_shadow_distance
 
-from dlgp_bench.control.sim_runner import ClosedLoop
-from dlgp_bench.perception.planned_runs import carry_out, covered, planned
-from dlgp_bench.perception.side_view import PROBLEMS
+from dlgp_bench.perception.planned_runs import bench_main, carry_out, covered, planned
 
 RULES = ("above", "camera")
 """The rules compared: the arm seen from above alone, and that or the camera's lines of sight."""
@@ -67,43 +64,37 @@ def measure(spec: str, rate: float, counts: dict[str, int], log: Callable[[str],
     found = planned(spec, log)
     if found is None:
         return
-    problem, actions = found
-    loop = ClosedLoop(problem)
+    problem, actions, loop = found
     sim = loop.sim
     estimator = BlockPoseEstimator(
         scene_from_problem(problem), camera_of_config(sim.camera), EstimatorConfig()
     )
     names = [b.name for b in problem.blocks]
     camera = camera_from_problem(problem).position
-    next_frame = 0.0
 
     def add(key: str, n: int = 1) -> None:
         counts[key] = counts.get(key, 0) + n
 
-    def on_step() -> bool:
-        nonlocal next_frame
-        if loop.time >= next_frame:
-            next_frame += 1.0 / rate
-            img = sim.render()
-            grey = (0.299 * img[..., 0] + 0.587 * img[..., 1] + 0.114 * img[..., 2]).astype(np.uint8)
-            seen = set(estimator.process(grey, loop.time).fits)
-            truth = {r.name: r.position for r in sim.ground_truth()}
-            tcp = loop.tcp_position()
-            holds = (loop.controller.status() or {}).get("hand", {}).get("holds")
-            for n in names:
-                if covered(truth, names, n) or n == holds:
-                    continue
-                block = problem.block(n)
-                px, py, pz = truth[n]
-                top = (float(px), float(py), float(pz) + block.height / 2.0)
-                measured = "measured" if n in seen else "missed"
-                add(measured)
-                for rule in RULES:
-                    add(f"{measured} {rule}", _kept(problem, camera, rule, tcp, holds, top, block.size))
-        return loop.controller.executor.finished
+    def on_frame() -> None:
+        img = sim.render()
+        grey = (0.299 * img[..., 0] + 0.587 * img[..., 1] + 0.114 * img[..., 2]).astype(np.uint8)
+        seen = set(estimator.process(grey, loop.time).fits)
+        truth = {r.name: r.position for r in sim.ground_truth()}
+        tcp = loop.tcp_position()
+        holds = (loop.controller.status() or {}).get("hand", {}).get("holds")
+        for n in names:
+            if covered(truth, names, n) or n == holds:
+                continue
+            block = problem.block(n)
+            px, py, pz = truth[n]
+            top = (float(px), float(py), float(pz) + block.height / 2.0)
+            measured = "measured" if n in seen else "missed"
+            add(measured)
+            for rule in RULES:
+                add(f"{measured} {rule}", _kept(problem, camera, rule, tcp, holds, top, block.size))
 
     try:
-        carry_out(loop, actions, on_step, spec, log)
+        carry_out(loop, actions, rate, on_frame, spec, log)
     finally:
         sim.close()
     log(f"{spec}: {counts.get('measured', 0) + counts.get('missed', 0)} block tops counted so far")
@@ -133,11 +124,7 @@ def table(problems: Sequence[str], rate: float, log: Callable[[str], None]) -> l
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
-    parser.add_argument("--problems", nargs="+", default=list(PROBLEMS), help="FAMILY:X:SEED ...")
-    parser.add_argument("--rate", type=float, default=5.0, help="frames per s of sim time (default 5)")
-    args = parser.parse_args(argv)
-    print("\n".join(table(args.problems, args.rate, lambda line: print(line, flush=True))))
+    bench_main(__doc__, table, argv)
 
 
 if __name__ == "__main__":

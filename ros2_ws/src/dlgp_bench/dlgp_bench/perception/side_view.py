@@ -20,7 +20,6 @@ all 640 x 480, looking at the workspace centre. Prints a Markdown table.
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Callable, Sequence
 
@@ -36,20 +35,11 @@ from dlgp_perception.tracker import TrackedBlock
 from dlgp_planner.generators import generate
 
 from dlgp_bench.control.sim_runner import ClosedLoop
-from dlgp_bench.perception.planned_runs import carry_out, covered, planned
+from dlgp_bench.perception.planned_runs import bench_main, carry_out, covered, planned
 
 Point = tuple[float, float, float]
 #: Blocks this close (m, xy) to the TCP are not counted: the hand hides them from every camera.
 NEAR_HAND = 0.08
-PROBLEMS = (
-    "tower:8:3",
-    "tower:8:7",
-    "tower:8:9",
-    "tower:4:5",
-    "tower_tool:4:5",
-    "tower_tool:4:8",
-    "op:6:1",
-)
 
 
 def candidates(problem: Problem) -> dict[str, CameraConfig]:
@@ -130,58 +120,52 @@ def measure(
     found = planned(spec, log)
     if found is None:
         return
-    problem, actions = found
-    loop = ClosedLoop(problem)
+    problem, actions, loop = found
     sim = loop.sim
     cams = candidates(problem)
     renders = {"main": _Render(loop, sim.camera), **{k: _Render(loop, c) for k, c in cams.items()}}
     alone = BlockPoseEstimator(scene_from_problem(problem), camera_of_config(sim.camera), EstimatorConfig())
     pairs = {k: _Pair(problem, sim.camera, c) for k, c in cams.items()}
     names = [b.name for b in problem.blocks]
-    next_frame = 0.0
 
     def add(key: str, n: int = 1) -> None:
         counts[key] = counts.get(key, 0) + n
 
-    def on_step() -> bool:
-        nonlocal next_frame
-        if loop.time >= next_frame:
-            next_frame += 1.0 / rate
-            t = loop.time
-            greys = {k: r.grey(sim.data) for k, r in renders.items()}
-            truth = {r.name: r.position for r in sim.ground_truth()}
-            tcp = loop.tcp_position()
-            near = {n for n in names if math.hypot(tcp[0] - truth[n][0], tcp[1] - truth[n][1]) < NEAR_HAND}
+    def on_frame() -> None:
+        t = loop.time
+        greys = {k: r.grey(sim.data) for k, r in renders.items()}
+        truth = {r.name: r.position for r in sim.ground_truth()}
+        tcp = loop.tcp_position()
+        near = {n for n in names if math.hypot(tcp[0] - truth[n][0], tcp[1] - truth[n][1]) < NEAR_HAND}
 
-            def record(key: str, poses: dict[str, Point]) -> None:
-                for n, p in poses.items():
-                    if n in names:
-                        where = " near hand" if n in near else ""
-                        errors.setdefault(key + where, []).append(math.dist(p, truth[n]))
+        def record(key: str, poses: dict[str, Point]) -> None:
+            for n, p in poses.items():
+                if n in names:
+                    where = " near hand" if n in near else ""
+                    errors.setdefault(key + where, []).append(math.dist(p, truth[n]))
 
-            main_alone = alone.process(greys["main"], t)
-            seen = {"main": set(main_alone.fits)}
-            record("main", {n: (f.pose.x, f.pose.y, f.pose.z) for n, f in main_alone.fits.items()})
-            either: dict[str, set[str]] = {}
-            for k, pair in pairs.items():
-                main_seen, side_fits, merged = pair.frame(greys["main"], greys[k], t)
-                seen[k] = set(side_fits)
-                either[k] = main_seen | seen[k]
-                record(k, side_fits)
-                fresh = {m.name: (m.pose.x, m.pose.y, m.pose.z) for m in merged if m.last_seen == t}
-                record(f"published {k}", fresh)
-            for n in names:
-                if covered(truth, names, n) or n in near:
-                    continue
-                add("tops")
-                add("main", n not in seen["main"])
-                for k in pairs:
-                    add(k, n not in seen[k])
-                    add(f"main+{k}", n not in either[k])
-        return loop.controller.executor.finished
+        main_alone = alone.process(greys["main"], t)
+        seen = {"main": set(main_alone.fits)}
+        record("main", {n: (f.pose.x, f.pose.y, f.pose.z) for n, f in main_alone.fits.items()})
+        either: dict[str, set[str]] = {}
+        for k, pair in pairs.items():
+            main_seen, side_fits, merged = pair.frame(greys["main"], greys[k], t)
+            seen[k] = set(side_fits)
+            either[k] = main_seen | seen[k]
+            record(k, side_fits)
+            fresh = {m.name: (m.pose.x, m.pose.y, m.pose.z) for m in merged if m.last_seen == t}
+            record(f"published {k}", fresh)
+        for n in names:
+            if covered(truth, names, n) or n in near:
+                continue
+            add("tops")
+            add("main", n not in seen["main"])
+            for k in pairs:
+                add(k, n not in seen[k])
+                add(f"main+{k}", n not in either[k])
 
     try:
-        carry_out(loop, actions, on_step, spec, log)
+        carry_out(loop, actions, rate, on_frame, spec, log)
     finally:
         for render in renders.values():
             render.close()
@@ -221,11 +205,7 @@ def table(problems: Sequence[str], rate: float, log: Callable[[str], None]) -> l
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
-    parser.add_argument("--problems", nargs="+", default=list(PROBLEMS), help="FAMILY:X:SEED ...")
-    parser.add_argument("--rate", type=float, default=5.0, help="frames per s of sim time (default 5)")
-    args = parser.parse_args(argv)
-    print("\n".join(table(args.problems, args.rate, lambda line: print(line, flush=True))))
+    bench_main(__doc__, table, argv)
 
 
 if __name__ == "__main__":
