@@ -12,7 +12,7 @@ from dlgp_bench.planner.scripted_world import DT, ScriptedWorld, plan_ids, run
 from dlgp_interfaces.action_status import State
 from dlgp_interfaces.block_poses import BlockPose
 from dlgp_interfaces.documents import check_schema
-from dlgp_planner.closed_loop import ClosedLoopPlanner, CycleOutput
+from dlgp_planner.closed_loop import ClosedLoopPlanner, CycleOutput, LoopConfig
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.feasibility import goal_conflicts
 from dlgp_planner.perceived_state import perceive_state, poses_of_state
@@ -387,3 +387,27 @@ def test_a_plan_made_during_a_grasp_starts_with_the_grasped_block_in_the_hand() 
     first = out.action.action
     assert (first.kind, first.object) == ("place", action.object), first
     assert replace(grasping, phase="lift").holds_after_gripper is None
+
+
+@pytest.mark.parametrize("camera_occlusion", [True, False])
+def test_a_stale_pose_the_arm_hides_from_the_camera_keeps_the_world_state(camera_occlusion: bool) -> None:
+    """fig3's A not seen for 2 s while the TCP, 0.3 m up at (0.5, 0.05), keeps the wrist and forearm
+    between the camera and A (0.2 m from the arm seen from above): with ``camera_occlusion`` the loop
+    keeps A's pose and names it shadowed; without, A is unseen and there is no world state."""
+    problem = problem_of("fig3")
+    loop = ClosedLoopPlanner(problem, LoopConfig(camera_occlusion=camera_occlusion))
+    world = ScriptedWorld(problem)
+    run(loop, world, 1)
+    frozen = world.poses(1.0)["A"]
+    now = 3.0
+    poses = world.poses(now)
+    poses["A"] = frozen
+    loop.update_poses(poses.values())
+    loop.update_status(replace(world.status(now), ee=(0.5, 0.05, 0.3)))
+    out = loop.cycle(now)
+    if camera_occlusion:
+        assert out.plan["poses"]["shadowed"] == ["A"] and out.plan["poses"]["unseen"] == []
+        assert "unknown" not in out.reason, out.reason
+    else:
+        assert out.plan["poses"]["unseen"] == ["A"] and out.plan["poses"]["shadowed"] == []
+        assert "pose of 'A' is 2.00 s old" in out.reason, out.reason
