@@ -352,3 +352,30 @@ def test_a_block_on_a_low_column_perceived_low_is_no_state_not_a_second_block_on
     for b in side.column(upper)[1:]:
         side.pose[b] = (*side.pose[upper][:2], side.pose[b][2])
     assert perceive_state(problem, true_poses(side, 1.0), now=1.0).known
+
+
+@pytest.mark.parametrize("offset", [0.018, -0.012])
+def test_a_stale_pose_under_a_newer_block_takes_the_height_that_block_implies(offset: float) -> None:
+    """Closed loop, adversarial Tower-Tool-4 s9: D's last pose before A covered it was taken as the
+    hand let D go, 1.8 cm high; D floated under A and the planner had no world state for good. The
+    block on it says where its top is: the state is the true one."""
+    problem = problem_of("tower")
+    state = WorldState.initial(problem)
+    upper = next(b for b in problem.block_names if state.support[b] in problem.block_names)
+    lower = state.support[upper]  # a block something stands on
+    poses = true_poses(state, 2.0)
+    p = poses[lower]
+    poses[lower] = _with(p, position=(p.position[0], p.position[1], p.position[2] + offset), stamp=1.0)
+    got = perceive_state(problem, poses, now=2.0)
+    assert got.state is not None, got.reason
+    assert_same_state(got.state, state)
+    # far more than half its height off is no seating error: the rules judge the pose as it is
+    height = problem.block(lower).height
+    poses[lower] = _with(
+        p, position=(p.position[0], p.position[1], p.position[2] + 0.6 * height + 0.02), stamp=1.0
+    )
+    assert not perceive_state(problem, poses, now=2.0).known
+    # a pose as new as the block's on it is taken as it is
+    poses[lower] = _with(p, position=(p.position[0], p.position[1], p.position[2] + offset), stamp=2.0)
+    fresh = perceive_state(problem, poses, now=2.0)
+    assert (not fresh.known) if abs(offset) > 0.015 else fresh.known

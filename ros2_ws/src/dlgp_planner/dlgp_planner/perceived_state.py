@@ -27,7 +27,10 @@ Rules, in order (tolerances in :class:`PerceptionTolerances`):
    no state. One whose centre is above the table top but lower than ``height / 2`` would stand inside
    the table, which a rigid block cannot: its perceived z is wrong (closed loop, OP-6: a block perceived
    18-20 mm low for 30 s while it stood untouched) and it counts as standing on the table (rule 4).
-4. **Supports, from the heights**, bottom up: a block whose bottom (centre z - height / 2) lies within
+4. **Supports, from the heights**: first, a block whose pose is older than that of the block right on
+   it (within ``STACK_XY_TOLERANCE`` in xy, above it) was last seen before it was covered, perhaps as
+   it moved: its centre z becomes that block's bottom less half its own height, where that moves it
+   by at most half its height (:func:`_seated_under`). Then bottom up: a block whose bottom (centre z - height / 2) lies within
    ``z_tolerance`` (1.5 cm) of the table (z = 0) stands on the table and takes its perceived
    (x, y, yaw); otherwise it stands on the clear block whose top (the sum of the heights of that
    block's column, as the rules compute it) is within ``z_tolerance`` of its bottom and whose column
@@ -52,7 +55,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from dlgp_interfaces.block_poses import TOOL_ID, BlockPose
 from dlgp_interfaces.problem import Problem
@@ -175,6 +178,43 @@ def in_arm_shadow(
     return arm_hides(view.camera, view.tcp, point, half, reach)
 
 
+def _seated_under(
+    problem: Problem, poses: Mapping[str, BlockPose], resting: list[str]
+) -> dict[str, BlockPose]:
+    """Rule 4's first step: the stale poses under a newer one, at the height that newer block implies.
+
+    A block covered by another (its centre within ``STACK_XY_TOLERANCE`` in xy, lower) is hidden from a
+    camera above and keeps the pose it was last seen at, which may have been taken while it moved: the
+    closed loop's adversarial Tower-Tool-4 s9 (a drop on the base) set D on the base and A on D, and D's
+    last pose, from the moment the hand let it go, was 1.8 cm high, so D "floated" under A for good
+    and the planner had no world state for 265 s. What stands on it says where its top is: top-down,
+    each such block's centre z becomes the bottom of the newer block above it less half its height,
+    when that moves it by at most half its height (more is no seating error; the rules then judge
+    the pose as it is)."""
+    out: dict[str, BlockPose] = {}
+    order = sorted(resting, key=lambda n: poses[n].position[2], reverse=True)
+    for i, upper in enumerate(order):
+        c = out.get(upper, poses[upper])
+        c_bottom = c.position[2] - problem.block(upper).height / 2.0
+        under = next(
+            (
+                n
+                for n in order[i + 1 :]
+                if math.dist(out.get(n, poses[n]).position[:2], c.position[:2]) <= STACK_XY_TOLERANCE
+                and out.get(n, poses[n]).position[2] < c.position[2]
+            ),
+            None,
+        )
+        if under is None or under in out:
+            continue
+        b = poses[under]
+        half = problem.block(under).height / 2.0
+        z = c_bottom - half
+        if b.stamp < c.stamp and abs(z - b.position[2]) <= half:
+            out[under] = replace(b, position=(b.position[0], b.position[1], z))
+    return out
+
+
 def latest_poses(poses: Iterable[BlockPose]) -> dict[str, BlockPose]:
     """The newest pose of each name (a later record wins on equal stamps)."""
     out: dict[str, BlockPose] = {}
@@ -231,6 +271,8 @@ def perceive_state(
             return PerceivedState(
                 None, f"{b!r} fell off the table (centre at z = {p.position[2]:.3f} m, below the table top)"
             )
+
+    poses = {**poses, **_seated_under(problem, poses, resting)}
 
     # Bottom up: the table's blocks first, then each block onto the clear column top under it.
     top_of_column: dict[str, float] = {}  # every placed block -> height (m) of its top by the rules
