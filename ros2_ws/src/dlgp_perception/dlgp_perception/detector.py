@@ -27,8 +27,8 @@ from dlgp_perception.corner_refinement import refine_quads
 SECOND_LOOKS = 8
 """At most this many crops around rejected candidates are searched again per image."""
 SECOND_LOOK_MARGIN = 1.0
-"""A crop reaches this many candidate sides beyond the candidate's centre, each way (at least
-:data:`SECOND_LOOK_MIN_PX`)."""
+"""A crop reaches this many candidate sides beyond the candidate's edges, each way (half-size at
+least :data:`SECOND_LOOK_MIN_PX`): three sides across for the default."""
 SECOND_LOOK_MIN_PX = 24
 """Least half-size (px) of a second-look crop."""
 
