@@ -11,6 +11,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>dlgp_description</exec_depend>
   <exec_depend>dlgp_interfaces</exec_depend>
   <exec_depend>python3-casadi-pip</exec_depend>
   <exec_depend>python3-cvxpy-pip</exec_depend>
