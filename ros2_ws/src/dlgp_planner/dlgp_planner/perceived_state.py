@@ -30,8 +30,8 @@ Rules, in order (tolerances in :class:`PerceptionTolerances`):
 4. **Supports, from the heights**: first, a block whose pose is older than that of the block right on
    it (within ``STACK_XY_TOLERANCE`` in xy, above it) was last seen before it was covered, perhaps as
    it moved: its centre z becomes that block's bottom less half its own height, where that moves it
-   by at most half its height (:func:`_seated_under`). Then bottom up: a block whose bottom (centre z - height / 2) lies within
-   ``z_tolerance`` (1.5 cm) of the table (z = 0) stands on the table and takes its perceived
+   by at most half its height (:func:`_seated_under`). Then bottom up: a block whose bottom
+   (centre z - height / 2) lies within ``z_tolerance`` (1.5 cm) of the table (z = 0) stands on the table and takes its perceived
    (x, y, yaw); otherwise it stands on the clear block whose top (the sum of the heights of that
    block's column, as the rules compute it) is within ``z_tolerance`` of its bottom and whose column
    centre is within ``xy_tolerance`` (2 cm) of its centre in xy (the nearest such one); it then takes
@@ -53,10 +53,12 @@ cannot, are all reasons too. The reason always names the block and the measured 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 
+from dlgp_description.arm_skeleton import Capsule, arm_capsules
 from dlgp_interfaces.block_poses import TOOL_ID, BlockPose
 from dlgp_interfaces.problem import Problem
 from dlgp_interfaces.seating import SEAT_TOLERANCE, STACK_XY_TOLERANCE, inside_each_other
@@ -104,6 +106,11 @@ class ArmView:
 
     camera: tuple[float, float, float]
     tcp: tuple[float, float, float]
+
+    @functools.cached_property
+    def capsules(self) -> list[Capsule]:
+        """The arm's capsules for :attr:`tcp`, placed once for every pose a cycle asks about."""
+        return arm_capsules(self.tcp)
 
 
 def interpenetrating(
@@ -175,7 +182,7 @@ def in_arm_shadow(
         x, y, z = pose.position
         point, half = (x, y, z + block.height / 2.0), block.size / math.sqrt(2.0)
     reach = tool.hook_reach if tool is not None and holds_tool else None
-    return arm_hides(view.camera, view.tcp, point, half, reach)
+    return arm_hides(view.camera, view.tcp, point, half, reach, view.capsules)
 
 
 def _seated_under(
