@@ -9,54 +9,29 @@ truth standing in for perception). ``rate`` times a second of sim time, the main
 to an estimator (:class:`~dlgp_perception.estimator.BlockPoseEstimator`, as perception_node runs it
 with one camera). Counted are the free block tops (no block on them, not in the hand): measured in
 that frame or not, and whether the planner's rule keeps a stale pose there (its true pose, which is
-the last one seen for a block at rest): the arm seen from straight above (``occlusion_radius`` of the
-segment from the base to the TCP, :func:`~dlgp_planner.perceived_state.arm_shadow_distance`), and that
-or the camera's lines of sight against the arm's links (:func:`~dlgp_planner.arm_occlusion.arm_hides`,
-planner_node's ``camera_occlusion``). A top not measured that no rule keeps leaves the planner without a
+the last one seen for a block at rest), by the planner's own rule
+(:func:`~dlgp_planner.perceived_state.in_arm_shadow`): the arm seen from straight above
+(``occlusion_radius`` of the segment from the base to the TCP), and that or the camera's lines of sight
+against the arm's links (planner_node's ``camera_occlusion``, :mod:`dlgp_planner.arm_occlusion`). A top not measured that no rule keeps leaves the planner without a
 world state once its pose is older than ``pose_max_age``. Prints a Markdown table.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 
-import numpy as np
 from dlgp_interfaces.camera import camera_from_problem
-from dlgp_interfaces.problem import Problem
 from dlgp_perception.estimator import BlockPoseEstimator, EstimatorConfig
+from dlgp_perception.image_input import decode_image
 from dlgp_perception.scene import camera_of_config, scene_from_problem
-from dlgp_planner.arm_occlusion import arm_hides
-from dlgp_planner.perceived_state import PerceptionTolerances, arm_shadow_distance
+from dlgp_planner.perceived_state import ArmView, PerceptionTolerances, in_arm_shadow
 
 from dlgp_bench.perception.planned_runs import bench_main, carry_out, covered, planned
 
 RULES = ("above", "camera")
-"""The rules compared: the arm seen from above alone, and that or the camera's lines of sight."""
-
-
-def _kept(
-    problem: Problem,
-    camera: tuple[float, float, float],
-    rule: str,
-    tcp: np.ndarray,
-    holds: str | None,
-    top: tuple[float, float, float],
-    size: float,
-) -> bool:
-    """Whether ``rule`` keeps a stale pose of a top centred at ``top`` (side ``size``) with the TCP at
-    ``tcp`` and the hand holding ``holds`` (world, m)."""
-    tool = problem.tool
-    with_hook = tool is not None and holds == tool.name
-    beyond = tool.hook_reach if tool is not None and with_hook else 0.0
-    above = (
-        arm_shadow_distance(top[0], top[1], (float(tcp[0]), float(tcp[1])), beyond)
-        <= PerceptionTolerances.occlusion_radius
-    )
-    if rule == "above" or above:
-        return above
-    reach = tool.hook_reach if tool is not None and with_hook else None
-    return arm_hides(camera, (float(tcp[0]), float(tcp[1]), float(tcp[2])), top, size / math.sqrt(2.0), reach)
+"""The rules compared: the arm seen from above alone (planner_node with ``camera_occlusion:=false``),
+and that or the camera's lines of sight (the default); both through the planner's own
+:func:`~dlgp_planner.perceived_state.in_arm_shadow`."""
 
 
 def measure(spec: str, rate: float, counts: dict[str, int], log: Callable[[str], None]) -> None:
@@ -71,27 +46,29 @@ def measure(spec: str, rate: float, counts: dict[str, int], log: Callable[[str],
     )
     names = [b.name for b in problem.blocks]
     camera = camera_from_problem(problem).position
+    tolerances = PerceptionTolerances()
+    w, h = sim.camera.width, sim.camera.height
 
     def add(key: str, n: int = 1) -> None:
         counts[key] = counts.get(key, 0) + n
 
     def on_frame() -> None:
-        img = sim.render()
-        grey = (0.299 * img[..., 0] + 0.587 * img[..., 1] + 0.114 * img[..., 2]).astype(np.uint8)
+        # the image as perception_node decodes it (its grey values decide what ArUco reads)
+        grey = decode_image(w, h, "rgb8", 3 * w, sim.render().tobytes(), (w, h))
         seen = set(estimator.process(grey, loop.time).fits)
-        truth = {r.name: r.position for r in sim.ground_truth()}
-        tcp = loop.tcp_position()
+        records = {r.name: r for r in sim.ground_truth()}
+        truth = {n: r.position for n, r in records.items()}
+        x, y, z = (float(v) for v in loop.tcp_position())
+        views = {"above": None, "camera": ArmView(camera, (x, y, z))}
         holds = (loop.controller.status() or {}).get("hand", {}).get("holds")
         for n in names:
             if covered(truth, names, n) or n == holds:
                 continue
-            block = problem.block(n)
-            px, py, pz = truth[n]
-            top = (float(px), float(py), float(pz) + block.height / 2.0)
             measured = "measured" if n in seen else "missed"
             add(measured)
             for rule in RULES:
-                add(f"{measured} {rule}", _kept(problem, camera, rule, tcp, holds, top, block.size))
+                kept = in_arm_shadow(problem, records[n], holds, (x, y), tolerances, views[rule])
+                add(f"{measured} {rule}", kept)
 
     try:
         carry_out(loop, actions, rate, on_frame, spec, log)
