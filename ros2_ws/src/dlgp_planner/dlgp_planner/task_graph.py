@@ -47,6 +47,7 @@ from dlgp_planner.placement import (
 from dlgp_planner.pull_reach import pull_hand_conflicts, restrict_pull, sweep_regions
 from dlgp_planner.pull_stops import pull_stop_conflicts
 from dlgp_planner.state import TABLE, WorldState
+from dlgp_planner.tower_obstruction import obstruction_conflicts
 from dlgp_planner.tower_shadow import shadow_conflicts, shadow_regions
 
 PlacementSolver = Callable[[PlacementProblem], PlacementResult]
@@ -360,8 +361,11 @@ class TaskGraph:
         return out
 
     def conflicts(self, state: WorldState, action: Action) -> list[Conflict]:
-        """:func:`rule_conflicts` under this graph's rules."""
-        return rule_conflicts(state, action, "panda" if self.hand else "spec")
+        """:func:`rule_conflicts` under this graph's rules, then the look-ahead that keeps the tower from
+        obstructing a goal block it still needs (:func:`~dlgp_planner.tower_obstruction.obstruction_conflicts`)."""
+        return rule_conflicts(state, action, "panda" if self.hand else "spec") or obstruction_conflicts(
+            state, action
+        )
 
     @staticmethod
     def _cleared_sites(
@@ -507,6 +511,13 @@ class TaskGraph:
                     if state.is_block(b) and state.support.get(b) == TABLE and state.is_clear(b):
                         steps.append(Step("pull", b, None, f"pull {b} apart for {step.object}", here))
             return steps
+        if "tower_obstruction" in by_kind:
+            # the goal blocks the raised tower would obstruct go first (off the base's keep-out square)
+            return [
+                clear_step(c.object, f"{c.object} out of the tower's way")
+                for c in by_kind["tower_obstruction"]
+                if c.object
+            ]
         if "tower_shadow" in by_kind:
             # the goal block the grown tower would shadow goes first (out of the finished tower's shadow)
             steps = [
