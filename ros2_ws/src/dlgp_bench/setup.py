@@ -30,6 +30,7 @@ setup(
             "dlgp-fault-bench = dlgp_bench.faults.bench:main",
             "dlgp-fullopt-bench = dlgp_bench.fullopt_bench:main",
             "dlgp-loop-bench = dlgp_bench.loop.bench:main",
+            "dlgp-outside-gen = dlgp_bench.outside_generator:main",
             "dlgp-perception-bench = dlgp_bench.perception.bench:main",
             "dlgp-perception-replay = dlgp_bench.perception.replay:main",
             "dlgp-planner-cycle-bench = dlgp_bench.planner.cycle_bench:main",

@@ -95,11 +95,9 @@ class ReferenceRun:
 
 
 def _problem(row: str, seed: int) -> Problem:
-    from dlgp_planner.generators import generate, generate_adversarial
+    from dlgp_bench.problem_rows import Row
 
-    adversarial = row.startswith("adv:")
-    family, x = row.removeprefix("adv:").rsplit("-", 1)
-    return (generate_adversarial if adversarial else generate)(family, int(x), seed)
+    return Row.parse(row).problem(seed)
 
 
 CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.process_time}
@@ -124,11 +122,12 @@ def plan_draws(
     """One draw, generated once (drawing a large layout costs more than planning it), planned by DTS
     under each of ``rules`` with each of ``searches``; time limits and times on ``clock``."""
     from dlgp_planner.dts import dynamic_tree_search
-    from dlgp_planner.generators import GenerationError
+
+    from dlgp_bench.problem_rows import NO_DRAW
 
     try:
         problem = _problem(row, seed)
-    except GenerationError as exc:  # the generator found no layout of its pattern: no problem, no plan
+    except NO_DRAW as exc:  # the generator found no layout of its pattern: no problem, no plan
         return [
             DrawRun(row, seed, rule, search, "no_draw", 0.0, 0, 0, str(exc)[:160], timeout, clock, code)
             for rule in rules
@@ -216,12 +215,12 @@ def draws_markdown(
         "",
         f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine}; {elapsed:.0f} s in all. "
         "Seeds 0..N-1 of each row, drawn without asking any planner (`dlgp-gen`, `--adversarial` for the "
-        "`adv:` rows); every draw planned by DTS with `--search tree` (a limited discrepancy search "
+        "`adv:` rows, `dlgp-outside-gen` for the `out:` rows); every draw planned by DTS with `--search tree` (a limited discrepancy search "
         "over the TaskGraph's alternatives) and `--search greedy` (the paper's chain), under the spec's "
         "rules and under the "
         "Panda's (`--rules spec|panda`). `infeasible` is proved (the reason is the proof); `exhausted` "
         f"means every alternative (or the search's bound of {MAX_STATES} states) was tried without a plan and "
-        "without a proof; `no layout drawn`: the adversarial generator found no layout of its pattern "
+        "without a proof; `no layout drawn`: the generator found no layout of its pattern "
         f"for that seed (no problem, counted apart). {clock_text}Raw runs: [{csv_link}]({csv_link}).",
         "",
         "| row | rules | search | draws | solved | exhausted | infeasible | timeout | no layout drawn | time median / p95 / max (ms) | mean makespan |",
@@ -354,7 +353,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="dlgp-dts-bench", description=__doc__.split("\n\n")[0])
     parser.add_argument("--draws", type=int, default=0, help="draws per row (0: skip)")
     parser.add_argument(
-        "--rows", default=DRAW_ROWS, help="rows of --draws (adv: for the adversarial generator)"
+        "--rows",
+        default=DRAW_ROWS,
+        help="rows of --draws (adv: for the adversarial generator, out: for the outside generator)",
     )
     parser.add_argument("--rules", default="spec,panda")
     parser.add_argument("--timeout", type=float, default=10.0, help="per DTS run (s)")

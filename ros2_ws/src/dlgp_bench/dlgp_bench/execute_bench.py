@@ -29,7 +29,8 @@ from dlgp_bench.report import recorded_command, replace_marked_section
 BENCH_BEGIN, BENCH_END = "<!-- execute-bench:begin -->", "<!-- execute-bench:end -->"
 DEFAULT_ROWS = "op-6,op-12,tower-8,tower_tool-4,tower_tool-8,adv:op-6,adv:tower-8,adv:tower_tool-4"
 """The rows: ``family-X`` from the generator of the tables, ``adv:family-X`` from the adversarial one
-(another layout distribution: :func:`dlgp_planner.generators.generate_adversarial`)."""
+(another layout distribution: :func:`dlgp_planner.generators.generate_adversarial`), ``out:family-X``
+from the outside generator (:mod:`dlgp_bench.outside_generator`); :class:`~dlgp_bench.problem_rows.Row`."""
 
 
 @dataclass
@@ -53,21 +54,21 @@ PLAN_TIMEOUT = 60.0
 """DTS's time limit per problem (s of the process's CPU time)."""
 
 
-def run_one(family: str, x: int, seed: int, adversarial: bool = False) -> ExecuteRun:
-    """Plan ``family``-``x`` seed ``seed`` (of the adversarial generator if ``adversarial``) with DTS
+def run_one(row_key: str, seed: int) -> ExecuteRun:
+    """Plan the draw ``seed`` of the row ``row_key`` (:class:`~dlgp_bench.problem_rows.Row`) with DTS
     (Panda rules) and carry the plan out."""
     from dlgp_planner.dts import dynamic_tree_search
-    from dlgp_planner.generators import generate, generate_adversarial
 
     from dlgp_bench.execute import execute
-    from dlgp_bench.tables.planner_runs import row_label
+    from dlgp_bench.problem_rows import Row
 
     started = time.perf_counter()
-    problem = (generate_adversarial if adversarial else generate)(family, x, seed)
+    spec = Row.parse(row_key)
+    problem = spec.problem(seed)
     # CPU time of this worker process: a wall-clock limit made 'timeout' a measure of the machine's load
     # (Tower-Tool-8 seed 8: 249 states in 60 s of wall time at load 13, 1992 at load 8)
     plan = dynamic_tree_search(problem, timeout=PLAN_TIMEOUT, clock=time.process_time)
-    row = ("adv " if adversarial else "") + row_label(family, x)
+    row = spec.title
     if not plan.solved:
         return ExecuteRun(
             row, seed, plan.status, plan.reason, 0, plan.time_s, "-", "", 0.0, time.perf_counter() - started
@@ -120,7 +121,8 @@ def markdown(runs: list[ExecuteRun], command: str, machine: str, elapsed: float)
             "",
             f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine}. Each generated problem "
             "(`dlgp-gen FAMILY X --seed S`, seeds 0..N-1, unfiltered; `adv` rows from `dlgp-gen --adversarial`, "
-            "layouts the tables' generator does not make) is planned by DTS under the Panda's "
+            "layouts the tables' generator does not make; `out` rows from `dlgp-outside-gen`, a generator written "
+            "from the documented format alone) is planned by DTS under the Panda's "
             "rules (`dlgp-plan --rules panda`: the hand's footprint, the arm's reach) and its plan carried "
             "out by `dlgp-execute` (the controller at 1 kHz on the MuJoCo Panda, ground-truth poses at 30 Hz "
             "standing in for perception, no re-planning): carried out = every action done and every block "
@@ -198,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--rows",
         default=DEFAULT_ROWS,
-        help="family-X or adv:family-X (adversarial generator), comma separated",
+        help="family-X, adv:family-X (adversarial generator) or out:family-X (outside generator), comma separated",
     )
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--jobs", type=int, default=1, help="problems run at once (one process each)")
@@ -219,16 +221,16 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     args.resume = args.resume or args.report_only
-    rows = []
-    for item in args.rows.split(","):
-        name = item.strip()
-        family, x = name.removeprefix("adv:").rsplit("-", 1)
-        rows.append((family, int(x), name.startswith("adv:")))
-    started, where = time.perf_counter(), machine()
-    from dlgp_bench.tables.planner_runs import row_label
+    from dlgp_bench.problem_rows import Row
 
-    tasks = [(f, x, s, adv) for f, x, adv in rows for s in range(args.seeds)]
-    order = {(("adv " if t[3] else "") + row_label(t[0], t[1]), t[2]): i for i, t in enumerate(tasks)}
+    try:
+        rows = [Row.parse(item) for item in args.rows.split(",")]
+    except ValueError as exc:
+        parser.error(str(exc))
+    started, where = time.perf_counter(), machine()
+    tasks = [(row.key, s) for row in rows for s in range(args.seeds)]
+    titles = {row.key: row.title for row in rows}
+    order = {(titles[key], seed): i for i, (key, seed) in enumerate(tasks)}
     csv_path = Path(args.csv)
     runs: list[ExecuteRun] = []
     held: list[ExecuteRun] = []  # the CSV's runs, of every row and seed: written back where they were
@@ -237,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
         runs = [r for r in held if (r.row, r.seed) in order]
         print(f"resuming: {len(runs)} of {len(tasks)} runs kept from {csv_path}", file=sys.stderr, flush=True)
     kept = {(r.row, r.seed) for r in runs}
-    todo = [t for t in tasks if (("adv " if t[3] else "") + row_label(t[0], t[1]), t[2]) not in kept]
+    todo = [t for t in tasks if (titles[t[0]], t[1]) not in kept]
     not_run = list(todo) if args.report_only else []
     if args.report_only:
         todo = []
@@ -267,8 +269,8 @@ def main(argv: list[str] | None = None) -> int:
         )
     if not_run:
         missing: dict[str, list[int]] = {}
-        for f, x, seed, adv in not_run:
-            missing.setdefault(("adv " if adv else "") + row_label(f, x), []).append(seed)
+        for key, seed in not_run:
+            missing.setdefault(titles[key], []).append(seed)
         listed = "; ".join(f"{row} seeds {', '.join(map(str, seeds))}" for row, seeds in missing.items())
         body += f"\n\nNot run (no machine time left; counted nowhere above): {listed}."
     replace_marked_section(args.out, BENCH_BEGIN, BENCH_END, body)
