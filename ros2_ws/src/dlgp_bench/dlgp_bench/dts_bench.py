@@ -156,15 +156,13 @@ def plan_draws(
     return out
 
 
-def compare_with_reference(
-    family: str, x: int, seed: int, adversarial: bool, rules: str, timeout: float = 60.0
-) -> ReferenceRun:
-    """One small problem: the reference's verdict beside DTS's (see :attr:`ReferenceRun.violation`)."""
+def compare_with_reference(row: str, seed: int, rules: str, timeout: float = 60.0) -> ReferenceRun:
+    """One small problem (draw ``seed`` of ``row``, :class:`~dlgp_bench.problem_rows.Row`): the
+    reference's verdict beside DTS's (see :attr:`ReferenceRun.violation`)."""
     from dlgp_planner.dts import dynamic_tree_search
-    from dlgp_planner.generators import generate, generate_adversarial
     from dlgp_planner.reference_search import reference_search
 
-    problem = (generate_adversarial if adversarial else generate)(family, x, seed)
+    problem = _problem(row, seed)
     ref = reference_search(problem, rules, timeout=timeout)
     dts = dynamic_tree_search(problem, rules=rules, timeout=timeout)
     return ReferenceRun(
@@ -172,16 +170,22 @@ def compare_with_reference(
     )
 
 
-def small_problems(count: int) -> list[tuple[str, int, int, bool]]:
-    """``count`` small problems (family, X, seed, adversarial): every size of :data:`SMALL`, plain and
-    adversarial draws in turn, seeds 0, 1, ..."""
-    out: list[tuple[str, int, int, bool]] = []
+SOURCE_NAMES = {"plain": "", "adv": "adv", "out": "out"}
+"""``--reference-sources`` names of the generators (:data:`dlgp_bench.problem_rows.SOURCES`)."""
+
+
+def small_problems(count: int, sources: Sequence[str] = ("", "adv")) -> list[tuple[str, int]]:
+    """``count`` small problems (row, seed): every size of :data:`SMALL`, from each of ``sources``
+    (:data:`dlgp_bench.problem_rows.SOURCES`) in turn, seeds 0, 1, ..."""
+    from dlgp_bench.problem_rows import Row
+
+    out: list[tuple[str, int]] = []
     seed = 0
     while len(out) < count:
         for family, x in SMALL:
-            for adversarial in (False, True):
+            for source in sources:
                 if len(out) < count:
-                    out.append((family, x, seed, adversarial))
+                    out.append((Row(source, family, x).key, seed))
         seed += 1
     return out
 
@@ -242,13 +246,20 @@ def draws_markdown(
 
 
 def reference_markdown(
-    runs: list[ReferenceRun], command: str, machine: str, elapsed: float, csv_link: str
+    runs: list[ReferenceRun],
+    command: str,
+    machine: str,
+    elapsed: float,
+    csv_link: str,
+    sources: Sequence[str] = ("", "adv"),
 ) -> str:
+    names = {"": "plain", "adv": "adversarial", "out": "the outside generator's"}
+    drawn = " and ".join(names[s] for s in sources)
     lines = [
         "## DTS held to the complete reference search (small problems)",
         "",
         f"Measured with `{command}` on {time.strftime('%Y-%m-%d')}: {machine}; {elapsed:.0f} s in all. "
-        "Problems of 2-4 blocks of every family, plain and adversarial draws; the reference "
+        f"Problems of 2-4 blocks of every family, {drawn} draws; the reference "
         "(`dlgp_planner.reference_search`) is a best-first search complete over a set of parking spots "
         "and pull stops. A violation is a problem where the reference finds a plan and DTS does not, or "
         "where DTS says infeasible and the reference finds a plan. "
@@ -362,6 +373,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--reference", type=int, default=0, help="small problems held to the reference (0: skip)"
     )
+    parser.add_argument(
+        "--reference-sources",
+        default="plain,adv",
+        help="generators of the reference's small problems, comma separated: plain, adv, out",
+    )
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument(
         "--clock", choices=tuple(CLOCKS), default="cpu", help="clock of the draws' time limit and times"
@@ -381,13 +397,16 @@ def main(argv: list[str] | None = None) -> int:
     command = recorded_command("dlgp-dts-bench", sys.argv[1:] if argv is None else argv)
     where = machine()
     rules = [r for r in args.rules.split(",") if r]
+    suffix = f"-{args.tag}" if args.tag else ""
+    unknown = [name for name in args.reference_sources.split(",") if name not in SOURCE_NAMES]
+    if unknown:
+        parser.error(f"--reference-sources: unknown {', '.join(unknown)} (plain, adv, out)")
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         if args.draws:
             from dlgp_bench.tables.baseline_runs import code_fingerprint
 
             started = time.perf_counter()
             code = code_fingerprint()
-            suffix = f"-{args.tag}" if args.tag else ""
             path = Path(args.csv_dir) / f"dts{suffix}.csv"
             journal = journal_path(path)
             row_names = args.rows.split(",")
@@ -445,13 +464,15 @@ def main(argv: list[str] | None = None) -> int:
             print(body)
         if args.reference:
             started = time.perf_counter()
-            tasks2 = [(*p, rule) for p in small_problems(args.reference) for rule in rules]
+            sources = [SOURCE_NAMES[name] for name in args.reference_sources.split(",")]
+            tasks2 = [(*p, rule) for p in small_problems(args.reference, sources) for rule in rules]
             refs = _run_all(pool, compare_with_reference, tasks2, "reference")
-            path = Path(args.csv_dir) / "dts-reference.csv"
+            path = Path(args.csv_dir) / f"dts-reference{suffix}.csv"
             _write(path, refs)
             link = f"{Path(args.csv_dir).name}/{path.name}"
-            body = reference_markdown(refs, command, where, time.perf_counter() - started, link)
-            replace_marked_section(args.out, REF_BEGIN, REF_END, body)
+            body = reference_markdown(refs, command, where, time.perf_counter() - started, link, sources)
+            begin, end = (m.replace("dts-reference", f"dts-reference{suffix}") for m in (REF_BEGIN, REF_END))
+            replace_marked_section(args.out, begin, end, body)
             print(body)
     return 0
 
