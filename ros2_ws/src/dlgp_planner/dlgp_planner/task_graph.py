@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from dlgp_interfaces.actions import Action, BlockTarget, HolderTarget, TableTarget, Target
-from dlgp_interfaces.hand import AXES, GraspSite
+from dlgp_interfaces.hand import AXES, GraspSite, grasp_reachable
 from dlgp_interfaces.problem import HoldingGoal, TowerGoal
 
 from dlgp_planner import geometry as geo
@@ -34,7 +34,14 @@ from dlgp_planner.feasibility import (
     pick_conflicts,
     pull_conflicts,
 )
-from dlgp_planner.grasps import grasp_conflicts, option_checks, pick_options, pick_site, place_site
+from dlgp_planner.grasps import (
+    grasp_conflicts,
+    option_checks,
+    pick_options,
+    pick_rel_max,
+    pick_site,
+    place_site,
+)
 from dlgp_planner.hand_regions import grasp_keep_regions, placement_options
 from dlgp_planner.placement import (
     ForbiddenRegion,
@@ -563,7 +570,29 @@ class TaskGraph:
                 ]
                 return [*pulls, free]
             return [free]
+        if "grasp_unreachable" in by_kind and self._regrasp_helps(state, step):
+            # the arm reaches the block where it stands, but no option it can take there reaches the
+            # target: put it down on the way (another azimuth, all four options free) and take it again
+            assert step.to is not None
+            target_xy = state.xy(step.to.block) if isinstance(step.to, BlockTarget) else None
+            if isinstance(step.to, TableTarget):
+                target_xy = np.asarray(step.to.pose[:2], dtype=float)
+            return [Step("move", step.object, None, f"{step.object} down to be grasped again", target_xy)]
         return "dead end: " + "; ".join(str(c) for c in conflicts)
+
+    @staticmethod
+    def _regrasp_helps(state: WorldState, step: Step) -> bool:
+        """Whether ``step`` moves a block to a fixed target whose pick some option reaches where the
+        block stands: then only the place is out of reach for the options taken there."""
+        if step.kind != "move" or step.to is None or not state.is_block(step.object):
+            return False
+        if not isinstance(step.to, BlockTarget | TableTarget):
+            return False
+        max_rel = pick_rel_max(state, step.object)
+        return any(
+            grasp_reachable(pick_site(state, step.object, k), max_rel)
+            for k in pick_options(state, step.object)
+        )
 
     def _pending_pulls(self, state: WorldState) -> list[str]:
         """Goal blocks on the table beyond r_max (a plan must pull them), nearest to the hook's reach first."""
