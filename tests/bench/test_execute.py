@@ -77,3 +77,11 @@ def test_execute_bench_writes_its_section(tmp_path: Path) -> None:
     assert "Tabulated by `--report-only`" in text
     # the CSV keeps the runs of the rows this report did not ask for (adv Tower-2), as they were
     assert runs.read_text() == before
+    # a tagged section stands beside the untagged one; the outside generator's rows are named so
+    tagged = bench("out:tower-2", "--report-only", "--tag", "out")
+    assert tagged.returncode == 0, tagged.stderr
+    text = md.read_text()
+    assert "<!-- execute-bench-out:begin -->" in text and "<!-- execute-bench:begin -->" in text
+    assert "Not run (no machine time left; counted nowhere above): out Tower-2 seeds 0." in text
+    bad = bench("new:tower-2", "--report-only")
+    assert bad.returncode == 2 and "expected family-X" in bad.stderr

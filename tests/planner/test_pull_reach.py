@@ -14,13 +14,15 @@ import mujoco
 import numpy as np
 import pytest
 from dlgp_interfaces.actions import Action, TableTarget
-from dlgp_interfaces.hook import HookGeometry, holder_rails
+from dlgp_interfaces.hook import HOOK_GAP, HookGeometry, holder_rails
+from dlgp_interfaces.problem import parse_problem
 from dlgp_planner.generators import generate, generate_adversarial
 from dlgp_planner.placement import ForbiddenRegion
 from dlgp_planner.pull_reach import pull_hand_conflicts, pull_reach, pull_sweep, sweep_regions
 from dlgp_planner.state import WorldState
 from dlgp_sim.hook import HOLDER_BODY
 from dlgp_sim.scene_builder import build_scene
+from support.problems import problem_document
 
 
 def _seed4_before_the_pull() -> WorldState:
@@ -129,3 +131,41 @@ def test_a_block_set_down_outside_the_sweep_regions_is_never_in_that_pulls_way(s
                 inside += not outside
                 assert not (outside and blocked), (b, c, xy)
     assert checked > 100 and inside > 10
+
+
+def _block_behind(distance: float, side: float = 0.0) -> WorldState:
+    """G at r = 0.80 m on the x axis, F ``distance`` further out (and ``side`` to its left), both
+    beyond reach; the hook in the hand."""
+    blocks = [
+        {"name": "A", "height": 0.05, "pose": [0.45, 0.3, 0.0]},
+        {"name": "G", "height": 0.06, "pose": [0.80, 0.0, 0.0]},
+        {"name": "F", "height": 0.08, "pose": [0.80 + distance, side, 0.0]},
+    ]
+    doc = problem_document(
+        "behind", "tower_tool", blocks, {"tower": {"base": [0.5, 0.0], "order": ["A", "G"]}}
+    )
+    state = WorldState.initial(parse_problem(doc))
+    return state.apply(Action("pick", "hook"))
+
+
+def test_a_column_where_the_pad_comes_down_behind_the_block_stops_the_pull() -> None:
+    """Outside Tower-Tool-8 seed 12: F 11 cm behind G on its line; in MuJoCo the pad came down on F and
+    the drag stalled at once. The landing rectangle (pad and foot, 2.5 cm beyond G's far face) meets
+    F's footprint, so the pull is refused naming F; 20 cm behind, or 25 cm to the side, F is clear."""
+    state = _block_behind(0.11)
+    t0, t1, e0, e1 = pull_sweep(state, "G").landing()
+    assert t0 < 0.80 + 0.025 + HOOK_GAP < t1 and e0 < 0.0 < e1
+    assert [c.blocker for c in pull_hand_conflicts(state, "G")] == ["F"]
+    assert pull_hand_conflicts(_block_behind(0.20), "G") == []
+    assert pull_hand_conflicts(_block_behind(0.11, 0.25), "G") == []
+
+
+def test_the_placements_of_a_future_pull_keep_out_of_where_its_pad_comes_down() -> None:
+    """``sweep_regions`` holds the landing too, grown by the circumscribed radius: a block put down 11
+    cm behind G is inside it, 20 cm behind outside."""
+    state = _block_behind(0.20)
+    regions = [ForbiddenRegion.from_polygon("sweep", poly) for poly in sweep_regions(state, "G", 0.05)]
+    inside = np.array([[0.91, 0.0]])
+    outside = np.array([[1.0, 0.0]])
+    assert any(float(r.depth(inside)[0]) < 0.0 for r in regions)
+    assert not any(float(r.depth(outside)[0]) < 0.0 for r in regions)

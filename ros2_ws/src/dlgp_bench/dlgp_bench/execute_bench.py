@@ -93,7 +93,9 @@ def _pct(k: int, n: int) -> str:
     return f"{k}/{n} ({100.0 * k / n:.0f} %)" if n else "-"
 
 
-def markdown(runs: list[ExecuteRun], command: str, machine: str, elapsed: float) -> str:
+def markdown(
+    runs: list[ExecuteRun], command: str, machine: str, elapsed: float, csv_name: str = "execute.csv"
+) -> str:
     """The section: per row, the planner's outcomes and the plans carried out, then every failure."""
     rows = list(dict.fromkeys(r.row for r in runs))
     table = [
@@ -129,7 +131,7 @@ def markdown(runs: list[ExecuteRun], command: str, machine: str, elapsed: float)
             "within 2 cm of where the plan puts it. Problems without a plan are counted with the planner's "
             "status; `infeasible` is proved (the reason is the proof); DTS's time limit is "
             f"{PLAN_TIMEOUT:.0f} s of the process's CPU time. Raw runs: "
-            "[benchmarks/execute.csv](benchmarks/execute.csv).",
+            f"[benchmarks/{csv_name}](benchmarks/{csv_name}).",
             "",
             *table,
             "",
@@ -207,6 +209,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="docs/benchmarks.md")
     parser.add_argument("--csv", default="docs/benchmarks/execute.csv")
     parser.add_argument(
+        "--tag", default="", help="suffix of the section's markers in --out (sections kept apart), e.g. out"
+    )
+    parser.add_argument(
         "--resume",
         action="store_true",
         help="keep the runs the CSV already holds for these rows and seeds, run only the others "
@@ -259,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     runs.sort(key=lambda r: order[(r.row, r.seed)])
     write_runs(csv_path, _with_held(held, runs))
     command = recorded_command("dlgp-execute-bench", sys.argv[1:] if argv is None else argv)
-    body = markdown(runs, command, where, time.perf_counter() - started)
+    body = markdown(runs, command, where, time.perf_counter() - started, csv_path.name)
     if args.report_only:
         summed = sum(r.wall_s for r in runs)
         body = re.sub(
@@ -273,7 +278,11 @@ def main(argv: list[str] | None = None) -> int:
             missing.setdefault(titles[key], []).append(seed)
         listed = "; ".join(f"{row} seeds {', '.join(map(str, seeds))}" for row, seeds in missing.items())
         body += f"\n\nNot run (no machine time left; counted nowhere above): {listed}."
-    replace_marked_section(args.out, BENCH_BEGIN, BENCH_END, body)
+    begin, end = (
+        m.replace("execute-bench", f"execute-bench-{args.tag}") if args.tag else m
+        for m in (BENCH_BEGIN, BENCH_END)
+    )
+    replace_marked_section(args.out, begin, end, body)
     print(body)
     return 0
 

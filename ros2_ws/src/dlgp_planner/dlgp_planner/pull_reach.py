@@ -30,10 +30,13 @@ from dlgp_interfaces.hand import (
     PALM_HALF_ALONG,
     PLAN_SLACK,
     REACH_MARGIN,
+    TOUCH_TOL,
     finger_half_extents,
     grasp_opening,
     palm_half_across,
     reach_annulus,
+    rectangle,
+    rectangles_overlap,
 )
 from dlgp_interfaces.hook import DRAG_HEIGHT, HOOK_GAP, HookGeometry, holder_rails, tool_grasp_delta
 from dlgp_interfaces.problem import Problem
@@ -168,13 +171,23 @@ class PullSweep:
     foot (which spans the block, toward +e). A fixture on the table (the holder's rails) must keep out
     of their sweep (:meth:`fixture_stop`)."""
 
+    def landing(self) -> tuple[float, float, float, float]:
+        """Where the elbow pad and the foot come down behind the block (t from, t to, e from, e to; m,
+        in the pull's frame, grown by the clearance and the slack): the drag then moves them toward
+        the base, behind the block, so only a column here meets them."""
+        t_lo, t_hi, e_lo, e_hi = self.low_parts[2]
+        start = self.r0 - self.cx + HOOK_GAP
+        return start + t_lo, start + t_hi, -self.ay + e_lo, -self.ay + e_hi
+
     def reached_at(self, state: WorldState, obj: str) -> dict[str, float]:
         """For every other column in the sweep's way, the stop s (m) at which the sweep reaches it
-        (<= 0: in the way already where the drag begins)."""
+        (<= 0: in the way already where the drag begins, or where the pad and the foot come down behind
+        the block, :meth:`landing`)."""
         u = np.array(self.u)
         v = np.array([-u[1], u[0]])
         rho = state.problem.size / math.sqrt(2.0)
         start = self.r0 - self.cx + HOOK_GAP
+        land = self.landing() if len(self.low_parts) > 2 else None
         out: dict[str, float] = {}
         for c in state.columns():
             if c == obj:
@@ -187,7 +200,31 @@ class PullSweep:
                     continue
                 s_c = self.r0 - self.cx - below - t_c - rho
                 out[c] = min(out.get(c, math.inf), s_c)
+            if land is not None and self._lands_on(state, c, land, u, v, t_c, e_c, rho):
+                out[c] = min(out.get(c, math.inf), 0.0)
         return out
+
+    @staticmethod
+    def _lands_on(
+        state: WorldState,
+        column: str,
+        land: tuple[float, float, float, float],
+        u: np.ndarray,
+        v: np.ndarray,
+        t_c: float,
+        e_c: float,
+        rho: float,
+    ) -> bool:
+        """Whether ``column``'s footprint (its base's square, centre at ``t_c``, ``e_c``) meets the
+        :meth:`landing` rectangle ``land`` (circumscribed circles first, then the separating axis test)."""
+        t0, t1, e0, e1 = land
+        if not (t0 - rho <= t_c <= t1 + rho and e0 - rho <= e_c <= e1 + rho):
+            return False
+        rect = np.array([t * u + e * v for t, e in ((t0, e0), (t1, e0), (t1, e1), (t0, e1))])
+        x, y = state.xy(column)
+        half = state.problem.size / 2.0
+        square = rectangle(float(x), float(y), state.seated_yaw(column), half, half)
+        return rectangles_overlap(rect, square, TOUCH_TOL)
 
     def fixture_stop(self, state: WorldState) -> float:
         """The stop s (m) at which the parts that come down to the table meet a fixture of the scene (the
@@ -258,7 +295,8 @@ def pull_sweep(state: WorldState, obj: str) -> PullSweep:
 def sweep_regions(state: WorldState, obj: str, placed_height: float) -> list[np.ndarray]:
     """World polygons (ccw, m) that a future pull of ``obj`` as far as ``r_to_min`` sweeps with the hand
     and the hook, for the centre of a block ``placed_height`` tall put down now: the handle's and
-    fingers' bands always, the palm's when the block is taller than the palm's floor, each grown by
+    fingers' bands always, the palm's when the block is taller than the palm's floor, where the pad and
+    the foot come down behind the block (:meth:`PullSweep.landing`), each grown by
     the block's circumscribed radius (``size / sqrt 2``, whatever its yaw) and
     :data:`~dlgp_planner.geometry.PLANNER_MARGIN`, as :meth:`PullSweep.reached_at` judges a column in
     the way. A placement whose centre keeps out of them leaves that pull possible.
@@ -280,4 +318,7 @@ def sweep_regions(state: WorldState, obj: str, placed_height: float) -> list[np.
         e0, e1 = -sweep.ay - half_e - grow, -sweep.ay + half_e + grow
         corners = [(t_in, e0), (t_out, e0), (t_out, e1), (t_in, e1)]
         out.append(np.array([t * u + e * v for t, e in corners]))
+    t0, t1, e0, e1 = sweep.landing()
+    corners = [(t0 - grow, e0 - grow), (t1 + grow, e0 - grow), (t1 + grow, e1 + grow), (t0 - grow, e1 + grow)]
+    out.append(np.array([t * u + e * v for t, e in corners]))
     return out
