@@ -1,7 +1,10 @@
 """Layouts of the outside generator (``dlgp-outside-gen``, committed as problem files) on which DTS under
-the Panda's rules ended ``exhausted`` or ran out of time although a plan exists, each with the rule that
-now plans it: a re-grasp on the way to a target no grasp taken where the block stands reaches, and the
-tower that must not take a goal block's last grasp axis (put on the base, or grown)."""
+the Panda's rules ended ``exhausted`` or ran out of time although a plan exists, or had no proof where
+none exists, each with the rule that now answers it: a re-grasp on the way to a target no grasp taken
+where the block stands reaches; the tower that must not take a goal block's last grasp axis (put on
+the base, or grown); the columns where a pull's sweep ends before every stop, moved first; and the
+removal relaxation's proofs for pulls with no stop on fixed ground, blocks beyond r_max, and a pad
+that would come down on a column."""
 
 from __future__ import annotations
 
@@ -95,3 +98,36 @@ def test_a_grown_tower_does_not_take_the_last_axis_of_a_block_still_to_come() ->
     first_h = objects.index("H")
     e_to_base = next(i for i, a in enumerate(actions) if a.object == "E" and i > objects.index("E"))
     assert first_h < e_to_base
+
+
+def test_columns_where_a_pulls_sweep_ends_before_every_stop_are_moved_first() -> None:
+    """Tower-Tool-8 seed 58: A (r = 0.84 m) is the tower's bottom block, and the base lies beside its
+    pull's line, so every stop between r = 0.58 and 0.73 m is in the base's keep-out; the stops nearer
+    the base are cut off by the hand's sweep meeting E, then H. DTS moves them and pulls A further."""
+    actions = _planned(_problem("outside-tower-tool-8-s58"))
+    pull = next(i for i, a in enumerate(actions) if a.kind == "pull" and a.object == "A")
+    assert {"E", "H"} <= {a.object for a in actions[:pull]}
+
+
+def test_without_the_sweeps_end_the_pull_is_a_dead_end(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(TaskGraph, "_sweep_end_blocker", lambda self, state, obj, problems, exp: [])
+    result = dynamic_tree_search(_problem("outside-tower-tool-8-s58"), rules="panda", timeout=30.0)
+    assert result.status == "exhausted" and "no stop once the hook is in the hand" in result.reason
+
+
+@pytest.mark.parametrize(
+    ("name", "why"),
+    [
+        # every stop of C's ray lies on the resting hook (its holder mirrored to y = +0.43 m)
+        ("outside-tower-tool-4-s40", "no stop on its ray clear of the holder, the resting hook"),
+        # D (r = 0.77 m) is beyond r_max, and its pull's pad would come down on E behind it
+        ("outside-tower-tool-8-s1", "too_far object=D"),
+        # G's pad would come down on F, 11 cm behind it (in MuJoCo the drag stalled at once)
+        ("outside-tower-tool-8-s12", "the hand or the hook would meet F"),
+    ],
+)
+def test_layouts_that_no_plan_carries_out_are_proved_so_at_once(name: str, why: str) -> None:
+    """Each of these ran to the time limit (or was planned with a pull that stalled in MuJoCo)."""
+    result = dynamic_tree_search(_problem(name), rules="panda", timeout=30.0)
+    assert result.status == "infeasible" and why in result.reason, result.reason
+    assert result.time_s < 1.0

@@ -190,7 +190,7 @@ def test_the_hook_is_not_fetched_for_a_pull_that_will_have_no_stop_and_the_colum
         subs = graph.sub_goals(scene, pull, candidates[0][1])
         assert not isinstance(subs, str) and [(s.kind, s.object) for s in subs] == [("move", "F")]
     # under the spec's rules there are no hand regions to blame
-    assert TaskGraph(solve_planar, rules="spec")._stop_blockers("H", [], Expansion()) == []
+    assert TaskGraph(solve_planar, rules="spec")._stop_blockers(state, "H", [], Expansion()) == []
     result = dynamic_tree_search(generate("tower_tool", 8, seed=84), timeout=60.0, clock=time.process_time)
     assert result.solved and result.extra["states"] < 500
     # a pull that has a stop still asks for the hook: the state before the first "pick hook" of

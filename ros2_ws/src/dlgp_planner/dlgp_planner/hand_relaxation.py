@@ -29,14 +29,16 @@ from dlgp_interfaces.hand import PICK_REL_MAX, PLACE_REL_MAX, grasp_depth, grasp
 from dlgp_interfaces.problem import HoldingGoal, TowerGoal
 
 from dlgp_planner import geometry as geo
-from dlgp_planner.feasibility import obstructing_neighbours
+from dlgp_planner.feasibility import obstructing_neighbours, reach_conflicts
 from dlgp_planner.grasps import (
     blockers,
     option_checks,
     pick_options,
     tool_site,
 )
-from dlgp_planner.pull_reach import pull_hand_conflicts, pull_reach
+from dlgp_planner.placement import pull_placement_problem
+from dlgp_planner.planar_solver import solve_planar
+from dlgp_planner.pull_reach import pull_hand_conflicts, pull_reach, restrict_pull
 from dlgp_planner.pull_stops import pull_stop_conflicts, stops_left
 from dlgp_planner.state import HAND, TABLE, WorldState
 
@@ -75,6 +77,8 @@ class Relaxation:
             return "; ".join(
                 c.detail if not c.blocker else f"the hand or the hook would meet {c.blocker}" for c in hand
             )
+        if not _has_stop(scene, block):
+            return "no stop on its ray clear of the holder, the resting hook, the tower base and the columns left"
         return None
 
     def _why_not_taken(self, block: str) -> str:
@@ -83,6 +87,9 @@ class Relaxation:
             return f"{block} is not on the table"
         if not scene.is_clear(block):
             return f"{scene.top_of(block)} stays on top of it"
+        reach = reach_conflicts(scene, block)
+        if reach:
+            return "; ".join(str(c) for c in reach)
         obstructing = obstructing_neighbours(scene, block)
         if obstructing:
             return f"{', '.join(obstructing)} obstruct{'s' if len(obstructing) == 1 else ''} it"
@@ -105,7 +112,9 @@ def _tool_available(scene: WorldState, in_hand: bool) -> bool:
 
 
 def _takeable(scene: WorldState, block: str) -> bool:
-    if obstructing_neighbours(scene, block):
+    # the spec's reach first: the arm's own reach at table heights goes beyond r_max, but no pick may
+    # (outside Tower-Tool-8 seed 1: D at r = 0.771 m counted as taken, so no proof, and DTS ran out of time)
+    if reach_conflicts(scene, block) or obstructing_neighbours(scene, block):
         return False
     return any(c.usable for c in option_checks(scene, block, None, pick_options(scene, block)))
 
@@ -133,7 +142,24 @@ def _pullable(scene: WorldState, block: str, tool_in_hand: bool) -> bool:
         return False
     # with the columns still standing: a stop left along the ray, and a sweep of the hand and the hook
     # that meets none of them before the block is in reach (both only get easier as columns go)
-    return stops_left(scene, block) > 0.0 and not pull_hand_conflicts(scene, block)
+    return (
+        stops_left(scene, block) > 0.0 and not pull_hand_conflicts(scene, block) and _has_stop(scene, block)
+    )
+
+
+def _has_stop(scene: WorldState, block: str) -> bool:
+    """Whether a pull of ``block`` has a stop in ``scene`` as DTS would place it (the placement problem
+    of its stop, :func:`~dlgp_planner.placement.pull_placement_problem` with the resting hook's
+    footprint, cut where the hand can follow and where its sweep meets a column or a fixture,
+    :func:`~dlgp_planner.pull_reach.restrict_pull`; without the hand's regions of the grasp options,
+    which only take stops away). Columns only take stops away, so none here means none in any state
+    where these columns stand (outside Tower-Tool-4 seeds 40, 144, 193: every stop of the far block's
+    ray lay on the resting hook, and the search ran to its time limit)."""
+    p = scene.problem
+    assert p.tool is not None
+    with_hook = scene if scene.held == p.tool.name else scene.apply(Action("pick", p.tool.name))
+    prob = pull_placement_problem(with_hook, block, [with_hook.xy(block)], resting_hook=True)
+    return solve_planar(restrict_pull(prob, p, with_hook, block)).ok
 
 
 def relax(state: WorldState) -> Relaxation:

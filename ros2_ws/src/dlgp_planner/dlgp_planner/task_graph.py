@@ -51,7 +51,7 @@ from dlgp_planner.placement import (
     pull_placement_problem,
     table_placement_problem,
 )
-from dlgp_planner.pull_reach import pull_hand_conflicts, restrict_pull, sweep_regions
+from dlgp_planner.pull_reach import pull_hand_conflicts, pull_reach, pull_sweep, restrict_pull, sweep_regions
 from dlgp_planner.pull_stops import pull_stop_conflicts
 from dlgp_planner.state import TABLE, WorldState
 from dlgp_planner.tower_obstruction import obstruction_conflicts
@@ -217,7 +217,7 @@ class TaskGraph:
                     detail = f"pull {step.object}: no stop once the hook is in the hand"
                     yield (
                         step,
-                        self._stop_blockers(step.object, stops, exp)
+                        self._stop_blockers(with_hook, step.object, stops, exp)
                         or [Conflict("no_placement", step.object, detail=detail)],
                     )
                     return
@@ -270,7 +270,7 @@ class TaskGraph:
         park = limit > 1 and step.kind != "pull"  # other columns too, after the table (lazily)
         if not found:
             label = problems[0][1].label if problems else step.object
-            blocked = self._stop_blockers(step.object, problems, exp) if step.kind == "pull" else []
+            blocked = self._stop_blockers(state, step.object, problems, exp) if step.kind == "pull" else []
             yield step, blocked or [Conflict("no_placement", step.object, detail=f"{label}: {status}")]
             for variant in self._column_variants(state, step, reserved) if park else []:
                 yield variant, self.conflicts(state, variant.action())
@@ -300,15 +300,22 @@ class TaskGraph:
             yield variant, self.conflicts(state, variant.action())
 
     def _stop_blockers(
-        self, obj: str, problems: list[tuple[int | None, PlacementProblem]], exp: Expansion
+        self,
+        state: WorldState,
+        obj: str,
+        problems: list[tuple[int | None, PlacementProblem]],
+        exp: Expansion,
     ) -> list[Conflict]:
-        """Under the hand's rules, for a pull of ``obj`` whose stop ``problems`` are all infeasible: the
-        columns whose hand regions there (``hand(X)``, ``arm(X)``: the hand at the stop would touch
-        column X, or the arm pass over it, :func:`~dlgp_planner.hand_regions.release_regions`) alone
-        leave no stop, each as a ``pull_stop_hand_blocked`` conflict (move X's top), in the order the
-        regions come. Empty when no single column is to blame (or the spec's rules):
+        """Under the hand's rules, for a pull of ``obj`` in ``state`` whose stop ``problems`` are all
+        infeasible: the columns whose hand regions there (``hand(X)``, ``arm(X)``: the hand at the stop
+        would touch column X, or the arm pass over it, :func:`~dlgp_planner.hand_regions.release_regions`)
+        alone leave no stop, each as a ``pull_stop_hand_blocked`` conflict (move X's top), in the order
+        the regions come; failing those, the column where the hand's and the hook's sweep ends before
+        every stop (:meth:`~dlgp_planner.pull_reach.PullSweep.reached_at`), if the pull has a stop once
+        the sweep may go on past it. Empty when no single column is to blame (or the spec's rules):
         the pull is then a dead end. Tower-Tool-8 seed 84: the tall column of E and F stood where
-        the arm would pass to take H at any stop of H's pull."""
+        the arm would pass to take H at any stop of H's pull; outside Tower-Tool-8 seed 58: the sweep
+        of A's pull met E after 0.12 m, where every stop left lay in the tower base's keep-out."""
         if not self.hand:
             return []
         columns: list[str] = []
@@ -330,7 +337,47 @@ class TaskGraph:
                 if result.ok:
                     out.append(Conflict("pull_stop_hand_blocked", obj, column, "the hand at every stop"))
                     break
-        return out
+        return out or self._sweep_end_blocker(state, obj, problems, exp)
+
+    def _sweep_end_blocker(
+        self,
+        state: WorldState,
+        obj: str,
+        problems: list[tuple[int | None, PlacementProblem]],
+        exp: Expansion,
+    ) -> list[Conflict]:
+        """The columns at which the sweep of ``obj``'s pull ends (a stop beyond one is refused), nearest
+        first, as ``pull_stop_hand_blocked`` conflicts: the fewest nearest ones whose removal lets the
+        pull's line reach on to a stop of the ``problems`` (up to the next column, a fixture, or where
+        the hand can follow). Empty if even with all of them gone there is none."""
+        p = state.problem
+        if p.tool is None or not problems:
+            return []
+        sweep = pull_sweep(state, obj)
+        ends = sorted((s, c) for c, s in sweep.reached_at(state, obj).items() if s > 0.0)
+        if not ends:
+            return []
+        r0 = geo.radius(state.xy(obj))
+        limit = min(r0 - pull_reach(p).r_to_min, r0 - p.r_min, sweep.fixture_stop(state))
+        for k in range(1, len(ends) + 1):
+            further = (ends[k][0] if k < len(ends) else limit) - geo.PLANNER_MARGIN
+            further = min(further, limit - geo.PLANNER_MARGIN)
+            for _, prob in problems:
+                assert prob.line is not None
+                start, direction, s_lo, s_hi = prob.line
+                if further <= s_hi + geo.CHECK_TOL:
+                    continue
+                line = (start, direction, s_lo, further)
+                result = self.solve_placement(replace(prob, line=line, _halfplanes=None))
+                exp.placements.append(result)
+                if result.ok:
+                    return [
+                        Conflict(
+                            "pull_stop_hand_blocked", obj, c, f"the hand's sweep ends at it after {s:.3f} m"
+                        )
+                        for s, c in ends[:k]
+                    ]
+        return []
 
     def _pull_problems(self, state: WorldState, step: Step) -> list[tuple[int | None, PlacementProblem]]:
         """The placement problems of the stop of pull ``step`` in ``state`` (one per grasp option of the
