@@ -358,7 +358,10 @@ class TaskGraph:
         if not ends:
             return []
         r0 = geo.radius(state.xy(obj))
-        limit = min(r0 - pull_reach(p).r_to_min, r0 - p.r_min, sweep.fixture_stop(state))
+        # the line no further than the spec's own sweep allows (its columns are not the hand's to blame)
+        spec_line = pull_placement_problem(state, obj, [state.xy(obj)], resting_hook=True).line
+        assert spec_line is not None
+        limit = min(r0 - pull_reach(p).r_to_min, spec_line[3], sweep.fixture_stop(state))
         for k in range(1, len(ends) + 1):
             further = (ends[k][0] if k < len(ends) else limit) - geo.PLANNER_MARGIN
             further = min(further, limit - geo.PLANNER_MARGIN)
