@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,9 @@ from dlgp_interfaces.problem import TowerGoal, parse_problem
 from dlgp_planner import geometry as geo
 from dlgp_planner.feasibility import obstructing_neighbours
 from dlgp_planner.state import WorldState
+
+BIN = Path(sys.executable).parent
+"""The environment's scripts (the console scripts of the packages live beside its python)."""
 
 ROWS = [("op", 2), ("op", 6), ("op", 12), ("tower", 2), ("tower", 8), ("tower_tool", 3), ("tower_tool", 8)]
 
@@ -82,16 +86,18 @@ def test_bad_arguments_are_refused() -> None:
 def test_the_command_writes_a_problem_that_dlgp_plan_reads(tmp_path: Path) -> None:
     out = tmp_path / "p.json"
     done = subprocess.run(
-        ["dlgp-outside-gen", "tower", "4", "--seed", "3", "--out", str(out)], capture_output=True, text=True
+        [str(BIN / "dlgp-outside-gen"), "tower", "4", "--seed", "3", "--out", str(out)],
+        capture_output=True,
+        text=True,
     )
     assert done.returncode == 0, done.stderr
     plan = subprocess.run(
-        ["dlgp-plan", str(out), "--rules", "spec", "-o", str(tmp_path / "plan.json")],
+        [str(BIN / "dlgp-plan"), str(out), "--rules", "spec", "-o", str(tmp_path / "plan.json")],
         capture_output=True,
         text=True,
     )
     assert plan.returncode in (0, 1, 3), plan.stderr  # solved, infeasible (proved) or exhausted: a verdict
-    bad = subprocess.run(["dlgp-outside-gen", "op", "1"], capture_output=True, text=True)
+    bad = subprocess.run([str(BIN / "dlgp-outside-gen"), "op", "1"], capture_output=True, text=True)
     assert bad.returncode == 2 and "2..40 blocks" in bad.stderr
 
 
