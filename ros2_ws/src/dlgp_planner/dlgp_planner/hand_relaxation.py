@@ -1,15 +1,17 @@
 """A proof that the hand can never carry out a problem: the removal relaxation.
 
-Relax the problem: a block that can be taken (picked with a usable grasp option, :mod:`dlgp_planner.grasps`,
-and not obstructed under the spec's rule) or pulled (a clear table-level block the hand holding the
-hook reaches, far enough out for a pull to end where the hand follows, :mod:`dlgp_planner.pull_reach`,
-while the hook can be taken, with a stop left along its ray by the columns still standing,
-:func:`~dlgp_planner.pull_stops.stops_left`, and a sweep of the hand and the hook that meets none of
-them before the block is in reach, :func:`~dlgp_planner.pull_reach.pull_hand_conflicts`) vanishes
+Relax the problem: a block that can be taken (within the spec's reach, picked with a usable grasp
+option, :mod:`dlgp_planner.grasps`, and not obstructed under the spec's rule) or pulled (a clear
+table-level block the hand holding the hook reaches, far enough out for a pull to end where the hand
+follows, :mod:`dlgp_planner.pull_reach`, while the hook can be taken, with a stop left along its ray
+by the columns still standing, :func:`~dlgp_planner.pull_stops.stops_left`, a sweep of the hand and
+the hook that meets none of them before the block is in reach,
+:func:`~dlgp_planner.pull_reach.pull_hand_conflicts`, and a stop that DTS's placement problem of it
+allows, :func:`_has_stop`) vanishes
 from the table for good. Vanishing is more than any
 plan can do: a plan puts every block it takes somewhere, where it can only get in the way. And the hand's
 rules are monotone: removing a column never blocks a grasp (it only frees sites and lowers columns).
-The pull's two conditions are monotone too: a column takes stops away and meets the sweep wherever
+The pull's conditions are monotone too: a column takes stops away and meets the sweep wherever
 it stands, taller or not, and in any plan's state the columns that the relaxation leaves standing
 stand where they stood, at least as tall (the argument of :mod:`dlgp_planner.spec_relaxation`).
 So the set of blocks that the relaxation removes, by repeating this until nothing changes, contains

@@ -310,9 +310,9 @@ class TaskGraph:
         infeasible: the columns whose hand regions there (``hand(X)``, ``arm(X)``: the hand at the stop
         would touch column X, or the arm pass over it, :func:`~dlgp_planner.hand_regions.release_regions`)
         alone leave no stop, each as a ``pull_stop_hand_blocked`` conflict (move X's top), in the order
-        the regions come; failing those, the column where the hand's and the hook's sweep ends before
-        every stop (:meth:`~dlgp_planner.pull_reach.PullSweep.reached_at`), if the pull has a stop once
-        the sweep may go on past it. Empty when no single column is to blame (or the spec's rules):
+        the regions come; failing those, the nearest columns where the hand's and the hook's sweep
+        ends before every stop (:meth:`_sweep_end_blocker`), if the pull has a stop once the sweep may
+        go on past them. Empty when no column is to blame so (or the spec's rules):
         the pull is then a dead end. Tower-Tool-8 seed 84: the tall column of E and F stood where
         the arm would pass to take H at any stop of H's pull; outside Tower-Tool-8 seed 58: the sweep
         of A's pull met E after 0.12 m, where every stop left lay in the tower base's keep-out."""
