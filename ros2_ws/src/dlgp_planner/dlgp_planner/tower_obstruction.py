@@ -37,29 +37,30 @@ def pending_blocks(state: WorldState) -> list[str]:
     return list(goal.order[state.settled_tower() :])
 
 
-def _raises_tower(state: WorldState, action: Action) -> bool:
-    """Whether ``action`` puts the tower's bottom block on the base or a block on the tower's column."""
+def raised_tower(state: WorldState, action: Action, at_base: bool = True) -> str | None:
+    """The tower's bottom block if ``action`` puts it on the base (within ``BASE_TOL``) or puts a block
+    on its column, else None. ``at_base``: the column counts only while the bottom block stands at the
+    base (the tower is begun); else any column whose base is the bottom block counts."""
     goal = state.problem.goal
     if not isinstance(goal, TowerGoal) or action.kind not in ("move", "place"):
-        return False
+        return None
     bottom = goal.order[0]
     if isinstance(action.to, TableTarget):
         near = float(np.hypot(action.to.pose[0] - goal.base[0], action.to.pose[1] - goal.base[1]))
-        return action.object == bottom and near <= geo.BASE_TOL
+        return bottom if action.object == bottom and near <= geo.BASE_TOL else None
     if isinstance(action.to, BlockTarget) and state.support.get(bottom) == TABLE:
-        return state.settled_tower() >= 1 and state.column_base(action.to.block) == bottom
-    return False
+        begun = not at_base or state.settled_tower() >= 1
+        return bottom if begun and state.column_base(action.to.block) == bottom else None
+    return None
 
 
 def obstruction_conflicts(state: WorldState, action: Action) -> list[Conflict]:
     """``tower_obstruction`` conflicts of ``action`` in ``state``: the goal blocks still to be placed
     (not in the hand, not in the tower's column) that the tower would obstruct once ``action`` is done.
     Empty for an action that does not raise the tower."""
-    if not _raises_tower(state, action):
+    bottom = raised_tower(state, action)
+    if bottom is None:
         return []
-    goal = state.problem.goal
-    assert isinstance(goal, TowerGoal)
-    bottom = goal.order[0]
     after = state.apply(action)
     out = []
     for name in pending_blocks(after):
@@ -75,4 +76,4 @@ def obstruction_conflicts(state: WorldState, action: Action) -> list[Conflict]:
     return out
 
 
-__all__ = ["obstruction_conflicts", "pending_blocks"]
+__all__ = ["obstruction_conflicts", "pending_blocks", "raised_tower"]

@@ -25,17 +25,15 @@ Lengths in m, world frame.
 
 from __future__ import annotations
 
-import math
-
-from dlgp_interfaces.actions import Action, BlockTarget, TableTarget
+from dlgp_interfaces.actions import Action
 from dlgp_interfaces.hand import PLAN_SLACK, Neighbour, arm_shadow, grasp_depth, grasp_reachable
 from dlgp_interfaces.problem import TowerGoal
 
 from dlgp_planner.feasibility import Conflict
-from dlgp_planner.geometry import BASE_TOL
 from dlgp_planner.grasps import blockers, pick_options, pick_rel_max, pick_site
 from dlgp_planner.placement import ForbiddenRegion
 from dlgp_planner.state import HAND, WorldState
+from dlgp_planner.tower_obstruction import raised_tower
 
 
 def _pending(state: WorldState) -> list[str]:
@@ -87,27 +85,12 @@ def _tower_takes(before: WorldState, after: WorldState, block: str, tower: str) 
     return stuck and any(b == [tower] and k in was and tower not in was[k] for k, b in now.items())
 
 
-def _raised_tower(state: WorldState, action: Action) -> str | None:
-    """The tower's bottom block if ``action`` puts it on the base or a block on its column, else None."""
-    goal = state.problem.goal
-    if not isinstance(goal, TowerGoal) or action.kind not in ("move", "place"):
-        return None
-    bottom = goal.order[0]
-    if isinstance(action.to, TableTarget):
-        bx, by = goal.base
-        near = math.hypot(action.to.pose[0] - bx, action.to.pose[1] - by) <= BASE_TOL
-        return bottom if action.object == bottom and near else None
-    if isinstance(action.to, BlockTarget) and state.column_base(action.to.block) == bottom:
-        return bottom
-    return None
-
-
 def shadow_conflicts(state: WorldState, action: Action) -> list[Conflict]:
     """``tower_shadow`` conflicts of ``action`` (the tower's bottom block put on the base, or a block
     moved or placed onto the tower's column in ``state``): a goal block still to be placed, on the
     table or on a column other than the tower's, whose pick the grown tower would newly put in the
     arm's way, or whose last usable grasp option it would take. Empty for any other action."""
-    tower = _raised_tower(state, action)
+    tower = raised_tower(state, action, at_base=False)
     if tower is None:
         return []
     after = state.apply(action)
