@@ -15,14 +15,13 @@ from dlgp_interfaces.problem import Problem, parse_problem
 from dlgp_planner.generators import GenerationError, generate, generate_adversarial
 
 from dlgp_bench.outside_generator import NoLayoutError, outside_problem
+from dlgp_bench.tables.planner_runs import LABEL, row_label
 
 SOURCES = ("", "adv", "out")
 """The generators of a row: the tables' (``""``), the adversarial option, the outside generator."""
 
 NO_DRAW = (GenerationError, NoLayoutError)
 """What a generator raises for a seed without a layout of its pattern."""
-
-_LABEL = {"op": "OP", "tower": "Tower", "tower_tool": "Tower-Tool"}
 
 
 @dataclass(frozen=True)
@@ -38,14 +37,14 @@ class Row:
         """``family-X``, ``adv:family-X`` or ``out:family-X``; ValueError for anything else."""
         source, _, rest = text.strip().rpartition(":")
         family, _, x = rest.rpartition("-")
-        if source not in SOURCES or family not in _LABEL or not x.isdigit():
+        if source not in SOURCES or family not in LABEL or not x.isdigit():
             raise ValueError(f"row {text!r}: expected family-X, adv:family-X or out:family-X")
         return cls(source, family, int(x))
 
     @property
     def title(self) -> str:
         """The row's name in reports: ``OP-6``, ``adv OP-6``, ``out OP-6``."""
-        name = f"{_LABEL[self.family]}-{self.blocks}"
+        name = row_label(self.family, self.blocks)
         return f"{self.source} {name}" if self.source else name
 
     @property

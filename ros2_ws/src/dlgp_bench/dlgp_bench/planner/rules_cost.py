@@ -29,6 +29,7 @@ from dlgp_interfaces.problem import Problem
 from dlgp_planner.dts import dynamic_tree_search
 from dlgp_planner.generators import GenerationError, generate, generate_adversarial
 
+from dlgp_bench.problem_rows import Row
 from dlgp_bench.report import recorded_command, replace_marked_section
 
 ROWS: tuple[tuple[str, int, int, bool], ...] = (
@@ -77,8 +78,7 @@ class Timing:
 
 
 def row_name(family: str, blocks: int, adversarial: bool) -> str:
-    name = {"op": "OP", "tower": "Tower", "tower_tool": "Tower-Tool"}[family] + f"-{blocks}"
-    return f"adv {name}" if adversarial else name
+    return Row("adv" if adversarial else "", family, blocks).title
 
 
 def draws() -> tuple[list[Draw], list[str]]:
